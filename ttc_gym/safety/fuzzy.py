@@ -1,0 +1,325 @@
+"""Fuzzy ISO (Campomaggiore et al., ICINCO 2019): a Mamdani system that scales the ISO distance.
+
+The chapter uses S = alpha (v_h + v_r) T_b (Eq. 1.8) with alpha in (0, 1) from a fuzzy inference
+system whose inputs are the time derivative of the human-robot distance, d_dot (m/s, negative
+when closing), and the scalar product of the two velocities, v_r . v_h (m^2/s^2, negative when
+they move in opposite directions). The original's membership functions, rule table and
+defuzzification are not published. :data:`DEFAULT_FUZZY_ISO` is therefore a *documented
+reconstruction* that follows the known intent (alpha near 1 when the agents close in, smaller
+when they move apart or travel the same way) and is data: build a :class:`MamdaniSystem` of your
+own to replace it.
+
+The engine: trapezoidal memberships; AND = min; rules of one consequent combined by max; each
+consequent set clipped at its strength (Mamdani implication), aggregated by max, and defuzzified
+by the centroid of the aggregate's linear interpolant on a sampled output universe (the same
+integral as scikit-fuzzy's ``defuzz(..., "centroid")``). If no rule fires, alpha = 1: no
+relaxation of ISO, the safe side.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "DEFAULT_FUZZY_ISO",
+    "FuzzyRule",
+    "FuzzyVariable",
+    "MamdaniSystem",
+    "Trapezoid",
+    "fuzzy_alpha",
+]
+
+
+@dataclass(frozen=True)
+class Trapezoid:
+    """Membership 0 up to ``a``, rising linearly to 1 at ``b``, 1 up to ``c``, falling to 0 at
+    ``d``. A triangle has b == c; a left shoulder has a == b == -inf, a right one c == d == inf;
+    a == b (or c == d) finite is a vertical edge."""
+
+    a: float
+    b: float
+    c: float
+    d: float
+
+    def __post_init__(self) -> None:
+        a, b, c, d = self.a, self.b, self.c, self.d
+        if any(math.isnan(x) for x in (a, b, c, d)) or not (a <= b <= c <= d):
+            raise ValueError(f"Trapezoid needs a <= b <= c <= d (no NaN), got {(a, b, c, d)}")
+        if (
+            (math.isinf(a) and a != b)
+            or (math.isinf(d) and d != c)
+            or b == math.inf
+            or c == -math.inf
+        ):
+            raise ValueError(
+                "Trapezoid allows -inf only as a == b (left shoulder) and +inf only as "
+                f"c == d (right shoulder), got {(a, b, c, d)}"
+            )
+
+    def __call__(self, x: ArrayLike) -> NDArray[np.float64]:
+        """Membership degrees in [0, 1], elementwise."""
+        x = np.asarray(x, dtype=np.float64)
+        rise = (
+            (x >= self.b).astype(np.float64)
+            if self.a == self.b
+            else (x - self.a) / (self.b - self.a)
+        )
+        fall = (
+            (x <= self.c).astype(np.float64)
+            if self.c == self.d
+            else (self.d - x) / (self.d - self.c)
+        )
+        return np.clip(np.minimum(rise, fall), 0.0, 1.0)
+
+    def one(self, x: float) -> float:
+        """Membership of one number, in plain Python (the single-call hot path)."""
+        if x < self.b:
+            if self.a == self.b or x <= self.a:
+                return 0.0
+            return (x - self.a) / (self.b - self.a)
+        if x > self.c:
+            if self.c == self.d or x >= self.d:
+                return 0.0
+            return (self.d - x) / (self.d - self.c)
+        return 1.0
+
+
+@dataclass(frozen=True)
+class FuzzyVariable:
+    """A linguistic variable: named terms, each a :class:`Trapezoid` over the variable's unit."""
+
+    name: str
+    terms: Mapping[str, Trapezoid]
+
+    def __post_init__(self) -> None:
+        if not self.terms:
+            raise ValueError(f"FuzzyVariable {self.name!r} needs at least one term")
+        for term, mf in self.terms.items():
+            if not isinstance(mf, Trapezoid):
+                raise ValueError(f"term {term!r} of {self.name!r} must be a Trapezoid, got {mf!r}")
+
+
+@dataclass(frozen=True)
+class FuzzyRule:
+    """IF input_0 IS when[0] AND input_1 IS when[1] ... THEN output IS then.
+
+    An antecedent of None means "any value" (the input does not take part in the rule)."""
+
+    when: tuple[str | None, ...]
+    then: str
+
+
+@dataclass(frozen=True)
+class MamdaniSystem:
+    """A Mamdani inference system with one output on a bounded universe.
+
+    Attributes:
+        inputs: the input variables, in the order :meth:`evaluate` takes them.
+        output: the output variable; its terms should lie inside ``universe``.
+        rules: the rule base.
+        universe: (low, high) of the output, sampled at ``resolution`` points for defuzzifying.
+        resolution: number of samples of the output universe, >= 3.
+        no_fire_value: the output where no rule fires (alpha = 1: no relaxation, the safe side).
+    """
+
+    inputs: tuple[FuzzyVariable, ...]
+    output: FuzzyVariable
+    rules: tuple[FuzzyRule, ...]
+    universe: tuple[float, float] = (0.0, 1.0)
+    resolution: int = 201
+    no_fire_value: float = 1.0
+    _tables: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        lo, hi = self.universe
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(
+                f"universe must be finite (low, high) with low < high, got {self.universe}"
+            )
+        if int(self.resolution) != self.resolution or self.resolution < 3:
+            raise ValueError(f"resolution must be an integer >= 3, got {self.resolution!r}")
+        if not self.rules:
+            raise ValueError("rules must not be empty")
+        out_terms = list(self.output.terms)
+        for k, rule in enumerate(self.rules):
+            if len(rule.when) != len(self.inputs):
+                raise ValueError(
+                    f"rules[{k}] has {len(rule.when)} antecedents, the system has "
+                    f"{len(self.inputs)} inputs ({', '.join(v.name for v in self.inputs)})"
+                )
+            for var, term in zip(self.inputs, rule.when, strict=True):
+                if term is not None and term not in var.terms:
+                    raise ValueError(
+                        f"rules[{k}] uses term {term!r} of input {var.name!r}; "
+                        f"allowed: {', '.join(map(repr, var.terms))} or None"
+                    )
+            if rule.then not in self.output.terms:
+                raise ValueError(
+                    f"rules[{k}] concludes {rule.then!r}; output {self.output.name!r} has "
+                    f"{', '.join(map(repr, out_terms))}"
+                )
+        y = np.linspace(lo, hi, int(self.resolution))
+        mu_out = np.stack([self.output.terms[t](y) for t in out_terms])  # (n_out, M)
+        # The centroid of the linear interpolant of mu on the grid is num / den, with both linear
+        # in the samples of mu: precompute their weights once (exact, like scikit-fuzzy).
+        h = np.diff(y)
+        w_den = np.zeros_like(y)
+        w_den[:-1] += h / 2
+        w_den[1:] += h / 2
+        w_num = np.zeros_like(y)
+        w_num[:-1] += h * (2 * y[:-1] + y[1:]) / 6
+        w_num[1:] += h * (y[:-1] + 2 * y[1:]) / 6
+        # rules grouped by consequent: index lists into the rule base
+        groups = tuple(tuple(k for k, r in enumerate(self.rules) if r.then == t) for t in out_terms)
+        compiled = tuple(
+            tuple(
+                (i, var.terms[term])
+                for i, (var, term) in enumerate(zip(self.inputs, r.when, strict=True))
+                if term is not None
+            )
+            for r in self.rules
+        )
+        # For evaluate_one: each input's terms in order, and each rule as term indices (-1: any).
+        term_lists = tuple(tuple(var.terms.values()) for var in self.inputs)
+        term_index = tuple({t: k for k, t in enumerate(var.terms)} for var in self.inputs)
+        rule_terms = tuple(
+            tuple((-1 if t is None else term_index[i][t]) for i, t in enumerate(r.when))
+            for r in self.rules
+        )
+        by_output = tuple(tuple(rule_terms[k] for k in g) for g in groups)
+        weights = np.stack([w_den, w_num], axis=1)  # (M, 2): den and num in one product
+        fast = (term_lists, by_output, mu_out, weights)
+        object.__setattr__(self, "_tables", (mu_out, w_num, w_den, groups, compiled, fast))
+
+    def evaluate(self, *x: ArrayLike) -> NDArray[np.float64] | float:
+        """The crisp output for inputs broadcasting together; a float for scalar inputs."""
+        if len(x) != len(self.inputs):
+            raise ValueError(f"evaluate takes {len(self.inputs)} inputs, got {len(x)}")
+        arrays = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in x))
+        shape = arrays[0].shape
+        flat = [a.reshape(-1) for a in arrays]
+        mu_out, w_num, w_den, groups, compiled, _ = self._tables
+        ones = np.ones_like(flat[0])
+        strength = []
+        for antecedents in compiled:
+            s = ones
+            for i, mf in antecedents:
+                s = np.minimum(s, mf(flat[i]))
+            strength.append(s)
+        # (n_out, N): the strength of each consequent; its clipped set, aggregated by max: (N, M)
+        per_out = np.stack(
+            [np.max([strength[k] for k in g], axis=0) if g else 0.0 * ones for g in groups]
+        )
+        agg = np.minimum(per_out[:, :, None], mu_out[:, None, :]).max(axis=0)
+        den = agg @ w_den
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = np.where(den > 0.0, (agg @ w_num) / den, self.no_fire_value)
+        bad = ~np.all(np.isfinite(np.stack(flat)), axis=0)
+        out[bad] = np.nan
+        out = out.reshape(shape)
+        return out if shape else float(out)
+
+    def evaluate_one(self, *x: float) -> float:
+        """:meth:`evaluate` for one input tuple: plain Python up to the aggregation."""
+        if not all(math.isfinite(v) for v in x):
+            return math.nan
+        return self._evaluate_finite(x)
+
+    def _evaluate_finite(self, x: tuple[float, ...]) -> float:
+        """:meth:`evaluate_one` for inputs known to be finite (the shields check them first)."""
+        term_lists, by_output, mu_out, weights = self._tables[5]
+        # membership of each input in each of its terms (1.0 appended for "any", index -1)
+        mus = [[mf.one(v) for mf in terms] + [1.0] for v, terms in zip(x, term_lists, strict=True)]
+        per_out = [0.0] * len(by_output)
+        if len(mus) == 2:  # the Fuzzy ISO case, unrolled: this is a 100 Hz hot path
+            m0, m1 = mus
+            for j, rules in enumerate(by_output):
+                best = 0.0
+                for t0, t1 in rules:
+                    a, b = m0[t0], m1[t1]
+                    s = a if a < b else b
+                    if s > best:
+                        best = s
+                per_out[j] = best
+        else:
+            for j, rules in enumerate(by_output):
+                per_out[j] = max(
+                    (min(m[t] for m, t in zip(mus, terms, strict=True)) for terms in rules), default=0.0
+                )
+        agg = _max_reduce(np.minimum(np.array(per_out)[:, None], mu_out), axis=0)
+        den, num = (agg @ weights).tolist()
+        return num / den if den > 0.0 else self.no_fire_value
+
+
+_max_reduce = np.maximum.reduce  # skips ndarray.max's Python wrapper: the hot path calls it
+
+
+def _tri(a: float, b: float, c: float) -> Trapezoid:
+    return Trapezoid(a, b, b, c)
+
+
+_INF = math.inf
+
+DEFAULT_FUZZY_ISO = MamdaniSystem(
+    inputs=(
+        FuzzyVariable(
+            "d_dot",  # m/s, time derivative of the human-robot distance; < 0 closing
+            {
+                "closing": Trapezoid(-_INF, -_INF, -0.2, 0.0),
+                "steady": _tri(-0.2, 0.0, 0.2),
+                "separating": Trapezoid(0.0, 0.2, _INF, _INF),
+            },
+        ),
+        FuzzyVariable(
+            "v_dot",  # m^2/s^2, v_r . v_h; < 0 opposite directions, > 0 the same direction
+            {
+                "opposite": Trapezoid(-_INF, -_INF, -0.05, 0.0),
+                "crossing": _tri(-0.05, 0.0, 0.05),
+                "same": Trapezoid(0.0, 0.05, _INF, _INF),
+            },
+        ),
+    ),
+    output=FuzzyVariable(
+        "alpha",
+        {
+            "low": _tri(0.0, 0.2, 0.5),
+            "medium": _tri(0.3, 0.6, 0.9),
+            "high": Trapezoid(0.7, 1.0, 1.0, 1.0),
+        },
+    ),
+    rules=(
+        FuzzyRule(("closing", "opposite"), "high"),  # head-on: the case ISO is written for
+        FuzzyRule(("closing", "crossing"), "high"),
+        FuzzyRule(("closing", "same"), "medium"),  # one follows the other: relax
+        FuzzyRule(("steady", "opposite"), "medium"),
+        FuzzyRule(("steady", "crossing"), "medium"),
+        FuzzyRule(("steady", "same"), "low"),
+        FuzzyRule(("separating", None), "low"),  # moving apart: relax most
+    ),
+)
+"""The reconstruction shipped as the default; see the module docstring and the README."""
+
+
+def fuzzy_alpha(
+    d_dot: ArrayLike,
+    v_dot_product: ArrayLike,
+    system: MamdaniSystem = DEFAULT_FUZZY_ISO,
+) -> NDArray[np.float64] | float:
+    """The Fuzzy ISO scaling alpha in (0, 1] of S = alpha (v_h + v_r) T_b.
+
+    Args:
+        d_dot: time derivative of the human-robot distance, m/s (negative when closing).
+        v_dot_product: v_r . v_h, m^2/s^2 (negative when moving in opposite directions).
+        system: the inference system (two inputs in this order, output on a universe within
+            [0, 1]); :data:`DEFAULT_FUZZY_ISO` unless given.
+
+    Returns:
+        alpha with the broadcast shape of the inputs (a float for scalars); NaN where an input is
+        not finite (the Fuzzy ISO shield stops there).
+    """
+    return system.evaluate(d_dot, v_dot_product)

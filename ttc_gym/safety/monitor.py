@@ -1,0 +1,174 @@
+"""Algorithm 1 of the chapter: the safety-stop loop as a latching state machine.
+
+Each control tick the monitor reads the robot and human state, asks its shield, and publishes the
+robot's desired speed: the nominal speed while the shield is clear, 0 from the tick the shield
+fires. The stop *latches* (Algorithm 1 leaves its loop, line 2): it holds whatever the shield says
+afterwards, until the human gives an explicit resume command (chapter 1.3.3 and 1.5.3).
+
+A resume command is checked on the next tick: if the shield is clear then, the robot resumes at
+nominal speed (event ``resumed``); if not, it stays stopped (event ``resume_refused``) and the
+command is spent. This is what restarting Algorithm 1 would do (its first tick would stop again)
+without a one-tick lurch in between.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ttc_gym.safety import _checks
+from ttc_gym.safety.shields import BatchDecision, Shield, ShieldDecision, make_shield
+from ttc_gym.safety.spheres import SphereSet
+
+__all__ = ["BatchSafetyMonitor", "MonitorEvent", "MonitorOutput", "SafetyMonitor"]
+
+
+class MonitorEvent(str, Enum):
+    """What happened at a tick."""
+
+    NONE = "none"
+    STOP_ISSUED = "stop_issued"  # a safety-rated monitored stop was issued this tick
+    RESUMED = "resumed"  # the human's resume command was accepted this tick
+    RESUME_REFUSED = "resume_refused"  # a resume command came while the shield still fired
+
+
+class MonitorOutput(NamedTuple):
+    """One tick of Algorithm 1: the published speed (m/s), the latch, the event, the decision."""
+
+    speed_mps: float
+    stopped: bool
+    event: MonitorEvent
+    decision: ShieldDecision
+
+
+def _shield(shield: Shield | str, params: dict) -> Shield:
+    if isinstance(shield, Shield):
+        if params:
+            raise ValueError(f"shield parameters {sorted(params)} given with a built shield")
+        return shield
+    return make_shield(shield, **params)
+
+
+class SafetyMonitor:
+    """Algorithm 1 for one robot.
+
+    Args:
+        shield: a :class:`~.shields.Shield` or its name for :func:`~.shields.make_shield`.
+        nominal_speed_mps: V_rn, the task's nominal speed published while clear, m/s, > 0.
+        **shield_params: parameters for :func:`make_shield` when ``shield`` is a name.
+    """
+
+    def __init__(
+        self, shield: Shield | str = "ttc", nominal_speed_mps: float = 0.2, **shield_params
+    ):
+        self.shield = _shield(shield, shield_params)
+        self.nominal_speed_mps = _checks.positive("nominal_speed_mps", nominal_speed_mps)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to Algorithm 1's line 1: not stopped, no resume pending, counters at zero."""
+        self.stopped = False
+        self.n_stops = 0
+        self._resume_pending = False
+
+    def request_resume(self) -> None:
+        """The human's resume command; takes effect at the next tick if the shield is clear then.
+        Ignored while the robot is not stopped."""
+        self._resume_pending = self.stopped
+
+    def step(self, p_r: ArrayLike, v_r: ArrayLike, p_h: ArrayLike, v_h: ArrayLike) -> MonitorOutput:
+        """One tick for the robot sphere (p_r m, v_r m/s) and the human sphere (p_h, v_h)."""
+        return self._advance(self.shield.decide(p_r, v_r, p_h, v_h))
+
+    def step_sets(self, robot: SphereSet, human: SphereSet) -> MonitorOutput:
+        """One tick over whole-body sphere sets (the pair with the smallest margin decides)."""
+        return self._advance(self.shield.decide_sets(robot, human).at())
+
+    def _advance(self, decision: ShieldDecision) -> MonitorOutput:
+        event = MonitorEvent.NONE
+        if self.stopped:
+            if self._resume_pending:
+                self._resume_pending = False
+                if decision.stop:
+                    event = MonitorEvent.RESUME_REFUSED
+                else:
+                    self.stopped = False
+                    event = MonitorEvent.RESUMED
+        elif decision.stop:
+            self.stopped = True
+            self.n_stops += 1
+            event = MonitorEvent.STOP_ISSUED
+        speed = 0.0 if self.stopped else self.nominal_speed_mps
+        return MonitorOutput(speed, self.stopped, event, decision)
+
+
+class BatchOutput(NamedTuple):
+    """One tick of :class:`BatchSafetyMonitor`: arrays of shape (n,)."""
+
+    speed_mps: NDArray[np.float64]
+    stopped: NDArray[np.bool_]
+    stop_issued: NDArray[np.bool_]
+    resumed: NDArray[np.bool_]
+    decision: BatchDecision
+
+
+class BatchSafetyMonitor:
+    """Algorithm 1 for ``n`` independent robots (runs of a simulation) advancing together.
+
+    Args:
+        shield: a shield or its name.
+        n: number of runs, >= 1.
+        nominal_speed_mps: V_rn, m/s, > 0.
+    """
+
+    def __init__(
+        self,
+        shield: Shield | str = "ttc",
+        n: int = 1,
+        nominal_speed_mps: float = 0.2,
+        **shield_params,
+    ):
+        self.shield = _shield(shield, shield_params)
+        if int(n) != n or n < 1:
+            raise ValueError(f"n must be an integer >= 1, got {n!r}")
+        self.n = int(n)
+        self.nominal_speed_mps = _checks.positive("nominal_speed_mps", nominal_speed_mps)
+        self.reset()
+
+    def reset(self) -> None:
+        self.stopped = np.zeros(self.n, dtype=bool)
+        self.n_stops = np.zeros(self.n, dtype=np.int64)
+        self._resume_pending = np.zeros(self.n, dtype=bool)
+
+    def request_resume(self, which: ArrayLike | None = None) -> None:
+        """Resume commands for the runs selected by a boolean mask or indices (all if None)."""
+        mask = np.zeros(self.n, dtype=bool)
+        mask[slice(None) if which is None else which] = True
+        self._resume_pending |= mask & self.stopped
+
+    def step(self, p_r: ArrayLike, v_r: ArrayLike, p_h: ArrayLike, v_h: ArrayLike) -> BatchOutput:
+        """One tick for all runs: vectors of shape (n, 3)."""
+        decision = self.shield.decide_batch(p_r, v_r, p_h, v_h)
+        if decision.stop.shape != (self.n,):
+            raise ValueError(f"expected a batch of shape ({self.n},), got {decision.stop.shape}")
+        return self._advance(decision)
+
+    def step_sets(self, robot: SphereSet, human: SphereSet) -> BatchOutput:
+        """One tick over sphere sets with a leading batch axis of n."""
+        decision = self.shield.decide_sets(robot, human)
+        if decision.stop.shape != (self.n,):
+            raise ValueError(f"expected a batch of shape ({self.n},), got {decision.stop.shape}")
+        return self._advance(decision)
+
+    def _advance(self, decision: BatchDecision) -> BatchOutput:
+        resumed = self._resume_pending & ~decision.stop
+        self.stopped &= ~resumed
+        self._resume_pending[:] = False
+        stop_issued = ~self.stopped & decision.stop
+        self.stopped |= stop_issued
+        self.n_stops += stop_issued
+        speed = np.where(self.stopped, 0.0, self.nominal_speed_mps)
+        return BatchOutput(speed, self.stopped.copy(), stop_issued, resumed, decision)
