@@ -249,7 +249,8 @@ class MamdaniSystem:
         else:
             for j, rules in enumerate(by_output):
                 per_out[j] = max(
-                    (min(m[t] for m, t in zip(mus, terms, strict=True)) for terms in rules), default=0.0
+                    (min(m[t] for m, t in zip(mus, terms, strict=True)) for terms in rules),
+                    default=0.0,
                 )
         agg = _max_reduce(np.minimum(np.array(per_out)[:, None], mu_out), axis=0)
         den, num = (agg @ weights).tolist()

@@ -190,8 +190,8 @@ class Shield(ABC):
         v = np.broadcast_to(v_r - v_h, full)
         v_r, v_h = np.broadcast_to(v_r, full), np.broadcast_to(v_h, full)
         radius = np.broadcast_to(radius, shape)
-        valid = np.isfinite(p.sum(-1) + v.sum(-1) + v_r.sum(-1) + v_h.sum(-1))
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            valid = np.isfinite(p.sum(-1) + v.sum(-1) + v_r.sum(-1) + v_h.sum(-1))
             value, threshold = self._batch(p, v, v_r, v_h, radius)
         value = np.broadcast_to(value, shape)
         threshold = np.broadcast_to(threshold, shape)

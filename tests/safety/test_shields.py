@@ -1,0 +1,178 @@
+"""Shields: the factory, hand-computed decisions, fail-safe on bad data, and path agreement."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ttc_gym.safety import (
+    SHIELD_NAMES,
+    FuzzyISOShield,
+    ISOParams,
+    ISOShield,
+    SphereSet,
+    TTCShield,
+    fuzzy_alpha,
+    make_shield,
+)
+
+
+def test_factory_builds_each_name():
+    assert SHIELD_NAMES == ("ttc", "iso", "fuzzy_iso", "none")
+    for name in SHIELD_NAMES:
+        assert make_shield(name).name == name
+
+
+def test_unknown_name_lists_valid_ones():
+    with pytest.raises(
+        ValueError, match=r"shield must be one of 'ttc', 'iso', 'fuzzy_iso', 'none', got 'ISO'"
+    ):
+        make_shield("ISO")
+
+
+def test_bad_parameters_are_value_errors_naming_them():
+    with pytest.raises(ValueError, match=r"ttstop_s must be a finite number > 0, got -0\.5"):
+        make_shield("ttc", ttstop_s=-0.5)
+    with pytest.raises(ValueError, match="robot_radius_m must be a finite number > 0, got 0"):
+        make_shield("iso", robot_radius_m=0)
+    with pytest.raises(ValueError, match=r"invalid parameter for shield 'ttc'.*tt_stop"):
+        make_shield("ttc", tt_stop=0.5)
+    with pytest.raises(ValueError, match="reaction_time_s must be a finite number >= 0"):
+        make_shield("iso", reaction_time_s=-1.0)
+    with pytest.raises(ValueError, match="allowed: reaction_time_s"):
+        make_shield("iso", reaction_s=1.0)
+
+
+def test_ttc_decision_by_hand():
+    shield = TTCShield(ttstop_s=0.5)
+    # head-on: gap 0.3 m at 0.5 m/s closing -> TTC 0.6 s: clear by 0.1 s
+    d = shield.decide((0, 0, 0), (0.2, 0, 0), (0.4, 0, 0), (-0.3, 0, 0))
+    assert (d.stop, d.reason) == (False, "clear")
+    assert (d.value, d.threshold, d.margin) == pytest.approx((0.6, 0.5, 0.1))
+    # gap 0.25 m at 0.5 m/s -> exactly tt_stop: Algorithm 1 stops on equality (ttc <= ttstop)
+    d = shield.decide((0, 0, 0), (0.2, 0, 0), (0.35, 0, 0), (-0.3, 0, 0))
+    assert d.stop and d.reason == "threshold" and d.value == pytest.approx(0.5)
+    # moving apart, however close: no contact ahead
+    d = shield.decide((0, 0, 0), (-0.2, 0, 0), (0.11, 0, 0), (0.3, 0, 0))
+    assert not d.stop and d.value == math.inf and d.margin == math.inf
+
+
+def test_iso_decision_by_hand_for_each_speed_reading():
+    # human 0.4 m away (surface distance 0.3 m), walking away at 0.3 m/s, robot following at 0.2
+    state = ((0, 0, 0), (0.2, 0, 0), (0.4, 0, 0), (0.3, 0, 0))
+    expected_s = {"directed": 0.0, "directed_clamped": 0.1, "magnitude": 0.25}
+    for mode, s in expected_s.items():
+        d = ISOShield(speed_mode=mode).decide(*state)
+        # directed: S = (-0.3 + 0.2) 0.5 = -0.05, floored at contact (0 between surfaces)
+        assert d.value == pytest.approx(0.3) and d.threshold == pytest.approx(s), mode
+        assert not d.stop
+    # centre distances: value 0.4, the floor is the radius sum 0.1
+    d = ISOShield(surface_distance=False).decide(*state)
+    assert (d.value, d.threshold) == pytest.approx((0.4, 0.1))
+
+
+def test_iso_full_terms_in_the_shield():
+    params = ISOParams(
+        reaction_time_s=0.1, stopping_time_s=0.3, stopping_speed_mps=0.1, intrusion_m=0.05
+    )
+    d = ISOShield(params).decide((0, 0, 0), (0.2, 0, 0), (0.6, 0, 0), (-1.0, 0, 0))
+    # S = 1.0 * 0.4 + 0.2 * 0.1 + 0.1 * 0.3 + 0.05 = 0.5 > 0.5 m surface distance? equal: stop
+    assert d.threshold == pytest.approx(0.5) and d.value == pytest.approx(0.5) and d.stop
+
+
+def test_touching_always_stops_even_when_speeds_say_apart():
+    for name in ("ttc", "iso", "fuzzy_iso"):
+        d = make_shield(name).decide((0, 0, 0), (-0.5, 0, 0), (0.09, 0, 0), (0.5, 0, 0))
+        assert d.stop, name
+
+
+def test_fuzzy_iso_scales_the_iso_distance():
+    state = ((0, 0, 0), (0.2, 0, 0), (0.6, 0, 0), (0.1, 0, 0))  # robot following a slower human
+    iso, fuzzy = ISOShield(), FuzzyISOShield()
+    d_iso, d_fuzzy = iso.decide(*state), fuzzy.decide(*state)
+    alpha = fuzzy.alpha(*state)
+    assert alpha == pytest.approx(fuzzy_alpha(-0.1, 0.02))  # d_dot = -(0.2 - 0.1), v_r.v_h = 0.02
+    assert d_fuzzy.threshold == pytest.approx(alpha * d_iso.threshold)
+    assert 0 < alpha < 1
+
+
+@pytest.mark.parametrize("name", ["ttc", "iso", "fuzzy_iso"])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("slot", range(12))
+def test_invalid_sensor_data_stops_and_says_why(name, bad, slot):
+    state = [[0.0, 0.0, 0.0], [0.2, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 0.0, 0.0]]  # far, clear
+    shield = make_shield(name)
+    assert not shield.decide(*state).stop
+    state[slot // 3][slot % 3] = bad
+    d = shield.decide(*state)
+    assert d.stop and d.reason == "invalid_input"
+    batch = shield.decide_batch(*(np.array([s, s]) for s in state))
+    assert batch.stop.all() and not batch.valid.any()
+
+
+def test_none_never_stops_and_reports_distance():
+    d = make_shield("none").decide((0, 0, 0), (1, 0, 0), (0.05, 0, 0), (-1, 0, 0))
+    assert not d.stop and d.reason == "disabled" and d.value == pytest.approx(-0.05)
+    b = make_shield("none").decide_batch(np.zeros((3, 3)), (1, 0, 0), (0.05, 0, 0), (-1, 0, 0))
+    assert not b.stop.any()
+
+
+def test_decide_validates_shapes():
+    shield = make_shield("ttc")
+    with pytest.raises(ValueError, match=r"v_h must have shape \(3,\) for a single pair"):
+        shield.decide(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="p_r must have 3 components"):
+        shield.decide((0, 0), (0, 0, 0), (0, 0, 0), (0, 0, 0))
+    with pytest.raises(ValueError, match="do not broadcast"):
+        shield.decide_batch(np.zeros((2, 3)), np.zeros((3, 3)), np.zeros(3), np.zeros(3))
+
+
+coord = st.floats(-1.0, 1.0, allow_nan=False)
+speed = st.floats(-0.8, 0.8, allow_nan=False)
+state = st.tuples(*(st.tuples(c, c, c) for c in (coord, speed, coord, speed)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.sampled_from(SHIELD_NAMES), state)
+def test_single_and_batch_paths_agree(name, s):
+    shield = make_shield(name)
+    one = shield.decide(*s)
+    many = shield.decide_batch(*(np.array([v, v]) for v in s)).at(1)
+    assert one.stop == many.stop
+    for field in ("value", "threshold", "margin"):
+        a, b = getattr(one, field), getattr(many, field)
+        assert a == pytest.approx(b, rel=1e-9, abs=1e-12) or (math.isinf(a) and a == b), field
+
+
+@pytest.mark.parametrize("name", ["ttc", "iso", "fuzzy_iso"])
+def test_sphere_sets_pick_the_worst_pair(name):
+    rng = np.random.default_rng(3)
+    shield = make_shield(name)
+    for _ in range(30):
+        robot = SphereSet(
+            rng.uniform(-0.5, 0.5, (4, 3)), rng.normal(0, 0.3, (4, 3)), rng.uniform(0.03, 0.08, 4)
+        )
+        human = SphereSet(
+            rng.uniform(-0.5, 0.5, (3, 3)), rng.normal(0, 0.3, (3, 3)), rng.uniform(0.03, 0.08, 3)
+        )
+        got = shield.decide_sets(robot, human).at()
+        pairs = {}
+        for i in range(4):
+            for j in range(3):
+                one = type(shield)(robot_radius_m=robot.radii[i], human_radius_m=human.radii[j])
+                pairs[i, j] = one.decide(
+                    robot.positions[i], robot.velocities[i], human.positions[j], human.velocities[j]
+                )
+        worst = min(pairs, key=lambda k: pairs[k].margin)
+        assert got.stop == any(p.stop for p in pairs.values())
+        assert got.margin == pytest.approx(pairs[worst].margin)
+        assert pairs[got.robot_index, got.human_index].margin == pytest.approx(pairs[worst].margin)
+
+
+def test_sphere_set_with_one_bad_sphere_stops():
+    robot = SphereSet(np.array([[0, 0, 0], [0.3, 0, 0.0]]), np.zeros((2, 3)), 0.05)
+    human = SphereSet(np.array([[2.0, 0, 0], [2.0, np.nan, 0]]), np.zeros((2, 3)), 0.05)
+    d = make_shield("ttc").decide_sets(robot, human).at()
+    assert d.stop and d.reason == "invalid_input" and d.human_index == 1
