@@ -171,19 +171,21 @@ def test_agrees_with_brute_force_oracle(p_r, v_r, p_h, v_h, r_r, r_h):
         assert got == pytest.approx(expected, abs=1e-6)
 
 
-@settings(max_examples=200, deadline=None)
+LONG_S = 1e3  # beyond this a TTC means "no contact in practice"; rounding may turn it into inf
+
+
+@settings(max_examples=300, deadline=None)
 @given(vec, vel, vec, vel, radius, radius, vec, vel)
 def test_invariances(p_r, v_r, p_h, v_h, r_r, r_h, shift, drift):
+    gap = float(np.sum(np.subtract(p_r, p_h) ** 2)) - (r_r + r_h) ** 2
+    assume(abs(gap) > 1e-9)  # exactly touching: rounding decides the side, either answer is right
     base = time_to_contact(p_r, v_r, p_h, v_h, r_r, r_h)
     swapped = time_to_contact(p_h, v_h, p_r, v_r, r_h, r_r)
     moved = time_to_contact(np.add(p_r, shift), v_r, np.add(p_h, shift), v_h, r_r, r_h)
     boosted = time_to_contact(p_r, np.add(v_r, drift), p_h, np.add(v_h, drift), r_r, r_h)
-    for other in (swapped, moved, boosted):
-        if math.isinf(base) or base == 0.0:
-            # translations and boosts may move a case across the boundary by rounding only
-            assert (
-                other == base or abs(other - base) < 1e-9 or math.isinf(other) == math.isinf(base)
-            )
+    assert swapped == base  # swapping is exact: the same numbers up to sign
+    for other in (moved, boosted):
+        if base >= LONG_S:
+            assert other >= LONG_S * (1 - 1e-6)
         else:
             assert other == pytest.approx(base, rel=1e-7, abs=1e-9)
-    assert swapped == base  # swapping is exact: the same numbers up to sign

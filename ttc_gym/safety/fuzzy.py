@@ -193,7 +193,7 @@ class MamdaniSystem:
         )
         by_output = tuple(tuple(rule_terms[k] for k in g) for g in groups)
         weights = np.stack([w_den, w_num], axis=1)  # (M, 2): den and num in one product
-        fast = (term_lists, by_output, mu_out, weights)
+        fast = (term_lists, by_output, mu_out.T, weights)  # a (M, n_out) view: reduces like rows
         object.__setattr__(self, "_tables", (mu_out, w_num, w_den, groups, compiled, fast))
 
     def evaluate(self, *x: ArrayLike) -> NDArray[np.float64] | float:
@@ -232,7 +232,7 @@ class MamdaniSystem:
 
     def _evaluate_finite(self, x: tuple[float, ...]) -> float:
         """:meth:`evaluate_one` for inputs known to be finite (the shields check them first)."""
-        term_lists, by_output, mu_out, weights = self._tables[5]
+        term_lists, by_output, mu_t, weights = self._tables[5]
         # membership of each input in each of its terms (1.0 appended for "any", index -1)
         mus = [[mf.one(v) for mf in terms] + [1.0] for v, terms in zip(x, term_lists, strict=True)]
         per_out = [0.0] * len(by_output)
@@ -252,7 +252,7 @@ class MamdaniSystem:
                     (min(m[t] for m, t in zip(mus, terms, strict=True)) for terms in rules),
                     default=0.0,
                 )
-        agg = _max_reduce(np.minimum(np.array(per_out)[:, None], mu_out), axis=0)
+        agg = _max_reduce(np.minimum(mu_t, per_out), axis=1)  # the list broadcasts over (M, n_out)
         den, num = (agg @ weights).tolist()
         return num / den if den > 0.0 else self.no_fire_value
 
