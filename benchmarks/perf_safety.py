@@ -60,7 +60,9 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     p_r, p_h = rng.uniform(-1, 1, (n, 3)), rng.uniform(-1, 1, (n, 3))
     v_r, v_h = rng.normal(0, 0.3, (n, 3)), rng.normal(0, 0.3, (n, 3))
     r = 0.05
-    np.testing.assert_allclose(time_to_contact(p_r, v_r, p_h, v_h, r, r), bare_numpy_ttc(p_r, v_r, p_h, v_h, 2 * r))
+    np.testing.assert_allclose(
+        time_to_contact(p_r, v_r, p_h, v_h, r, r), bare_numpy_ttc(p_r, v_r, p_h, v_h, 2 * r)
+    )
 
     batch = best_of(
         {
@@ -72,26 +74,42 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     )
     m = min(n, 100_000)  # the Python loop over a slice, scaled per pair
     rows = [(p_r[i].tolist(), v_r[i].tolist(), p_h[i].tolist(), v_h[i].tolist()) for i in range(m)]
-    loop = best_of({"loop": lambda: [time_to_contact_pair(*row, 2 * r) for row in rows]}, 3, 1)["loop"] / m
+    loop = (
+        best_of({"loop": lambda: [time_to_contact_pair(*row, 2 * r) for row in rows]}, 3, 1)["loop"]
+        / m
+    )
 
-    state = (np.array([0.0, 0, 0]), np.array([0.2, 0, 0]), np.array([0.6, 0.05, 0]), np.array([-0.3, 0, 0]))
+    state = (
+        np.array([0.0, 0, 0]),
+        np.array([0.2, 0, 0]),
+        np.array([0.6, 0.05, 0]),
+        np.array([-0.3, 0, 0]),
+    )
     shields = {name: make_shield(name) for name in SHIELD_NAMES}
-    single = best_of({name: (lambda s=s: s.decide(*state)) for name, s in shields.items()}, args.repeat, 20_000)
+    single = best_of(
+        {name: (lambda s=s: s.decide(*state)) for name, s in shields.items()}, args.repeat, 20_000
+    )
 
     us_pair = {k: v / n * 1e6 for k, v in batch.items()}
     ratio = batch["time_to_contact"] / batch["bare numpy"]
     print(f"Batched TTC, {n:,} pairs (best of {args.repeat}, interleaved)")
     print(f"  time_to_contact (validated)  {us_pair['time_to_contact']:8.4f} us/pair")
     print(f"  bare NumPy formula           {us_pair['bare numpy']:8.4f} us/pair")
-    print(f"  ratio                        {ratio:8.2f}x   (goal <= {GOAL_BATCH_RATIO}x)  "
-          f"{'OK' if ratio <= GOAL_BATCH_RATIO else 'MISSED'}")
-    print(f"  plain Python loop            {loop * 1e6:8.4f} us/pair -> batch is "
-          f"{loop / (batch['time_to_contact'] / n):.0f}x faster")
+    print(
+        f"  ratio                        {ratio:8.2f}x   (goal <= {GOAL_BATCH_RATIO}x)  "
+        f"{'OK' if ratio <= GOAL_BATCH_RATIO else 'MISSED'}"
+    )
+    print(
+        f"  plain Python loop            {loop * 1e6:8.4f} us/pair -> batch is "
+        f"{loop / (batch['time_to_contact'] / n):.0f}x faster"
+    )
     print("One end-effector-and-hand decision (Shield.decide, 3-vectors from numpy)")
     for name, sec in single.items():
         us = sec * 1e6
-        print(f"  {name:10s} {us:7.2f} us/call   (goal <= {GOAL_DECISION_US:.0f} us)  "
-              f"{'OK' if us <= GOAL_DECISION_US else 'MISSED'}")
+        print(
+            f"  {name:10s} {us:7.2f} us/call   (goal <= {GOAL_DECISION_US:.0f} us)  "
+            f"{'OK' if us <= GOAL_DECISION_US else 'MISSED'}"
+        )
     return {"ratio": ratio, **{f"{k}_us": v * 1e6 for k, v in single.items()}}
 
 

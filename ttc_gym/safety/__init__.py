@@ -10,6 +10,7 @@ from ttc_gym.safety.fuzzy import (
     MamdaniSystem,
     Trapezoid,
     fuzzy_alpha,
+    fuzzy_iso_system,
 )
 from ttc_gym.safety.iso import (
     SPEED_MODES,
@@ -58,6 +59,7 @@ __all__ = [
     "Trapezoid",
     "directed_speeds",
     "fuzzy_alpha",
+    "fuzzy_iso_system",
     "make_shield",
     "min_distance",
     "min_time_to_contact",

@@ -32,6 +32,7 @@ __all__ = [
     "MamdaniSystem",
     "Trapezoid",
     "fuzzy_alpha",
+    "fuzzy_iso_system",
 ]
 
 
@@ -266,42 +267,92 @@ def _tri(a: float, b: float, c: float) -> Trapezoid:
 
 _INF = math.inf
 
-DEFAULT_FUZZY_ISO = MamdaniSystem(
-    inputs=(
-        FuzzyVariable(
-            "d_dot",  # m/s, time derivative of the human-robot distance; < 0 closing
+
+def fuzzy_iso_system(
+    d_dot_scale_mps: float = 0.2,
+    v_dot_scale_m2ps2: float = 0.05,
+    alpha_low: float = 0.2,
+    alpha_medium: float = 0.6,
+    alpha_high: float = 0.9,
+    spread: float = 0.2,
+    resolution: int = 201,
+) -> MamdaniSystem:
+    """The Fuzzy ISO reconstruction, built from a few named knobs.
+
+    Inputs: d_dot has terms closing / steady / separating, with the steady triangle spanning
+    +-``d_dot_scale_mps``; v_dot = v_r . v_h has opposite / crossing / same, the crossing
+    triangle spanning +-``v_dot_scale_m2ps2``. The output alpha has three triangles of
+    half-width ``spread`` peaking at ``alpha_low`` < ``alpha_medium`` < ``alpha_high``; a rule
+    firing alone gives about its peak. Rules (the known intent of Campomaggiore et al.):
+
+    ============  ========  ========  ======
+    d_dot / v.v   opposite  crossing  same
+    ============  ========  ========  ======
+    closing       high      high      medium
+    steady        medium    medium    low
+    separating    low       low       low
+    ============  ========  ========  ======
+    """
+    for name, value in (
+        ("d_dot_scale_mps", d_dot_scale_mps),
+        ("v_dot_scale_m2ps2", v_dot_scale_m2ps2),
+        ("spread", spread),
+    ):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    if not (0.0 < alpha_low < alpha_medium < alpha_high <= 1.0):
+        raise ValueError(
+            "need 0 < alpha_low < alpha_medium < alpha_high <= 1, got "
+            f"{alpha_low!r}, {alpha_medium!r}, {alpha_high!r}"
+        )
+    d, v = d_dot_scale_mps, v_dot_scale_m2ps2
+    return MamdaniSystem(
+        inputs=(
+            FuzzyVariable(
+                "d_dot",  # m/s, time derivative of the human-robot distance; < 0 closing
+                {
+                    "closing": Trapezoid(-_INF, -_INF, -d, 0.0),
+                    "steady": _tri(-d, 0.0, d),
+                    "separating": Trapezoid(0.0, d, _INF, _INF),
+                },
+            ),
+            FuzzyVariable(
+                "v_dot",  # m^2/s^2, v_r . v_h; < 0 opposite directions, > 0 the same direction
+                {
+                    "opposite": Trapezoid(-_INF, -_INF, -v, 0.0),
+                    "crossing": _tri(-v, 0.0, v),
+                    "same": Trapezoid(0.0, v, _INF, _INF),
+                },
+            ),
+        ),
+        output=FuzzyVariable(
+            "alpha",
             {
-                "closing": Trapezoid(-_INF, -_INF, -0.2, 0.0),
-                "steady": _tri(-0.2, 0.0, 0.2),
-                "separating": Trapezoid(0.0, 0.2, _INF, _INF),
+                "low": _tri(alpha_low - spread, alpha_low, alpha_low + spread),
+                "medium": _tri(alpha_medium - spread, alpha_medium, alpha_medium + spread),
+                "high": _tri(alpha_high - spread, alpha_high, alpha_high + spread),
             },
         ),
-        FuzzyVariable(
-            "v_dot",  # m^2/s^2, v_r . v_h; < 0 opposite directions, > 0 the same direction
-            {
-                "opposite": Trapezoid(-_INF, -_INF, -0.05, 0.0),
-                "crossing": _tri(-0.05, 0.0, 0.05),
-                "same": Trapezoid(0.0, 0.05, _INF, _INF),
-            },
+        rules=(
+            FuzzyRule(("closing", "opposite"), "high"),  # head-on: the case ISO is written for
+            FuzzyRule(("closing", "crossing"), "high"),
+            FuzzyRule(("closing", "same"), "medium"),  # one follows the other: relax
+            FuzzyRule(("steady", "opposite"), "medium"),
+            FuzzyRule(("steady", "crossing"), "medium"),
+            FuzzyRule(("steady", "same"), "low"),
+            FuzzyRule(("separating", None), "low"),  # moving apart: relax most
         ),
-    ),
-    output=FuzzyVariable(
-        "alpha",
-        {
-            "low": _tri(0.0, 0.2, 0.5),
-            "medium": _tri(0.3, 0.6, 0.9),
-            "high": Trapezoid(0.7, 1.0, 1.0, 1.0),
-        },
-    ),
-    rules=(
-        FuzzyRule(("closing", "opposite"), "high"),  # head-on: the case ISO is written for
-        FuzzyRule(("closing", "crossing"), "high"),
-        FuzzyRule(("closing", "same"), "medium"),  # one follows the other: relax
-        FuzzyRule(("steady", "opposite"), "medium"),
-        FuzzyRule(("steady", "crossing"), "medium"),
-        FuzzyRule(("steady", "same"), "low"),
-        FuzzyRule(("separating", None), "low"),  # moving apart: relax most
-    ),
+        universe=(0.0, 1.0),
+        resolution=resolution,
+    )
+
+
+DEFAULT_FUZZY_ISO = fuzzy_iso_system(
+    # fitted by `python -m benchmarks.calibrate_fuzzy --runs 300` to the chapter's Evaluation I
+    d_dot_scale_mps=0.0104,
+    v_dot_scale_m2ps2=0.0398,
+    alpha_medium=0.9402,
+    alpha_high=0.9808,
 )
 """The reconstruction shipped as the default; see the module docstring and the README."""
 

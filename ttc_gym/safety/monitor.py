@@ -149,26 +149,38 @@ class BatchSafetyMonitor:
         mask[slice(None) if which is None else which] = True
         self._resume_pending |= mask & self.stopped
 
-    def step(self, p_r: ArrayLike, v_r: ArrayLike, p_h: ArrayLike, v_h: ArrayLike) -> BatchOutput:
-        """One tick for all runs: vectors of shape (n, 3)."""
+    def step(
+        self,
+        p_r: ArrayLike,
+        v_r: ArrayLike,
+        p_h: ArrayLike,
+        v_h: ArrayLike,
+        active: ArrayLike | None = None,
+    ) -> BatchOutput:
+        """One tick: vectors of shape (n, 3), or (len(active), 3) for the runs in ``active``
+        (integer indices; the other runs are not evaluated and keep their state). Outputs have
+        the shape of the evaluated runs."""
         decision = self.shield.decide_batch(p_r, v_r, p_h, v_h)
-        if decision.stop.shape != (self.n,):
-            raise ValueError(f"expected a batch of shape ({self.n},), got {decision.stop.shape}")
-        return self._advance(decision)
+        return self._advance(decision, active)
 
-    def step_sets(self, robot: SphereSet, human: SphereSet) -> BatchOutput:
-        """One tick over sphere sets with a leading batch axis of n."""
-        decision = self.shield.decide_sets(robot, human)
-        if decision.stop.shape != (self.n,):
-            raise ValueError(f"expected a batch of shape ({self.n},), got {decision.stop.shape}")
-        return self._advance(decision)
+    def step_sets(
+        self, robot: SphereSet, human: SphereSet, active: ArrayLike | None = None
+    ) -> BatchOutput:
+        """One tick over sphere sets with a leading batch axis of n (or len(active))."""
+        return self._advance(self.shield.decide_sets(robot, human), active)
 
-    def _advance(self, decision: BatchDecision) -> BatchOutput:
-        resumed = self._resume_pending & ~decision.stop
-        self.stopped &= ~resumed
-        self._resume_pending[:] = False
-        stop_issued = ~self.stopped & decision.stop
-        self.stopped |= stop_issued
-        self.n_stops += stop_issued
-        speed = np.where(self.stopped, 0.0, self.nominal_speed_mps)
-        return BatchOutput(speed, self.stopped.copy(), stop_issued, resumed, decision)
+    def _advance(self, decision: BatchDecision, active: ArrayLike | None) -> BatchOutput:
+        idx = slice(None) if active is None else np.asarray(active, dtype=np.intp)
+        expected = (self.n,) if active is None else idx.shape
+        if decision.stop.shape != expected:
+            raise ValueError(f"expected a batch of shape {expected}, got {decision.stop.shape}")
+        stopped = self.stopped[idx].copy()  # the output must not alias the state
+        resumed = self._resume_pending[idx] & ~decision.stop
+        stopped &= ~resumed
+        self._resume_pending[idx] = False
+        stop_issued = ~stopped & decision.stop
+        stopped |= stop_issued
+        self.stopped[idx] = stopped
+        self.n_stops[idx] += stop_issued
+        speed = np.where(stopped, 0.0, self.nominal_speed_mps)
+        return BatchOutput(speed, stopped, stop_issued, resumed, decision)

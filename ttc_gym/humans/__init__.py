@@ -1,0 +1,5 @@
+"""Human motion models (pure NumPy; randomness from the caller's generator)."""
+
+from ttc_gym.humans.taxonomy import SCENARIOS, Scenario, scenario
+
+__all__ = ["SCENARIOS", "Scenario", "scenario"]
