@@ -84,7 +84,7 @@ def ttc_relative(
     c = c - radius * radius
     disc = beta * beta
     disc -= a * c
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):  # huge c / tiny root: inf
         root = np.sqrt(disc)
         root -= beta
         ttc = np.divide(c, root)
