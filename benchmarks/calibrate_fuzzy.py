@@ -3,8 +3,8 @@
     python -m benchmarks.calibrate_fuzzy [--runs 400] [--seed 0]
 
 The original's membership functions and rules are unpublished, so the shipped default
-(:func:`ttc_gym.safety.fuzzy.fuzzy_iso_system`) has four knobs fitted here: the d_dot and v_r.v_h
-scales and the medium and high alpha levels. The fit runs the ``paper`` preset of the two-sphere
+(:func:`ttc_gym.safety.fuzzy.fuzzy_iso_system`) has six knobs fitted here: the d_dot and v_r.v_h
+scales, the three alpha levels and the width of the output sets. The fit runs the ``paper`` preset of the two-sphere
 simulator (common random numbers, so the objective is deterministic) and minimises the squared
 gaps to the chapter's TTC-vs-Fuzzy-ISO figures: % more time moving in C and E (on a log scale,
 as these are ratios), % shorter final distance in A, C, E, and no time difference in case A.
@@ -32,8 +32,8 @@ TARGETS = {
     ("C", "d"): 42.46,
     ("E", "d"): 49.06,
 }
-KNOBS = ("d_dot_scale_mps", "v_dot_scale_m2ps2", "alpha_low", "alpha_medium", "alpha_high")
-START = (0.3, 0.05, 0.4, 0.7, 0.95)
+KNOBS = ("d_dot_scale_mps", "v_dot_scale_m2ps2", "alpha_low", "alpha_medium", "alpha_high", "spread")
+START = (0.0101, 0.1161, 0.2549, 0.9383, 0.9913, 0.1)
 
 
 def relative_figures(ttc: dict, fuzzy: dict) -> dict:
@@ -94,8 +94,8 @@ def main(argv: list[str] | None = None) -> dict:
         return relative_figures(ttc, fz)
 
     def loss(x) -> float:
-        d, v, lo, m, h = x
-        if not (0.01 <= d <= 1.0 and 0.002 <= v <= 0.5 and 0.05 < lo < m < h <= 1.0):
+        d, v, lo, m, h, w = x
+        if not (0.01 <= d <= 1.0 and 0.002 <= v <= 0.5 and 0.05 < lo < m < h <= 1.0 and 0.01 <= w <= 0.4):
             return 1e6
         return objective_terms(figures(x))
 
