@@ -1,14 +1,15 @@
 """Calibrate the Fuzzy ISO reconstruction against the chapter's Evaluation I (section 1.5.1).
 
-    python -m benchmarks.calibrate_fuzzy [--runs 400] [--seed 0]
+    python -m benchmarks.calibrate_fuzzy [--runs 300] [--seed 0] [--maxfev 500] [--start X ...]
 
 The original's membership functions and rules are unpublished, so the shipped default
-(:func:`ttc_gym.safety.fuzzy.fuzzy_iso_system`) has six knobs fitted here: the d_dot and v_r.v_h
-scales, the three alpha levels and the width of the output sets. The fit runs the ``paper`` preset of the two-sphere
-simulator (common random numbers, so the objective is deterministic) and minimises the squared
-gaps to the chapter's TTC-vs-Fuzzy-ISO figures: % more time moving in C and E (on a log scale,
-as these are ratios), % shorter final distance in A, C, E, and no time difference in case A.
-It prints the knobs to paste into ``DEFAULT_FUZZY_ISO`` and the figures they give.
+(:func:`ttc_gym.safety.fuzzy.fuzzy_iso_system`) has seven knobs fitted here: the d_dot and
+v_r.v_h scales, the alpha levels (low, medium, high, head-on) and the width of the output sets.
+The fit (Nelder-Mead) runs the ``paper`` preset of the two-sphere simulator with common random
+numbers, so that the objective is deterministic, and minimises the squared gaps to the
+chapter's TTC-vs-Fuzzy-ISO figures: % more time moving in C and E (on a log scale, as these are
+ratios), % shorter final distance in A, C, E, and no time difference in case A. It prints the
+knobs to paste into ``DEFAULT_FUZZY_ISO`` and the figures they give (about 2 minutes).
 """
 
 from __future__ import annotations
@@ -32,8 +33,16 @@ TARGETS = {
     ("C", "d"): 42.46,
     ("E", "d"): 49.06,
 }
-KNOBS = ("d_dot_scale_mps", "v_dot_scale_m2ps2", "alpha_low", "alpha_medium", "alpha_high", "spread")
-START = (0.0101, 0.1161, 0.2549, 0.9383, 0.9913, 0.1)
+KNOBS = (
+    "d_dot_scale_mps",
+    "v_dot_scale_m2ps2",
+    "alpha_low",
+    "alpha_medium",
+    "alpha_high",
+    "spread",
+    "alpha_head_on",
+)
+START = (0.0103, 0.1174, 0.2554, 0.8962, 0.9674, 0.0495, 0.9674)
 
 
 def relative_figures(ttc: dict, fuzzy: dict) -> dict:
@@ -94,8 +103,14 @@ def main(argv: list[str] | None = None) -> dict:
         return relative_figures(ttc, fz)
 
     def loss(x) -> float:
-        d, v, lo, m, h, w = x
-        if not (0.01 <= d <= 1.0 and 0.002 <= v <= 0.5 and 0.05 < lo < m < h <= 1.0 and 0.01 <= w <= 0.4):
+        d, v, lo, m, h, w, a = x
+        if not (
+            0.01 <= d <= 1.0
+            and 0.002 <= v <= 0.5
+            and 0.05 < lo < m < h <= 1.0
+            and 0.01 <= w <= 0.4
+            and 0.05 < a <= 1.0
+        ):
             return 1e6
         return objective_terms(figures(x))
 

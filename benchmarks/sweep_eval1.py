@@ -42,18 +42,33 @@ def main(argv: list[str] | None = None) -> list[tuple[float, dict]]:
     parser.add_argument("--top", type=int, default=10)
     args = parser.parse_args(argv)
     rows = []
-    for mode, noise, dist, final, initial in itertools.product(SPEED_MODES, NOISE, DISTANCES, DISTANCES, DISTANCES):
-        choice = {"speed_mode": mode, "noise_on": noise, "distance": dist, "final_distance": final,
-                  "initial_distance": initial}
+    for mode, noise, dist, final, initial in itertools.product(
+        SPEED_MODES, NOISE, DISTANCES, DISTANCES, DISTANCES
+    ):
+        choice = {
+            "speed_mode": mode,
+            "noise_on": noise,
+            "distance": dist,
+            "final_distance": final,
+            "initial_distance": initial,
+        }
         cfg = dataclasses.replace(PRESETS["paper"], **choice)
-        rel = {key: relative(run_case(key, cfg, args.runs, args.seed, record=False)) for key in CASES}
+        rel = {
+            key: relative(run_case(key, cfg, args.runs, args.seed, record=False)) for key in CASES
+        }
         rows.append((gap(rel), choice, rel))
     rows.sort(key=lambda r: r[0])
-    head = " ".join(f"{k}{m[0]}:{CHAPTER['relative'][k][m]['iso']:7.1f}" for k in CASES for m in ("time", "distance"))
+    head = " ".join(
+        f"{k}{m[0]}:{CHAPTER['relative'][k][m]['iso']:7.1f}"
+        for k in CASES
+        for m in ("time", "distance")
+    )
     print(f"{'chapter':78s} {head}")
     for g, choice, rel in rows[: args.top]:
         label = " ".join(f"{v}" for v in choice.values())
-        figs = " ".join(f"{k}{m[0]}:{rel[k][m]['iso']:7.1f}" for k in CASES for m in ("time", "distance"))
+        figs = " ".join(
+            f"{k}{m[0]}:{rel[k][m]['iso']:7.1f}" for k in CASES for m in ("time", "distance")
+        )
         print(f"gap {g:5.3f}  {label:66s} {figs}")
     return rows
 

@@ -16,12 +16,14 @@ SCHEMA = json.loads((Path(__file__).parents[2] / "benchmarks/schemas/paper_eval1
 @pytest.fixture(scope="module")
 def smoke(tmp_path_factory):
     out = tmp_path_factory.mktemp("eval1")
-    report = paper_eval1.main(["--runs", "40", "--seed", "3", "--out", str(out), "--loop-runs", "2"])
+    report = paper_eval1.main(
+        ["--runs", "40", "--seed", "3", "--out", str(out), "--loop-runs", "2"]
+    )
     return out, report
 
 
 def test_writes_schema_valid_json_table_and_figures(smoke):
-    out, report = smoke
+    out, _ = smoke
     data = json.loads((out / "paper_eval1.json").read_text())
     jsonschema.validate(data, SCHEMA)
     assert data["config"]["runs"] == 40 and data["config"]["speed_mode"] == "magnitude"
@@ -46,8 +48,9 @@ def test_schema_rejects_a_missing_key(smoke):
 
 def test_same_seed_same_numbers(smoke, tmp_path):
     _, report = smoke
-    again = paper_eval1.main(["--runs", "40", "--seed", "3", "--out", str(tmp_path), "--loop-runs", "1",
-                              "--no-figures"])
+    again = paper_eval1.main(
+        ["--runs", "40", "--seed", "3", "--out", str(tmp_path), "--loop-runs", "1", "--no-figures"]
+    )
     assert again["cases"] == report["cases"]
 
 
@@ -61,12 +64,18 @@ def test_ttc_moves_longer_than_iso_in_c_and_e(smoke):
 
 @pytest.mark.parametrize(
     ("args", "message"),
-    [(["--runs", "1"], "--runs must be >= 2"), (["--speed-mode", "fast"], "invalid choice"),
-     (["--noise-dbw", "nan"], "noise_dbw must be finite")],
+    [
+        (["--runs", "1"], "--runs must be >= 2"),
+        (["--speed-mode", "fast"], "invalid choice"),
+        (["--noise-dbw", "nan"], "noise_dbw must be finite"),
+    ],
 )
 def test_bad_arguments_exit_2_without_output(tmp_path, args, message):
     out = tmp_path / "never"
-    proc = subprocess.run([sys.executable, "-m", "benchmarks.paper_eval1", "--out", str(out), *args],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "benchmarks.paper_eval1", "--out", str(out), *args],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and message in proc.stderr
     assert not out.exists()

@@ -49,13 +49,12 @@ def test_alpha_in_unit_interval_and_single_agrees_with_batch(d_dot, v_dot):
 
 def test_closing_gives_larger_alpha_than_moving_apart():
     v_dots = np.linspace(-0.2, 0.2, 41)
-    closing = fuzzy_alpha(-0.5, v_dots)
-    apart = fuzzy_alpha(0.5, v_dots)
-    assert np.all(closing > apart)
-    # head-on (closing, opposite directions) is where alpha is largest: no relaxation of ISO
-    assert fuzzy_alpha(-0.5, -0.1) == pytest.approx(
-        np.max(fuzzy_alpha(*np.meshgrid(np.linspace(-1, 1, 41), v_dots)))
-    )
+    closing, steady, apart = (fuzzy_alpha(d, v_dots) for d in (-0.5, 0.0, 0.5))
+    assert np.all(closing > steady) and np.all(steady >= apart) and np.all(closing > apart)
+    # the largest alpha on a grid (least relaxation of ISO) is found while closing in
+    d_grid, v_grid = np.meshgrid(np.linspace(-1, 1, 41), v_dots)
+    alpha = fuzzy_alpha(d_grid, v_grid)
+    assert d_grid.flat[np.argmax(alpha)] < 0
 
 
 def test_vectorised_shapes_and_nan():

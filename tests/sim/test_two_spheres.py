@@ -8,7 +8,14 @@ import pytest
 
 from ttc_gym.humans import scenario
 from ttc_gym.safety import fuzzy_alpha
-from ttc_gym.sim.two_spheres import PRESETS, TwoSphereConfig, draw_noise, make_method_shields, simulate, simulate_loop
+from ttc_gym.sim.two_spheres import (
+    PRESETS,
+    TwoSphereConfig,
+    draw_noise,
+    make_method_shields,
+    simulate,
+    simulate_loop,
+)
 
 NOISE_FREE = dataclasses.replace(PRESETS["paper"], noise_on="none")
 
@@ -71,8 +78,13 @@ def test_vectorised_simulator_equals_the_per_run_loop(preset, key):
 def test_without_a_stop_the_run_lasts_the_horizon():
     cfg = dataclasses.replace(NOISE_FREE, horizon_s=1.0)
     sc = scenario("G")  # agents getting away: nothing fires
-    res = simulate(sc, make_method_shields(cfg)["ttc"], np.array([0.4, 0.5]),
-                   draw_noise(np.random.default_rng(0), 2, cfg), cfg)
+    res = simulate(
+        sc,
+        make_method_shields(cfg)["ttc"],
+        np.array([0.4, 0.5]),
+        draw_noise(np.random.default_rng(0), 2, cfg),
+        cfg,
+    )
     np.testing.assert_allclose(res.time_moving_s, 1.0)
     # surfaces 0.4 m apart at the start, opening at v_h + v_r for 1 s
     np.testing.assert_allclose(res.final_distance_m, 0.4 + np.array([0.6, 0.7]))
@@ -93,7 +105,9 @@ def test_recorded_path_follows_the_run():
     sc = scenario("A")
     rng = np.random.default_rng(2)
     speeds = sc.human_speeds(rng, 5)
-    res = simulate(sc, make_method_shields(cfg)["ttc"], speeds, draw_noise(rng, 5, cfg), cfg, record=3)
+    res = simulate(
+        sc, make_method_shields(cfg)["ttc"], speeds, draw_noise(rng, 5, cfg), cfg, record=3
+    )
     assert res.path.shape == (round(res.time_moving_s[3] / cfg.dt_s) + 1, 3)
     assert res.path[0, 0] == pytest.approx(1.0)  # 0.9 m between surfaces: centre at 1.0 m
 
@@ -116,5 +130,10 @@ def test_config_validation(field, value, match):
 def test_noise_shape_checked():
     cfg = PRESETS["paper"]
     with pytest.raises(ValueError, match="noise must have shape"):
-        simulate(scenario("A"), make_method_shields(cfg)["ttc"], np.array([0.4]),
-                 (np.zeros((3, 1, 3)), np.zeros((3, 1, 3))), cfg)
+        simulate(
+            scenario("A"),
+            make_method_shields(cfg)["ttc"],
+            np.array([0.4]),
+            (np.zeros((3, 1, 3)), np.zeros((3, 1, 3))),
+            cfg,
+        )

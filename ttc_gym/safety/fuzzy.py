@@ -185,16 +185,8 @@ class MamdaniSystem:
             )
             for r in self.rules
         )
-        # For evaluate_one: each input's terms in order, and each rule as term indices (-1: any).
-        term_lists = tuple(tuple(var.terms.values()) for var in self.inputs)
-        term_index = tuple({t: k for k, t in enumerate(var.terms)} for var in self.inputs)
-        rule_terms = tuple(
-            tuple((-1 if t is None else term_index[i][t]) for i, t in enumerate(r.when))
-            for r in self.rules
-        )
-        by_output = tuple(tuple(rule_terms[k] for k in g) for g in groups)
         weights = np.stack([w_den, w_num], axis=1)  # (M, 2): den and num in one product
-        fast = (term_lists, by_output, mu_out.T, weights)  # a (M, n_out) view: reduces like rows
+        fast = (_compile_strengths(self.inputs, self.rules, out_terms), mu_out.T, weights)
         object.__setattr__(self, "_tables", (mu_out, w_num, w_den, groups, compiled, fast))
 
     def evaluate(self, *x: ArrayLike) -> NDArray[np.float64] | float:
@@ -233,29 +225,59 @@ class MamdaniSystem:
 
     def _evaluate_finite(self, x: tuple[float, ...]) -> float:
         """:meth:`evaluate_one` for inputs known to be finite (the shields check them first)."""
-        term_lists, by_output, mu_t, weights = self._tables[5]
-        # membership of each input in each of its terms (1.0 appended for "any", index -1)
-        mus = [[mf.one(v) for mf in terms] + [1.0] for v, terms in zip(x, term_lists, strict=True)]
-        per_out = [0.0] * len(by_output)
-        if len(mus) == 2:  # the Fuzzy ISO case, unrolled: this is a 100 Hz hot path
-            m0, m1 = mus
-            for j, rules in enumerate(by_output):
-                best = 0.0
-                for t0, t1 in rules:
-                    a, b = m0[t0], m1[t1]
-                    s = a if a < b else b
-                    if s > best:
-                        best = s
-                per_out[j] = best
-        else:
-            for j, rules in enumerate(by_output):
-                per_out[j] = max(
-                    (min(m[t] for m, t in zip(mus, terms, strict=True)) for terms in rules),
-                    default=0.0,
-                )
-        agg = _max_reduce(np.minimum(mu_t, per_out), axis=1)  # the list broadcasts over (M, n_out)
+        strengths, mu_t, weights = self._tables[5]
+        # (M, n_out) view of the output sets: each clipped at its consequent's strength, max
+        agg = _max_reduce(np.minimum(mu_t, strengths(*x)), axis=1)
         den, num = (agg @ weights).tolist()
         return num / den if den > 0.0 else self.no_fire_value
+
+
+def _membership_source(mf: Trapezoid, x: str, const) -> str:
+    """A Python expression for mf(x), constants bound by ``const`` (the hot path, inlined)."""
+    rise = fall = "0.0"  # vertical edges (and the shoulders' infinite sides)
+    if mf.a != mf.b:
+        a, k = const(mf.a), const(1 / (mf.b - mf.a))
+        rise = f"(0.0 if {x} <= {a} else ({x} - {a}) * {k})"
+    if mf.c != mf.d:
+        d, k = const(mf.d), const(1 / (mf.d - mf.c))
+        fall = f"(0.0 if {x} >= {d} else ({d} - {x}) * {k})"
+    return f"({rise} if {x} < {const(mf.b)} else ({fall} if {x} > {const(mf.c)} else 1.0))"
+
+
+def _compile_strengths(inputs, rules, out_terms):
+    """Compile the rule base into one straight-line function: inputs -> the strength of each
+    output term (max over its rules of the min over their antecedents). Same result as the
+    vectorised path of :meth:`MamdaniSystem.evaluate`, several times faster than loops over
+    the rule objects, which a 100 Hz control loop notices."""
+    consts: dict[str, float] = {}
+
+    def const(value: float) -> str:
+        name = f"k{len(consts)}"
+        consts[name] = float(value)
+        return name
+
+    args = [f"x{i}" for i in range(len(inputs))]
+    lines = [f"def strengths({', '.join(args)}):"]
+    for i, var in enumerate(inputs):
+        for j, mf in enumerate(var.terms.values()):
+            lines.append(f"    m{i}_{j} = {_membership_source(mf, args[i], const)}")
+    index = [{t: j for j, t in enumerate(var.terms)} for var in inputs]
+    for k, rule in enumerate(rules):
+        names = [f"m{i}_{index[i][t]}" for i, t in enumerate(rule.when) if t is not None]
+        lines.append(f"    r{k} = {names[0] if names else '1.0'}")
+        for n in names[1:]:
+            lines.append(f"    r{k} = {n} if {n} < r{k} else r{k}")
+    outs = []
+    for j, term in enumerate(out_terms):
+        lines.append(f"    o{j} = 0.0")
+        for k, rule in enumerate(rules):
+            if rule.then == term:
+                lines.append(f"    o{j} = r{k} if r{k} > o{j} else o{j}")
+        outs.append(f"o{j}")
+    lines.append(f"    return [{', '.join(outs)}]")
+    namespace = dict(consts)
+    exec("\n".join(lines), namespace)  # generated from validated numbers only
+    return namespace["strengths"]
 
 
 _max_reduce = np.maximum.reduce  # skips ndarray.max's Python wrapper: the hot path calls it
@@ -275,6 +297,7 @@ def fuzzy_iso_system(
     alpha_medium: float = 0.6,
     alpha_high: float = 0.9,
     spread: float = 0.2,
+    alpha_head_on: float | None = None,
     resolution: int = 201,
 ) -> MamdaniSystem:
     """The Fuzzy ISO reconstruction, built from a few named knobs.
@@ -288,10 +311,13 @@ def fuzzy_iso_system(
     ============  ========  ========  ======
     d_dot / v.v   opposite  crossing  same
     ============  ========  ========  ======
-    closing       high      high      medium
+    closing       head_on   high      medium
     steady        medium    medium    low
     separating    low       low       low
     ============  ========  ========  ======
+
+    ``head_on`` is a fourth output set peaking at ``alpha_head_on`` (None: the same level as
+    ``high``, so that the table has three levels).
     """
     for name, value in (
         ("d_dot_scale_mps", d_dot_scale_mps),
@@ -305,6 +331,9 @@ def fuzzy_iso_system(
             "need 0 < alpha_low < alpha_medium < alpha_high <= 1, got "
             f"{alpha_low!r}, {alpha_medium!r}, {alpha_high!r}"
         )
+    head_on = alpha_high if alpha_head_on is None else alpha_head_on
+    if not (0.0 < head_on <= 1.0):
+        raise ValueError(f"alpha_head_on must lie in (0, 1], got {alpha_head_on!r}")
     d, v = d_dot_scale_mps, v_dot_scale_m2ps2
     return MamdaniSystem(
         inputs=(
@@ -331,10 +360,11 @@ def fuzzy_iso_system(
                 "low": _tri(alpha_low - spread, alpha_low, alpha_low + spread),
                 "medium": _tri(alpha_medium - spread, alpha_medium, alpha_medium + spread),
                 "high": _tri(alpha_high - spread, alpha_high, alpha_high + spread),
+                "head_on": _tri(head_on - spread, head_on, head_on + spread),
             },
         ),
         rules=(
-            FuzzyRule(("closing", "opposite"), "high"),  # head-on: the case ISO is written for
+            FuzzyRule(("closing", "opposite"), "head_on"),  # the case ISO is written for
             FuzzyRule(("closing", "crossing"), "high"),
             FuzzyRule(("closing", "same"), "medium"),  # one follows the other: relax
             FuzzyRule(("steady", "opposite"), "medium"),
@@ -348,11 +378,17 @@ def fuzzy_iso_system(
 
 
 DEFAULT_FUZZY_ISO = fuzzy_iso_system(
-    # fitted by `python -m benchmarks.calibrate_fuzzy --runs 300` to the chapter's Evaluation I
-    d_dot_scale_mps=0.0104,
-    v_dot_scale_m2ps2=0.0398,
-    alpha_medium=0.9402,
-    alpha_high=0.9808,
+    # fitted to the chapter's Evaluation I by `python -m benchmarks.calibrate_fuzzy --runs 300
+    # --maxfev 500 --start 0.0103 0.1174 0.2554 0.8962 0.99 0.0495 0.9` (README). The fit makes
+    # a head-on approach relax ISO a little more than crossing paths: the chapter's case A
+    # figures (Fuzzy ISO stopping slightly closer than TTC) need it.
+    d_dot_scale_mps=0.0106,
+    v_dot_scale_m2ps2=0.1251,
+    alpha_low=0.2602,
+    alpha_medium=0.8958,
+    alpha_high=0.9936,
+    spread=0.0459,
+    alpha_head_on=0.9046,
 )
 """The reconstruction shipped as the default; see the module docstring and the README."""
 
