@@ -65,7 +65,7 @@
                     <site name="flange" pos="0 0 -0.061525" quat="0 1 0 0" size="0.005" group="4"/>
                     <!-- tool centre point of the 2F-85 (the Kortex tool frame); z: approach -->
                     <site name="tcp" pos="0 0 -0.181525" quat="0 1 0 0" size="0.008" rgba="1 0.2 0.2 1" group="4"/>
-                    <!-- Robotiq 2F-85: about 0.9 kg, 85 mm stroke, fingers 0.06 m past the palm -->
+                    <!-- Robotiq 2F-85: about 0.9 kg, 85 mm stroke; pads end 5 mm past the TCP -->
                     <body name="gripper_base" pos="0 0 -0.06149039" quat="0 -1 1 0" gravcomp="1">
                       <inertial pos="0 0 0.04" mass="0.78" diaginertia="0.0009 0.0009 0.0006"/>
                       <geom name="gripper_body" type="cylinder" pos="0 0 0.03" size="0.0375 0.03" rgba="0.15 0.15 0.15 1"/>
@@ -73,12 +73,12 @@
                       <body name="left_finger" pos="0.0075 0 0.08" gravcomp="1">
                         <inertial pos="0.005 0 0.03" mass="0.06" diaginertia="2e-05 2e-05 5e-06"/>
                         <joint name="left_finger" class="finger"/>
-                        <geom name="left_pad" class="finger" pos="0.005 0 0.03" size="0.005 0.011 0.03"/>
+                        <geom name="left_pad" class="finger" pos="0.005 0 0.0225" size="0.005 0.011 0.0225"/>
                       </body>
                       <body name="right_finger" pos="-0.0075 0 0.08" gravcomp="1">
                         <inertial pos="-0.005 0 0.03" mass="0.06" diaginertia="2e-05 2e-05 5e-06"/>
                         <joint name="right_finger" class="finger" axis="-1 0 0"/>
-                        <geom name="right_pad" class="finger" pos="-0.005 0 0.03" size="0.005 0.011 0.03"/>
+                        <geom name="right_pad" class="finger" pos="-0.005 0 0.0225" size="0.005 0.011 0.0225"/>
                       </body>
                     </body>
                   </body>

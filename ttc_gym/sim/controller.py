@@ -1,0 +1,235 @@
+"""The Gen3's task-space controller: straight-line TCP moves by damped least squares.
+
+Each 100 Hz tick the controller advances a point along the current straight segment at the
+path speed, and asks the arm for the TCP twist that follows it: the segment's velocity plus a
+proportional correction of the measured position, and an orientation correction that keeps the
+gripper pointing down. Damped least squares turns the twist into joint rates, which are scaled
+down together if any joint would pass its speed limit; the commanded joint positions integrate
+them, are clipped to the limited joints' ranges (the continuous joints 1, 3, 5, 7 are not), and
+go to the position servos with a velocity feed-forward (``ctrl = q_cmd + (kv / kp) qdot_cmd``,
+which cancels the servos' damping lag).
+
+The path speed follows the speed Algorithm 1 publishes (nominal or 0) with a bounded
+acceleration, ramping from nominal to 0 in ``(1 - settle_fraction) * stopping_time_s`` and
+leaving the rest to the servos: a safety stop brings the TCP to rest within ``stopping_time_s``
+(a category-2 style controlled stop) and then holds the pose. The path
+speed also slows down in time to stop at the segment's end.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ttc_gym.safety import _checks
+from ttc_gym.sim.scene import ARM_JOINTS
+
+# Joint speed limits of the Gen3 (reference: 80 deg/s large, 70 deg/s small actuators)
+JOINT_SPEED_LIMITS = np.array([1.3963] * 4 + [1.2218] * 3)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains and limits of the TCP controller."""
+
+    nominal_speed_mps: float = 0.2
+    """Cruise speed of the TCP along a segment, m/s (chapter: 0.2)."""
+    stopping_time_s: float = 0.25
+    """The TCP is at rest within this time of a stop command from nominal speed, s (the
+    path speed ramps down in ``settle_fraction`` less, leaving the rest to the servos)."""
+    settle_fraction: float = 0.2
+    """Part of the stopping time left for the servos to settle after the path's ramp, in [0, 1)."""
+    position_gain: float = 20.0
+    """Proportional gain on the TCP position error, 1/s."""
+    orientation_gain: float = 10.0
+    """Proportional gain on the gripper orientation error, 1/s."""
+    damping_m: float = 0.01
+    """Damping of the least-squares solve, m (larger: smoother near singularities)."""
+    joint_margin_rad: float = 0.02
+    """Commands stay this far inside the limited joints' ranges, rad."""
+
+    def __post_init__(self) -> None:
+        for name in (
+            "nominal_speed_mps",
+            "stopping_time_s",
+            "position_gain",
+            "orientation_gain",
+            "damping_m",
+        ):
+            _checks.positive(name, getattr(self, name))
+        _checks.non_negative("joint_margin_rad", self.joint_margin_rad)
+        if not 0.0 <= self.settle_fraction < 1.0:
+            raise ValueError(f"settle_fraction must be in [0, 1), got {self.settle_fraction!r}")
+
+    @property
+    def max_accel_mps2(self) -> float:
+        """The path's acceleration and deceleration, m/s^2."""
+        return self.nominal_speed_mps / (self.stopping_time_s * (1.0 - self.settle_fraction))
+
+
+DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+"""The TCP frame with the gripper pointing down (its z axis along world -z), x along world x."""
+
+
+class Gen3Controller:
+    """Drives the Gen3 of a cell model along straight TCP segments (module docstring).
+
+    Args:
+        model, data: the cell's MuJoCo model and data (their arm joints and actuators are
+            found by name).
+        cfg: gains and limits.
+        dt_s: the control period, s.
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, cfg: ControllerConfig, dt_s: float
+    ):
+        self.model, self.data, self.cfg, self.dt_s = (
+            model,
+            data,
+            cfg,
+            _checks.positive("dt_s", dt_s),
+        )
+        self.site = model.site("tcp").id
+        self.qadr = np.array([model.joint(j).qposadr[0] for j in ARM_JOINTS])
+        self.dadr = np.array([model.joint(j).dofadr[0] for j in ARM_JOINTS])
+        # the arm's dofs as a slice when they are contiguous (they are in the cell): a view, not
+        # a fancy-index copy, in the hot loop
+        lo_dof = int(self.dadr[0])
+        contiguous = np.array_equal(self.dadr, np.arange(lo_dof, lo_dof + 7))
+        self._dofs = slice(lo_dof, lo_dof + 7) if contiguous else self.dadr
+        self.act = np.array([model.actuator(j).id for j in ARM_JOINTS])
+        self.gripper_act = model.actuator("gripper").id
+        self.limited = model.jnt_limited[[model.joint(j).id for j in ARM_JOINTS]].astype(bool)
+        rng = model.jnt_range[[model.joint(j).id for j in ARM_JOINTS]]
+        # the continuous joints get infinite bounds: one np.clip handles all seven
+        self.lo = np.where(self.limited, rng[:, 0] + cfg.joint_margin_rad, -np.inf)
+        self.hi = np.where(self.limited, rng[:, 1] - cfg.joint_margin_rad, np.inf)
+        kp = model.actuator_gainprm[self.act, 0]
+        kv = -model.actuator_biasprm[self.act, 2]
+        self.feedforward = kv / kp
+        self._jacp = np.zeros((3, model.nv))
+        self._jacr = np.zeros((3, model.nv))
+        self._jac6 = np.zeros((6, 7))
+        self._twist = np.zeros(6)
+        self._y6 = np.zeros(6)
+        self._eye6 = np.eye(6) * cfg.damping_m**2
+        self._inv_speed_limits = 1.0 / JOINT_SPEED_LIMITS
+        self.reset()
+
+    def reset(self, orientation: NDArray | None = None) -> None:
+        """Hold the current pose: the commanded joints are the measured ones, no segment."""
+        q = self.data.qpos[self.qadr].copy()
+        self.q_cmd = q
+        self.qdot_cmd = np.zeros(7)
+        self.start = self.data.site_xpos[self.site].copy()
+        self.goal = self.start.copy()
+        self.length = 0.0
+        self._dir = np.zeros(3)
+        self._start_f, self._dir_f = tuple(self.start.tolist()), (0.0, 0.0, 0.0)
+        self.s = 0.0  # distance travelled along the segment, m
+        self.path_speed = 0.0
+        rot = DOWN.copy() if orientation is None else np.asarray(orientation, dtype=np.float64)
+        if rot.shape != (3, 3) or not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6):
+            raise ValueError(f"orientation must be a 3 x 3 rotation matrix, got {orientation!r}")
+        self.orientation = rot
+        self._orientation_flat = rot.ravel().tolist()
+
+    def move_to(self, goal: ArrayLike) -> None:
+        """Start a straight segment from the current path point to ``goal`` (m, world frame).
+        The path speed carries over, so that a new goal does not jerk the arm."""
+        here = self.point()
+        goal = np.asarray(goal, dtype=np.float64)
+        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+            raise ValueError(f"goal must be a finite (x, y, z) in m, got {goal!r}")
+        self.start, self.goal = here, goal.copy()
+        self.length = float(np.linalg.norm(goal - here))
+        self._dir = (goal - here) / self.length if self.length > 0 else np.zeros(3)
+        self._start_f, self._dir_f = tuple(here.tolist()), tuple(self._dir.tolist())
+        self.s = 0.0
+
+    def point(self) -> NDArray[np.float64]:
+        """The current point of the path (where the TCP is commanded to be), m."""
+        if self.length == 0.0:
+            return self.goal.copy()
+        return self.start + (self.goal - self.start) * (self.s / self.length)
+
+    @property
+    def remaining_m(self) -> float:
+        """Path length left to the segment's goal, m."""
+        return self.length - self.s
+
+    @property
+    def arrived(self) -> bool:
+        return self.remaining_m <= 1e-9 and self.path_speed == 0.0
+
+    def set_gripper(self, opening_m: float) -> None:
+        """Command the finger opening per side, m (0: closed, 0.0425: open)."""
+        self.data.ctrl[self.gripper_act] = min(max(float(opening_m), 0.0), 0.0425)
+
+    def tick(self, speed_limit_mps: float) -> None:
+        """One control period: advance the path at up to ``speed_limit_mps`` (the speed Algorithm
+        1 published) and write the actuators' commands. Uses the kinematics in ``data`` (the
+        cell calls it between ``mj_step1`` and ``mj_step2``, when they are current).
+
+        This runs every tick, so it keeps to few NumPy calls on preallocated arrays."""
+        cfg, dt = self.cfg, self.dt_s
+        # path speed: toward the limit at bounded acceleration, and slow enough to stop in time
+        a = cfg.max_accel_mps2
+        remaining = self.length - self.s
+        target = min(
+            speed_limit_mps, cfg.nominal_speed_mps, math.sqrt(2.0 * a * max(remaining, 0.0))
+        )
+        step = a * dt
+        speed = self.path_speed
+        speed = min(target, speed + step) if target >= speed else max(target, speed - step)
+        self.s = min(self.s + speed * dt, self.length)
+        if self.length - self.s <= 1e-9 and speed < step:
+            speed = 0.0
+        self.path_speed = speed
+
+        d, m = self.data, self.model
+        twist = self._twist
+        # the segment's velocity plus a pull toward the path point, on floats
+        k, s_ = cfg.position_gain, self.s
+        (sx, sy, sz), (ux, uy, uz) = self._start_f, self._dir_f
+        px, py, pz = d.site_xpos[self.site].tolist()
+        twist[0] = ux * speed + k * (sx + ux * s_ - px)
+        twist[1] = uy * speed + k * (sy + uy * s_ - py)
+        twist[2] = uz * speed + k * (sz + uz * s_ - pz)
+        # orientation error as a rotation vector (small-angle): 0.5 sum_i r_i x rd_i, whose
+        # skew matrix is S - S^T with S = Rd R^T; on floats, as 3 x 3 NumPy calls cost more
+        r = d.site_xmat[self.site].tolist()
+        o = self._orientation_flat
+        g = 0.5 * cfg.orientation_gain
+
+        def s(i, j):  # (Rd R^T)_ij
+            return o[3 * i] * r[3 * j] + o[3 * i + 1] * r[3 * j + 1] + o[3 * i + 2] * r[3 * j + 2]
+
+        twist[3] = g * (s(2, 1) - s(1, 2))
+        twist[4] = g * (s(0, 2) - s(2, 0))
+        twist[5] = g * (s(1, 0) - s(0, 1))
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site)
+        jac = self._jac6
+        jac[:3] = self._jacp[:, self._dofs]
+        jac[3:] = self._jacr[:, self._dofs]
+        # damped least squares, qdot = J^T (J J^T + lambda^2 I)^-1 twist, by MuJoCo's own
+        # Cholesky routines (a sixth of np.linalg.solve's call overhead on a 6 x 6)
+        a6 = jac @ jac.T
+        a6 += self._eye6
+        mujoco.mju_cholFactor(a6, 0.0)
+        mujoco.mju_cholSolve(self._y6, a6, twist)
+        qdot = jac.T @ self._y6
+        over = float((np.abs(qdot) * self._inv_speed_limits).max())
+        if over > 1.0:
+            qdot /= over
+        q_next = self.q_cmd + qdot * dt
+        np.minimum(q_next, self.hi, out=q_next)  # +-inf bounds for the continuous joints
+        np.maximum(q_next, self.lo, out=q_next)
+        self.qdot_cmd = (q_next - self.q_cmd) * (1.0 / dt)
+        self.q_cmd = q_next
+        d.ctrl[self.act] = q_next + self.feedforward * self.qdot_cmd

@@ -1,0 +1,111 @@
+"""The simulated human's body in the cell: a kinematic arm placed from its hand position.
+
+The human models in :mod:`ttc_gym.humans` produce the hand's position and velocity; this module
+places the arm behind it. The shoulder is fixed per episode; the elbow comes from a two-link
+inverse kinematics in the plane of shoulder, hand and a "pole" direction (the elbow hangs down
+and out, as in a seated or standing reach). A hand beyond reach stretches the arm toward it
+(the hand is what the shields watch; the arm only follows). The bodies are mocap bodies that
+collide with nothing.
+
+Per tick this runs on 3-vectors, so it uses plain floats (``math``), several times faster than
+NumPy calls on arrays this small.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+UPPER_ARM_M = 0.30  # shoulder to elbow
+FOREARM_M = 0.27  # elbow to the hand sphere's centre
+SHOULDER = (0.98, 0.16, 0.33)  # the human's right shoulder (the human faces -x), m
+_P = math.sqrt(0.3**2 + 0.5**2 + 1.0)
+POLE = (0.3 / _P, 0.5 / _P, -1.0 / _P)  # the elbow bends down and out (to the right)
+
+
+def elbow_position(
+    shoulder: ArrayLike,
+    hand: ArrayLike,
+    upper: float = UPPER_ARM_M,
+    fore: float = FOREARM_M,
+    pole: ArrayLike = POLE,
+) -> tuple[float, float, float]:
+    """The elbow of a two-link arm with its ends at ``shoulder`` and ``hand`` (m), bent toward
+    ``pole`` (a unit vector). A shoulder-hand distance outside ``[|upper - fore|, upper + fore]``
+    is clamped to the nearest reachable one (the arm stretches, or folds, toward the hand)."""
+    sx, sy, sz = (float(c) for c in shoulder)
+    dx, dy, dz = float(hand[0]) - sx, float(hand[1]) - sy, float(hand[2]) - sz
+    px, py, pz = (float(c) for c in pole)
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if dist > 1e-9:
+        ux, uy, uz = dx / dist, dy / dist, dz / dist
+    else:
+        ux, uy, uz = -px, -py, -pz
+    dist = min(max(dist, abs(upper - fore) + 1e-6), upper + fore - 1e-6)
+    cos_a = (upper * upper + dist * dist - fore * fore) / (2.0 * upper * dist)
+    a = math.acos(min(1.0, max(-1.0, cos_a)))
+    # the pole's part perpendicular to the shoulder-hand line
+    k = px * ux + py * uy + pz * uz
+    wx, wy, wz = px - k * ux, py - k * uy, pz - k * uz
+    n = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if n < 1e-9:  # pole along the line: bend sideways (u x z)
+        wx, wy, wz = uy, -ux, 0.0
+        n = math.sqrt(wx * wx + wy * wy) or 1.0
+    wx, wy, wz = wx / n, wy / n, wz / n
+    c, s = upper * math.cos(a), upper * math.sin(a)
+    return (sx + c * ux + s * wx, sy + c * uy + s * wy, sz + c * uz + s * wz)
+
+
+def quat_z_to(dx: float, dy: float, dz: float) -> tuple[float, float, float, float]:
+    """The unit quaternion (w, x, y, z) rotating +z onto the direction (dx, dy, dz)."""
+    n = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if n < 1e-12:
+        return (1.0, 0.0, 0.0, 0.0)
+    c = dz / n
+    if c < -0.999999:
+        return (0.0, 1.0, 0.0, 0.0)
+    # axis z x d = (-dy, dx, 0) / n; q = (1 + c, axis) normalised
+    w, x, y = 1.0 + c, -dy / n, dx / n
+    m = math.sqrt(w * w + x * x + y * y)
+    return (w / m, x / m, y / m, 0.0)
+
+
+class HumanBody:
+    """Writes the human's arm into the cell's mocap bodies each tick."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, shoulder: ArrayLike = SHOULDER):
+        self.data = data
+        self.shoulder = np.asarray(shoulder, dtype=float)
+        self._s = tuple(float(c) for c in self.shoulder)
+        self.mocap = {
+            name: int(model.body(f"human_{name}").mocapid[0])
+            for name in ("upper_arm", "forearm", "hand")
+        }
+
+    def place(self, hand: ArrayLike) -> tuple[float, float, float]:
+        """Put the hand sphere's centre at ``hand`` (m) and the arm behind it; returns the elbow."""
+        elbow = elbow_position(self._s, hand)
+        d = self.data
+        hx, hy, hz = float(hand[0]), float(hand[1]), float(hand[2])
+        ex, ey, ez = elbow
+        sx, sy, sz = self._s
+        k = self.mocap["upper_arm"]
+        d.mocap_pos[k] = (0.5 * (sx + ex), 0.5 * (sy + ey), 0.5 * (sz + ez))
+        d.mocap_quat[k] = quat_z_to(ex - sx, ey - sy, ez - sz)
+        k = self.mocap["forearm"]
+        d.mocap_pos[k] = (0.5 * (ex + hx), 0.5 * (ey + hy), 0.5 * (ez + hz))
+        d.mocap_quat[k] = quat_z_to(hx - ex, hy - ey, hz - ez)
+        d.mocap_pos[self.mocap["hand"]] = (hx, hy, hz)
+        return elbow
+
+    def spheres(self, hand: ArrayLike, elbow: ArrayLike) -> NDArray[np.float64]:
+        """Centres of the whole-arm sphere set, (5, 3): the hand, two on the forearm, two on
+        the upper arm (radii: :data:`ttc_gym.sim.sensing.HUMAN_SPHERE_RADII`)."""
+        hand, elbow, s = np.asarray(hand, float), np.asarray(elbow, float), self.shoulder
+        t = np.array([[0.0], [0.4], [0.8]])
+        fore = hand + (elbow - hand) * t
+        upper = s + (elbow - s) * np.array([[0.75], [0.3]])
+        return np.vstack((fore, upper))

@@ -1,0 +1,131 @@
+"""What the shield sees: robot and human sphere sets, positions and velocities, each tick.
+
+The robot is covered by spheres fixed to its links (sites ``rsphere_<name>`` that
+:func:`add_robot_spheres` adds to the model). Sphere 0, ``tcp``, is the chapter's end effector:
+radius 0.05 m at the tool centre point. Its velocity and the others' come from MuJoCo's
+body velocities (``cvel``, the spatial velocity about the subtree's centre of mass), so they are
+exact for the state the kinematics were computed at, with no differencing lag.
+
+The human's hand is the chapter's 0.05 m sphere with the velocity its motion model reports; the
+whole-arm set adds two spheres on the forearm and two on the upper arm, whose velocities are
+differences of their centres between ticks (the arm is placed kinematically from the hand).
+
+Two sets are offered (``SPHERE_SETS``): ``"effector"`` (the chapter's one pair) and
+``"whole_body"`` (all robot spheres against the whole arm; the chapter's future work).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from ttc_gym.safety import SphereSet
+
+SPHERE_SETS = ("effector", "whole_body")
+
+# (name, body, centre in the body's frame (m), radius (m)); each radius covers the link's
+# primitive shape in assets/gen3.xml around that centre
+ROBOT_SPHERES: tuple[tuple[str, str, tuple[float, float, float], float], ...] = (
+    ("tcp", "bracelet_link", (0.0, 0.0, -0.181525), 0.05),
+    ("gripper", "bracelet_link", (0.0, 0.0, -0.095), 0.065),
+    ("wrist_2", "spherical_wrist_2_link", (0.0, -0.055, 0.0), 0.06),
+    ("wrist_1", "spherical_wrist_1_link", (0.0, 0.0, -0.055), 0.06),
+    ("forearm_distal", "forearm_link", (0.0, -0.15, -0.005), 0.06),
+    ("forearm_proximal", "forearm_link", (0.0, -0.06, 0.0), 0.06),
+    ("half_arm_2_distal", "half_arm_2_link", (0.0, 0.005, -0.15), 0.065),
+    ("half_arm_2_proximal", "half_arm_2_link", (0.0, 0.0, -0.06), 0.065),
+    ("half_arm_1_distal", "half_arm_1_link", (0.0, -0.15, -0.005), 0.065),
+    ("half_arm_1_proximal", "half_arm_1_link", (0.0, -0.06, 0.0), 0.065),
+    ("shoulder", "shoulder_link", (0.0, 0.0, -0.065), 0.075),
+    ("base", "base_link", (0.0, 0.0, 0.08), 0.075),
+)
+ROBOT_SPHERE_NAMES = tuple(s[0] for s in ROBOT_SPHERES)
+ROBOT_SPHERE_RADII = np.array([s[3] for s in ROBOT_SPHERES])
+
+HUMAN_SPHERE_NAMES = (
+    "hand",
+    "forearm_distal",
+    "forearm_proximal",
+    "upper_arm_distal",
+    "upper_arm_proximal",
+)
+HUMAN_SPHERE_RADII = np.array([0.05, 0.045, 0.045, 0.05, 0.05])
+
+
+def add_robot_spheres(spec: mujoco.MjSpec) -> None:
+    """Add the sites ``rsphere_<name>`` of :data:`ROBOT_SPHERES` to a Gen3 spec (group 5: not
+    drawn unless asked for)."""
+    for name, body, pos, radius in ROBOT_SPHERES:
+        spec.body(body).add_site(
+            name=f"rsphere_{name}",
+            pos=list(pos),
+            size=[radius, 0, 0],
+            rgba=[1, 0.6, 0, 0.25],
+            group=5,
+        )
+
+
+class Sensing:
+    """Reads the sphere sets of a cell's model and data.
+
+    Args:
+        model, data: the cell (with the sites of :func:`add_robot_spheres`).
+        sphere_set: ``"effector"`` or ``"whole_body"``.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, sphere_set: str = "effector"):
+        if sphere_set not in SPHERE_SETS:
+            raise ValueError(f"sphere_set must be one of {SPHERE_SETS}, got {sphere_set!r}")
+        self.model, self.data, self.sphere_set = model, data, sphere_set
+        n = 1 if sphere_set == "effector" else len(ROBOT_SPHERES)
+        self.site_ids = np.array([model.site(f"rsphere_{s[0]}").id for s in ROBOT_SPHERES[:n]])
+        self.body_ids = model.site_bodyid[self.site_ids]
+        self.root_ids = model.body_rootid[self.body_ids]
+        self.robot_radii = ROBOT_SPHERE_RADII[:n].copy()
+        self.human_radii = HUMAN_SPHERE_RADII[: 1 if sphere_set == "effector" else 5].copy()
+        self._tcp = self.site_ids[0]
+        self._tcp_body = self.body_ids[0]
+        self._tcp_root = self.root_ids[0]
+        self._arm_prev: NDArray[np.float64] | None = None
+
+    def reset(self) -> None:
+        """Forget the human arm's previous centres (the next tick's arm velocities are 0)."""
+        self._arm_prev = None
+
+    def tcp(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The effector sphere's centre (m) and velocity (m/s), copies."""
+        d = self.data
+        p = d.site_xpos[self._tcp].copy()
+        w0, w1, w2, v0, v1, v2 = d.cvel[self._tcp_body]
+        r0, r1, r2 = p - d.subtree_com[self._tcp_root]
+        # v + w x r, on floats (np.cross costs ~10 us a call)
+        v = np.array((v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0))
+        return p, v
+
+    def robot(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """All robot spheres of the set: centres (n, 3) m and velocities (n, 3) m/s."""
+        d = self.data
+        p = d.site_xpos[self.site_ids]
+        cvel = d.cvel[self.body_ids]
+        w, r = cvel[:, :3], p - d.subtree_com[self.root_ids]
+        v = cvel[:, 3:] + w[:, [1, 2, 0]] * r[:, [2, 0, 1]] - w[:, [2, 0, 1]] * r[:, [1, 2, 0]]
+        return p, v
+
+    def robot_set(self) -> SphereSet:
+        p, v = self.robot()
+        return SphereSet(p, v, self.robot_radii, ROBOT_SPHERE_NAMES[: len(self.robot_radii)])
+
+    def human_set(
+        self, arm: NDArray[np.float64], hand_velocity: NDArray[np.float64], dt_s: float
+    ) -> SphereSet:
+        """The human's set from the arm centres of :meth:`HumanBody.spheres` ((5, 3), hand
+        first) and the hand's velocity from its motion model."""
+        arm = arm[: len(self.human_radii)]
+        if self._arm_prev is None or self._arm_prev.shape != arm.shape:
+            v = np.zeros_like(arm)
+        else:
+            v = (arm - self._arm_prev) / dt_s
+        v[0] = hand_velocity
+        self._arm_prev = arm.copy()
+        return SphereSet(arm, v, self.human_radii, HUMAN_SPHERE_NAMES[: len(self.human_radii)])
