@@ -1,0 +1,155 @@
+"""The running cell: the shield inside the tick, the lamp, grasping, determinism, rendering."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ttc_gym.safety import ISOShield
+from ttc_gym.sim.cell import LAMP_COLOURS, Cell, SimConfig
+
+FAR, STILL = np.array([1.3, 0.6, 0.3]), np.zeros(3)
+
+
+def approach(cell, ticks, hand0, hand_v):
+    hand = np.array(hand0, float)
+    out = []
+    for _ in range(ticks):
+        out.append(cell.tick(hand, hand_v))
+        hand = hand + hand_v * cell.sim_cfg.dt_s
+    return out
+
+
+def test_same_calls_give_bit_identical_states():
+    runs = []
+    for _ in range(2):
+        cell = Cell("fuzzy_iso")
+        cell.move_to([0.4, 0.3, 0.15])
+        approach(cell, 150, [0.9, 0.3, 0.15], np.array([-0.2, 0.0, 0.0]))
+        runs.append(cell.data.qpos.copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_an_approaching_hand_stops_the_robot_and_the_lamp_goes_amber_then_red():
+    cell = Cell("ttc")
+    cell.settle_at([0.40, -0.10, 0.15])
+    cell.move_to([0.40, 0.40, 0.15])
+    ticks = approach(cell, 300, [0.40, 0.65, 0.15], np.array([0.0, -0.25, 0.0]))
+    lamps = [t.lamp for t in ticks]
+    first_stop = next(i for i, t in enumerate(ticks) if t.stopped)
+    assert ticks[first_stop].event == "stop_issued"
+    assert ticks[first_stop].decision.value <= 0.5  # TTC under tt_stop
+    assert "warning" in lamps[:first_stop] and lamps[0] == "clear"
+    assert set(lamps[first_stop:]) == {"stopped"}
+    np.testing.assert_allclose(
+        cell.model.geom_rgba[cell.model.geom("lamp").id], LAMP_COLOURS["stopped"]
+    )
+    assert min(t.surface_distance_m for t in ticks[:first_stop]) > 0.0
+    assert all(t.speed_mps == 0.0 for t in ticks[first_stop:])
+
+
+def test_resume_is_refused_while_the_hand_is_close_and_accepted_when_it_left():
+    cell = Cell("iso")
+    cell.settle_at([0.40, 0.0, 0.15])
+    cell.move_to([0.40, 0.30, 0.15])
+    p, _ = cell.tcp()
+    toward = np.array([0.0, -0.3, 0.0])  # S = 0.3 m/s x 0.5 s = 0.15 m > 0.05 m between surfaces
+    assert cell.tick(p + np.array([0, 0.15, 0]), toward).stopped
+    cell.request_resume()
+    assert cell.tick(p + np.array([0, 0.15, 0]), toward).event == "resume_refused"
+    cell.request_resume()
+    t = cell.tick(FAR, STILL)
+    assert t.event == "resumed" and not t.stopped and t.lamp == "clear"
+    moved = approach(cell, 50, FAR, STILL)
+    assert np.linalg.norm(moved[-1].tcp_velocity_mps) > 0.1  # under way again
+
+
+@pytest.mark.parametrize("bad", [np.array([np.nan, 0.2, 0.1]), np.array([0.5, np.inf, 0.1])])
+def test_invalid_hand_data_stops_the_robot_and_moves_nothing(bad):
+    cell = Cell("ttc")
+    cell.move_to([0.4, 0.3, 0.15])
+    approach(cell, 20, FAR, STILL)
+    before = cell.data.mocap_pos.copy()
+    t = cell.tick(bad, STILL)
+    assert t.stopped and t.decision.reason == "invalid_input"
+    np.testing.assert_array_equal(cell.data.mocap_pos, before)
+    assert np.isfinite(cell.data.qpos).all()
+
+
+def test_bad_shapes_are_named():
+    cell = Cell("ttc")
+    with pytest.raises(ValueError, match="hand_m"):
+        cell.tick([0.1, 0.2], STILL)
+    with pytest.raises(ValueError, match="arm_q"):
+        cell.reset(arm_q=[0.0] * 6)
+    with pytest.raises(ValueError, match="token"):
+        cell.grasp("token_nobody")
+
+
+def test_grasp_carries_a_token_and_release_drops_it_into_a_compartment():
+    cell = Cell("none")
+    m, d = cell.model, cell.data
+    token = d.xpos[m.body("token_robot_0").id].copy()
+    assert not cell.grasp("token_robot_0")  # too far from the TCP
+    cell.settle_at(token + np.array([0, 0, 0.08]))
+    cell.settle_at(token + np.array([0, 0, 0.004]))
+    assert cell.grasp("token_robot_0") and cell.holding == "token_robot_0"
+    assert not cell.grasp("token_robot_1")  # one at a time
+    target = cell.cell_cfg.compartment_centers()[5]
+    cell.settle_at(target + np.array([0, 0, 0.12]))
+    body = d.xpos[m.body("token_robot_0").id]
+    assert body[2] > 0.08  # lifted with the gripper
+    cell.settle_at(target + np.array([0, 0, 0.02]))
+    assert cell.release() == "token_robot_0" and cell.holding == ""
+    approach(cell, 100, FAR, STILL)
+    rest = d.xpos[m.body("token_robot_0").id]
+    assert np.linalg.norm(rest[:2] - target[:2]) < cell.cell_cfg.pitch_m / 2  # in the compartment
+    assert rest[2] < 0.03  # on the tray's floor
+
+
+def test_human_tokens_can_be_carried_by_the_hand():
+    cell = Cell("none")
+    cell.attach("token_human_0")
+    hand = np.array([0.6, 0.1, 0.12])
+    approach(cell, 30, hand, STILL)
+    np.testing.assert_allclose(cell.data.xpos[cell.model.body("token_human_0").id], hand, atol=2e-3)
+    cell.detach("token_human_0")
+
+
+def test_whole_body_set_is_never_less_cautious_than_the_effector_pair():
+    shield = ISOShield()
+    cells = {s: Cell(shield, sim=SimConfig(sphere_set=s)) for s in ("effector", "whole_body")}
+    for c in cells.values():
+        c.move_to([0.4, 0.25, 0.2])
+    for k in range(120):
+        hand = np.array([0.95 - 0.004 * k, 0.2, 0.25])
+        t = {s: c.tick(hand, np.array([-0.4, 0, 0])) for s, c in cells.items()}
+        assert t["whole_body"].decision.margin <= t["effector"].decision.margin + 1e-12
+    assert cells["whole_body"].monitor.stopped
+
+
+def test_sim_config_names_bad_values():
+    with pytest.raises(ValueError, match="substeps"):
+        SimConfig(substeps=0)
+    with pytest.raises(ValueError, match="warning_factor"):
+        SimConfig(warning_factor=0.5)
+    assert dataclasses.replace(SimConfig(), substeps=10).timestep_s == pytest.approx(0.001)
+
+
+def test_render_is_not_blank():
+    cell = Cell("ttc")
+    try:
+        image = cell.render("overview", 160, 120)
+    except Exception as exc:  # pragma: no cover - depends on the machine's OpenGL
+        pytest.fail(f"offscreen rendering failed (MUJOCO_GL=egl needs libEGL): {exc}")
+    finally:
+        cell.close()
+    assert image.shape == (120, 160, 3) and image.dtype == np.uint8
+    assert image.std() > 10  # not one flat colour
+    # the lamp's colour shows: recolour it and the picture changes
+    cell = Cell("ttc")
+    a = cell.render("overview", 160, 120).astype(int)
+    cell._set_lamp("stopped")
+    b = cell.render("overview", 160, 120).astype(int)
+    cell.close()
+    assert np.abs(a - b).sum() > 0
