@@ -46,6 +46,8 @@ LABELS = {"ttc": "TTC", "iso": "ISO", "fuzzy_iso": "Fuzzy ISO"}
 GRASP_M = (0.28, -0.38, 0.10)
 """The grasp pose's TCP: above the centre of the robot's feeder, m."""
 RELEASE_HEIGHT_M = 0.10
+REACHED_M = 0.005
+"""A run whose final distance to target is below this reached it, m."""
 SETTLE_S = 1.0
 """Simulated time after the stop (or the arrival) before a run ends, s: the TCP is at rest."""
 
@@ -214,6 +216,17 @@ def markdown(doc: dict) -> str:
         ]
         coll = "/".join(str(methods[m]["collisions"]) for m in METHODS)
         lines.append(f"| {key} | " + " | ".join(cols + rel) + f" | {coll} |")
+    lines += [
+        "",
+        "Runs (of 4) in which the TCP reached its target (within 5 mm) before any stop:",
+        "",
+    ]
+    for key in CASES:
+        methods = doc["cases"][key]["methods"]
+        reached = {
+            m: sum(d < REACHED_M for d in methods[m]["final_distance_to_target_m"]) for m in METHODS
+        }
+        lines.append(f"- case {key}: " + ", ".join(f"{LABELS[m]} {reached[m]}" for m in METHODS))
     lines += ["", "Per run (human speed: final distance to target m, time moving s):", ""]
     for key in CASES:
         case = doc["cases"][key]
@@ -242,26 +255,32 @@ def figure(results: dict) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from matplotlib.lines import Line2D
+
     colours = {"ttc": "tab:orange", "iso": "tab:cyan", "fuzzy_iso": "tab:green"}
     styles = ("-", "--", "-.", ":")
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4), sharey=True)
+    titles = {
+        "A": "A: both approaching",
+        "C": "C: robot following the human",
+        "E": "E: human following the robot",
+    }
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2), sharey=True)
     for ax, key in zip(axes, CASES, strict=True):
         res = results[key]
         for m in METHODS:
-            for i, (v, run) in enumerate(zip(res["speeds"], res["runs"][m], strict=True)):
-                ax.plot(
-                    run.time_s,
-                    run.distance_to_target_m,
-                    styles[i],
-                    color=colours[m],
-                    lw=1.3,
-                    label=f"{LABELS[m]}, {v:.2f} m/s",
-                )
-        ax.set_title(f"case {key}: {scenario(key).description}", fontsize=9)
+            for i, run in enumerate(res["runs"][m]):
+                ax.plot(run.time_s, run.distance_to_target_m, styles[i], color=colours[m], lw=1.3)
+        speeds = [
+            Line2D([], [], color="k", ls=styles[i], label=f"hand {v:.2f} m/s")
+            for i, v in enumerate(res["speeds"])
+        ]
+        ax.legend(handles=speeds, fontsize=7, loc="upper right")
+        ax.set_title(f"case {titles[key]}", fontsize=10)
         ax.set_xlabel("time (s)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("TCP distance to target (m)")
-    axes[-1].legend(fontsize=7, ncol=1, loc="upper right")
+    methods = [Line2D([], [], color=colours[m], label=LABELS[m]) for m in METHODS]
+    fig.legend(handles=methods, loc="lower center", ncol=3, bbox_to_anchor=(0.5, -0.1))
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)

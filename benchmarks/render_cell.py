@@ -32,7 +32,7 @@ def stage(cell: Cell) -> str:
     m, d = cell.model, cell.data
     token = d.xpos[m.body("token_robot_0").id].copy()
     rest = np.array((0.85, 0.22, 0.12))
-    for goal in ((*token, 0, 0, 0.08), (*token, 0, 0, 0.004)):
+    for goal in (token + np.array((0, 0, 0.08)), token + np.array((0, 0, 0.004))):
         cell.move_to(goal)
         for _ in range(400):
             cell.tick(rest, np.zeros(3))
@@ -41,7 +41,7 @@ def stage(cell: Cell) -> str:
     cell.grasp("token_robot_0")
     for _ in range(30):
         cell.tick(rest, np.zeros(3))
-    cell.move_to((*token, 0, 0, 0.1))
+    cell.move_to(token + np.array((0, 0, 0.10)))
     for _ in range(100):
         cell.tick(rest, np.zeros(3))
     target = cell.cell_cfg.compartment_centers()[-1] + (0, 0, 0.10)
