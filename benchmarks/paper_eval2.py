@@ -254,7 +254,6 @@ def figure(results: dict) -> bytes:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
     from matplotlib.lines import Line2D
 
     colours = {"ttc": "tab:orange", "iso": "tab:cyan", "fuzzy_iso": "tab:green"}
