@@ -32,7 +32,7 @@ from ttc_gym.safety.monitor import MonitorEvent
 from ttc_gym.sim.controller import ControllerConfig, Gen3Controller
 from ttc_gym.sim.human_body import HumanBody
 from ttc_gym.sim.scene import HOME, CellConfig, build_model
-from ttc_gym.sim.sensing import Sensing
+from ttc_gym.sim.sensing import HUMAN_SPHERE_RADII, Sensing
 
 LAMP_COLOURS = {
     "clear": (0.1, 0.8, 0.2, 1.0),
@@ -93,6 +93,8 @@ class Tick(NamedTuple):
         tcp_m, tcp_velocity_mps: the effector sphere as sensed, (3,).
         hand_m: the hand's centre, (3,).
         surface_distance_m: between the effector and hand spheres (< 0: they overlap), m.
+        separation_m: between the hand sphere and the nearest of all the robot's spheres
+            (:data:`~ttc_gym.sim.sensing.ROBOT_SPHERES`), whatever set the shield watches, m.
     """
 
     time_s: float
@@ -105,6 +107,14 @@ class Tick(NamedTuple):
     tcp_velocity_mps: NDArray[np.float64]
     hand_m: NDArray[np.float64]
     surface_distance_m: float
+    separation_m: float
+
+
+def _floats3(name: str, x) -> list[float]:
+    v = x.tolist() if type(x) is np.ndarray else [float(c) for c in x]
+    if len(v) != 3 or isinstance(v[0], list):
+        raise ValueError(f"{name} must have shape (3,), got {np.shape(x)}")
+    return v
 
 
 @dataclass
@@ -154,6 +164,10 @@ class Cell:
         self._grasp = _Grasp()
         self._renderer: mujoco.Renderer | None = None
         self._radius_sum = float(self.sensing.robot_radii[0] + self.sensing.human_radii[0])
+        # every robot sphere, for the separation of the hand from the robot (metrics, contacts)
+        body = Sensing(self.model, self.data, "whole_body")
+        self._body_sites = body.site_ids
+        self._body_radii = body.robot_radii + HUMAN_SPHERE_RADII[0]
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -296,22 +310,29 @@ class Cell:
         d.eq_active[eq] = 1
 
     # ------------------------------------------------------------------ the tick
-    def tick(self, hand_m: ArrayLike, hand_velocity_mps: ArrayLike) -> Tick:
+    def tick(
+        self,
+        hand_m: ArrayLike,
+        hand_velocity_mps: ArrayLike,
+        sensed_hand_m: ArrayLike | None = None,
+        sensed_hand_velocity_mps: ArrayLike | None = None,
+    ) -> Tick:
         """One control period with the human's hand at ``hand_m`` moving at
-        ``hand_velocity_mps`` (its motion model's values; non-finite values stop the robot)."""
+        ``hand_velocity_mps`` (its motion model's values; non-finite values stop the robot).
+
+        ``sensed_hand_m`` / ``sensed_hand_velocity_mps``, when given, are what the shield sees
+        instead (a tracker's noise and latency); the arm is drawn, and contacts measured, at the
+        true hand."""
         m, d, sim = self.model, self.data, self.sim_cfg
         # 3-vectors as float lists: the per-tick path runs on plain floats (module docstring)
-        hand = hand_m.tolist() if type(hand_m) is np.ndarray else [float(c) for c in hand_m]
-        hand_v = (
-            hand_velocity_mps.tolist()
-            if type(hand_velocity_mps) is np.ndarray
-            else [float(c) for c in hand_velocity_mps]
+        hand = _floats3("hand_m", hand_m)
+        hand_v = _floats3("hand_velocity_mps", hand_velocity_mps)
+        seen = hand if sensed_hand_m is None else _floats3("sensed_hand_m", sensed_hand_m)
+        seen_v = (
+            hand_v
+            if sensed_hand_velocity_mps is None
+            else _floats3("sensed_hand_velocity_mps", sensed_hand_velocity_mps)
         )
-        if len(hand) != 3 or len(hand_v) != 3 or isinstance(hand[0], list):
-            raise ValueError(
-                "hand_m and hand_velocity_mps must have shape (3,), "
-                f"got {np.shape(hand_m)} and {np.shape(hand_velocity_mps)}"
-            )
         valid = math.isfinite(hand[0] + hand[1] + hand[2])
         if valid:  # an invalid reading moves nothing; the shield sees it and stops
             elbow = self.human.place(hand)
@@ -320,12 +341,14 @@ class Cell:
         mujoco.mj_step1(m, d)
         tcp_p, tcp_v = self.sensing.tcp()
         tp = tcp_p.tolist()
+        self._body_xpos = d.site_xpos[self._body_sites]  # a copy (fancy index), as of now
         if sim.sphere_set == "effector":
-            out = self.monitor.step(tp, tcp_v.tolist(), hand, hand_v)
+            out = self.monitor.step(tp, tcp_v.tolist(), seen, seen_v)
         else:
-            arm = self.human.spheres(hand, elbow) if valid else np.full((5, 3), np.nan)
+            ok = valid and math.isfinite(seen[0] + seen[1] + seen[2])
+            arm = self.human.spheres(seen, elbow) if ok else np.full((5, 3), np.nan)
             out = self.monitor.step_sets(
-                self.sensing.robot_set(), self.sensing.human_set(arm, hand_v, sim.dt_s)
+                self.sensing.robot_set(), self.sensing.human_set(arm, seen_v, sim.dt_s)
             )
         dec = out.decision
         if out.stopped:
@@ -341,8 +364,20 @@ class Cell:
             mujoco.mj_step(m, d)
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
         dist = math.sqrt(dx * dx + dy * dy + dz * dz) - self._radius_sum
+        rel = self._body_xpos - hand
+        sep = float((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - self._body_radii).min())
         return Tick(
-            t, out.speed_mps, out.stopped, out.event, dec, lamp, tcp_p, tcp_v, np.array(hand), dist
+            t,
+            out.speed_mps,
+            out.stopped,
+            out.event,
+            dec,
+            lamp,
+            tcp_p,
+            tcp_v,
+            np.array(hand),
+            dist,
+            sep,
         )
 
     def _set_lamp(self, state: str) -> None:

@@ -1,0 +1,1 @@
+"""Task planners that act in ``TrayCollab-v0``: scripted baselines and RL planners."""

@@ -1,0 +1,186 @@
+"""Speed of ``TrayCollab-v0``, side by side in one run (the machine is shared and noisy).
+
+    python -m benchmarks.perf_env [--decisions 40] [--repeat 3] [--shield ttc]
+
+Prints, all measured in this process:
+
+- decisions (env steps) per second and simulated seconds per wall second of a random planner
+  at medium interaction with the stochastic co-worker;
+- the raw physics of the same episode: the very commands of the timed ticks (servo targets,
+  mocap poses, weld switches, the human's token placements) replayed with bare ``mj_step``,
+  and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick);
+- Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
+  ``mj_step`` calls (Gymnasium's own MuJoCo overhead, for scale);
+- the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1 and 2 envs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
+from agents.scripted import RandomPlanner
+from ttc_gym.envs.tray_collab import TrayCollabEnv
+
+GOAL_RATIO = 1.3
+
+
+class _Recording(TrayCollabEnv):
+    """The env, recording what each tick sent to the physics (for the raw replay)."""
+
+    record = True
+
+    def _tick(self, step):
+        d = self.data
+        before = self.next_human_token
+        super()._tick(step)
+        if self.record:
+            teleport = (d.qpos.copy(), d.qvel.copy()) if self.next_human_token != before else None
+            self.tape.append(
+                (
+                    d.ctrl.copy(),
+                    d.mocap_pos.copy(),
+                    d.mocap_quat.copy(),
+                    d.eq_active.copy(),
+                    teleport,
+                )
+            )
+
+
+def _decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]:
+    """(wall s, simulated s, decisions) for n decisions, resetting at episode ends."""
+    obs, _ = env.reset(seed=seed)
+    planner.reset(seed)
+    sim = 0.0
+    t0 = time.perf_counter()
+    for _ in range(n):
+        obs, _, term, trunc, info = env.step(planner.act(obs, env.action_masks()))
+        sim += info["sim_time_s"]
+        if term or trunc:
+            obs, _ = env.reset()
+    return time.perf_counter() - t0, sim, n
+
+
+def env_vs_raw(shield: str, decisions: int, repeat: int) -> dict[str, float]:
+    env = _Recording(shield=shield, interaction="medium")
+    m, substeps = env.model, env.cell.sim_cfg.substeps
+    best_env = best_raw = float("inf")
+    sim_s = wall_s = 0.0
+    for r in range(repeat):
+        # the env, recording; then the same ticks as bare physics from the same start
+        env.tape = []
+        env.reset(seed=r)
+        start = mujoco.MjData(m)
+        mujoco.mj_copyData(start, m, env.data)
+        env.record = False
+        wall, sim, _ = _decisions(env, RandomPlanner(r), decisions, r)  # timed, not recording
+        env.record = True
+        env.tape = []
+        _decisions(env, RandomPlanner(r), decisions, r)  # the same episode, recorded
+        ticks = len(env.tape)
+        per_tick_env = wall / ticks
+        raw = mujoco.MjData(m)
+        mujoco.mj_copyData(raw, m, start)
+        t0 = time.perf_counter()
+        for ctrl, mpos, mquat, eq, teleport in env.tape:
+            raw.ctrl[:] = ctrl
+            raw.mocap_pos[:] = mpos
+            raw.mocap_quat[:] = mquat
+            raw.eq_active[:] = eq
+            for _ in range(substeps):
+                mujoco.mj_step(m, raw)
+            if teleport is not None:
+                raw.qpos[:], raw.qvel[:] = teleport
+        per_tick_raw = (time.perf_counter() - t0) / ticks
+        if per_tick_env < best_env:
+            best_env, sim_s, wall_s = per_tick_env, sim, wall
+        best_raw = min(best_raw, per_tick_raw)
+    env.close()
+    return {
+        "decisions_per_s": decisions / wall_s,
+        "sim_s_per_wall_s": sim_s / wall_s,
+        "tick_s": best_env,
+        "raw_tick_s": best_raw,
+        "ratio": best_env / best_raw,
+    }
+
+
+def pusher_overhead(steps: int, repeat: int) -> float:
+    env = gym.make("Pusher-v5").unwrapped
+    env.reset(seed=0)
+    m, d, skip = env.model, env.data, env.frame_skip
+    action = np.zeros(env.action_space.shape)
+    best_step = best_raw = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(action)
+        best_step = min(best_step, (time.perf_counter() - t0) / steps)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            mujoco.mj_step(m, d, nstep=skip)
+        best_raw = min(best_raw, (time.perf_counter() - t0) / steps)
+    env.close()
+    return best_step / best_raw
+
+
+def async_throughput(n_envs: int, steps: int) -> float:
+    """Decisions per second of an async vector env (random allowed actions)."""
+    envs = gym.make_vec("TrayCollab-v0", num_envs=n_envs, vectorization_mode="async")
+    _, info = envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        masks = info["action_mask"]
+        actions = np.array(
+            [rng.choice(np.flatnonzero(mk[:-1])) if mk[:-1].any() else len(mk) - 1 for mk in masks]
+        )
+        _, _, _, _, info = envs.step(actions)
+    rate = steps * n_envs / (time.perf_counter() - t0)
+    envs.close()
+    return rate
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.perf_env", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument(
+        "--decisions", type=int, default=40, help="decisions per timed round (default 40)"
+    )
+    parser.add_argument("--repeat", type=int, default=3, help="rounds, best kept (default 3)")
+    parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
+    parser.add_argument(
+        "--async-steps", type=int, default=20, help="steps per async measurement (0: skip)"
+    )
+    args = parser.parse_args(argv)
+    if args.decisions < 1 or args.repeat < 1 or args.async_steps < 0:
+        parser.error("--decisions and --repeat must be >= 1 and --async-steps >= 0")
+    r = env_vs_raw(args.shield, args.decisions, args.repeat)
+    pusher = pusher_overhead(2000, args.repeat)
+    print(f"TrayCollab-v0 ({args.shield}, medium, co-worker, random planner):")
+    print(
+        f"  {r['decisions_per_s']:.1f} decisions/s, {r['sim_s_per_wall_s']:.1f} simulated s per wall s"
+    )
+    print(
+        f"  100 Hz tick {r['tick_s'] * 1e6:.0f} us, its raw physics {r['raw_tick_s'] * 1e6:.0f} us: "
+        f"{r['ratio']:.2f}x (goal <= {GOAL_RATIO})"
+    )
+    print(f"Pusher-v5 step / its raw physics: {pusher:.2f}x")
+    out = {**r, "pusher_ratio": pusher}
+    if args.async_steps:
+        one, two = async_throughput(1, args.async_steps), async_throughput(2, args.async_steps)
+        print(
+            f"async vector env: 1 env {one:.1f} decisions/s, 2 envs {two:.1f} decisions/s ({two / one:.2f}x)"
+        )
+        out |= {"async_1": one, "async_2": two}
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,119 @@
+"""The tray-filling task: who may fill which compartment, the reward's weights, the episode's metrics.
+
+Interaction levels (the chapter's Fig. 1.5, from nearly no crossing paths to many), on a tray
+whose rows run away from the robot and whose columns run from the robot's feeder side (-y) to
+the human's (+y):
+
+- ``"low"``: the robot owns the columns on its feeder's side, the human the others; their
+  paths do not cross.
+- ``"medium"``: the outer quarter of columns on each side is owned, the middle ones are shared
+  (either may fill them).
+- ``"high"``: every compartment is shared, and the co-worker sometimes goes for the very
+  compartment the robot is heading for (``steal_probability``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ttc_gym.humans.base import OWNER_EITHER, OWNER_HUMAN, OWNER_ROBOT
+
+__all__ = ["INTERACTIONS", "STEAL_PROBABILITY", "EpisodeMetrics", "RewardWeights", "owners"]
+
+INTERACTIONS = ("low", "medium", "high")
+STEAL_PROBABILITY = {"low": 0.0, "medium": 0.0, "high": 0.3}
+"""The co-worker's chance of going for the robot's target, per interaction level."""
+
+
+def owners(rows: int, cols: int, interaction: str) -> NDArray[np.int64]:
+    """Owner of each compartment, row by row (0 robot, 1 human, 2 either), for a level."""
+    if interaction not in INTERACTIONS:
+        raise ValueError(f"interaction must be one of {INTERACTIONS}, got {interaction!r}")
+    col = np.tile(np.arange(cols), rows)
+    if interaction == "high":
+        return np.full(rows * cols, OWNER_EITHER, dtype=np.int64)
+    if interaction == "low":
+        split = cols // 2 if cols > 1 else 1
+        out = np.where(col < split, OWNER_ROBOT, OWNER_HUMAN)
+        if cols == 1:  # one column: split by rows instead (near rows to the robot)
+            out = np.where(np.arange(rows) < max(1, rows // 2), OWNER_ROBOT, OWNER_HUMAN)
+        return out.astype(np.int64)
+    q = max(1, cols // 4)
+    out = np.full(rows * cols, OWNER_EITHER, dtype=np.int64)
+    out[col < q] = OWNER_ROBOT
+    out[col >= cols - q] = OWNER_HUMAN if cols > 1 else OWNER_EITHER
+    return out
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the reward's terms (each term is reported in ``info["reward_terms"]``)."""
+
+    robot_fill: float = 1.0
+    """Per token the robot placed."""
+    completion: float = 5.0
+    """Once, when the tray is full (team completion)."""
+    time_per_s: float = -0.05
+    """Per simulated second (a step's duration)."""
+    safety_stop: float = -1.0
+    """Per safety stop issued."""
+    masked_action: float = -0.1
+    """Per action the mask did not allow (it is carried out as a wait)."""
+    contact: float = 0.0
+    """Per contact while the robot moves (the cost counts these too)."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"reward weight {f.name} must be a finite number, got {v!r}")
+
+    @classmethod
+    def from_any(cls, value) -> RewardWeights:
+        """From a :class:`RewardWeights`, a dict of some weights, or None (the defaults)."""
+        if value is None:
+            return cls()
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, dict):
+            names = {f.name for f in fields(cls)}
+            unknown = sorted(set(value) - names)
+            if unknown:
+                raise ValueError(
+                    f"reward_weights has unknown key(s) {unknown}; allowed: {sorted(names)}"
+                )
+            return cls(**value)
+        raise ValueError(f"reward_weights must be a RewardWeights, a dict or None, got {value!r}")
+
+
+class EpisodeMetrics:
+    """Running totals of an episode (all simulated time; nothing from the wall clock)."""
+
+    def __init__(self) -> None:
+        self.time_moving_s = 0.0
+        self.time_stopped_s = 0.0
+        self.n_stops = 0
+        self.targets_filled_robot = 0
+        self.targets_filled_human = 0
+        self.episode_min_separation_m = math.inf
+        self.contacts_moving = 0
+        self.contacts_stopped = 0
+        self.episode_cost = 0.0
+        self.in_contact = False
+
+    def as_info(self) -> dict[str, float | int]:
+        return {
+            "time_moving_s": self.time_moving_s,
+            "time_stopped_s": self.time_stopped_s,
+            "n_stops": self.n_stops,
+            "targets_filled_robot": self.targets_filled_robot,
+            "targets_filled_human": self.targets_filled_human,
+            "episode_min_separation_m": self.episode_min_separation_m,
+            "contacts_moving": self.contacts_moving,
+            "contacts_stopped": self.contacts_stopped,
+            "episode_cost": self.episode_cost,
+        }
