@@ -73,8 +73,7 @@ def measure(shield: str, sphere_set: str, ticks: int, repeat: int) -> dict[str, 
             raw.ctrl[:] = ctrl[k]
             raw.mocap_pos[:] = mocap_pos[k]
             raw.mocap_quat[:] = mocap_quat[k]
-            for _ in range(substeps):
-                mujoco.mj_step(m, raw)
+            mujoco.mj_step(m, raw, nstep=substeps)
         best_step = min(best_step, (time.perf_counter() - t0) / (ticks * substeps))
     return {"step_s": best_step, "tick_s": best_tick, "ratio": best_tick / (substeps * best_step)}
 

@@ -92,8 +92,7 @@ def env_vs_raw(shield: str, decisions: int, repeat: int) -> dict[str, float]:
             raw.mocap_pos[:] = mpos
             raw.mocap_quat[:] = mquat
             raw.eq_active[:] = eq
-            for _ in range(substeps):
-                mujoco.mj_step(m, raw)
+            mujoco.mj_step(m, raw, nstep=substeps)
             if teleport is not None:
                 raw.qpos[:], raw.qvel[:] = teleport
         per_tick_raw = (time.perf_counter() - t0) / ticks
@@ -165,10 +164,12 @@ def main(argv: list[str] | None = None) -> dict:
     pusher = pusher_overhead(2000, args.repeat)
     print(f"TrayCollab-v0 ({args.shield}, medium, co-worker, random planner):")
     print(
-        f"  {r['decisions_per_s']:.1f} decisions/s, {r['sim_s_per_wall_s']:.1f} simulated s per wall s"
+        f"  {r['decisions_per_s']:.1f} decisions/s, "
+        f"{r['sim_s_per_wall_s']:.1f} simulated s per wall s"
     )
     print(
-        f"  100 Hz tick {r['tick_s'] * 1e6:.0f} us, its raw physics {r['raw_tick_s'] * 1e6:.0f} us: "
+        f"  100 Hz tick {r['tick_s'] * 1e6:.0f} us, "
+        f"its raw physics {r['raw_tick_s'] * 1e6:.0f} us: "
         f"{r['ratio']:.2f}x (goal <= {GOAL_RATIO})"
     )
     print(f"Pusher-v5 step / its raw physics: {pusher:.2f}x")
@@ -176,7 +177,8 @@ def main(argv: list[str] | None = None) -> dict:
     if args.async_steps:
         one, two = async_throughput(1, args.async_steps), async_throughput(2, args.async_steps)
         print(
-            f"async vector env: 1 env {one:.1f} decisions/s, 2 envs {two:.1f} decisions/s ({two / one:.2f}x)"
+            f"async vector env: 1 env {one:.1f} decisions/s, "
+            f"2 envs {two:.1f} decisions/s ({two / one:.2f}x)"
         )
         out |= {"async_1": one, "async_2": two}
     return out

@@ -1,4 +1,4 @@
-"""The tray-filling task: who may fill which compartment, the reward's weights, the episode's metrics.
+"""The tray-filling task: who fills which compartment, the reward's weights, the metrics.
 
 Interaction levels (the chapter's Fig. 1.5, from nearly no crossing paths to many), on a tray
 whose rows run away from the robot and whose columns run from the robot's feeder side (-y) to

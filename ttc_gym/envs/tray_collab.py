@@ -1,4 +1,4 @@
-"""``TrayCollab-v0``: a Kinova Gen3 and a simulated human fill a tray together, under a safety stop."""
+"""``TrayCollab-v0``: a Kinova Gen3 and a simulated human fill a tray together, safety-stopped."""
 
 from __future__ import annotations
 
@@ -160,7 +160,7 @@ class TrayCollabEnv(gym.Env):
     * v0: initial version.
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}  # noqa: RUF012
 
     def __init__(
         self,
@@ -213,7 +213,8 @@ class TrayCollabEnv(gym.Env):
             and 16 <= height <= 960
         ):
             raise ValueError(
-                f"width and height must be integers, 16..1280 and 16..960, got {width!r}, {height!r}"
+                "width and height must be integers, 16..1280 and 16..960, "
+                f"got {width!r}, {height!r}"
             )
         if isinstance(shield, str) and shield not in SHIELD_NAMES:
             raise ValueError(f"shield must be one of {SHIELD_NAMES} or a Shield, got {shield!r}")
@@ -307,6 +308,7 @@ class TrayCollabEnv(gym.Env):
         hand = self.human_model.reset(self.np_random, self.layout, self.dt_s)
         self.cell.reset(arm_q=self._ready_q, hand=hand)
         self.occupancy = np.zeros(self.n, dtype=bool)
+        self.n_filled = 0  # = occupancy.sum(), kept as a count for the per-tick checks
         self.metrics = EpisodeMetrics()
         self.robot_target = -1
         self.human_target = -1
@@ -327,11 +329,7 @@ class TrayCollabEnv(gym.Env):
     # ------------------------------------------------------------------ the tick
     def _tick(self, step: dict) -> None:
         cell, met = self.cell, self.metrics
-        tcp, tcp_v = (
-            (self._last_tick.tcp_m, self._last_tick.tcp_velocity_mps)
-            if self._last_tick
-            else cell.tcp()
-        )
+        tcp = self._last_tick.tcp_m if self._last_tick else cell.tcp()[0]
         ctl = cell.controller
         world = WorldView(
             float(self.data.time),
@@ -363,7 +361,7 @@ class TrayCollabEnv(gym.Env):
         t = cell.tick(hs.position, hs.velocity, p, v)
         self._last_tick = t
         dt = self.dt_s
-        speed = math.sqrt(float(t.tcp_velocity_mps @ t.tcp_velocity_mps))
+        speed = t.tcp_speed_mps
         if t.stopped:
             met.time_stopped_s += dt
         if speed > self.moving_threshold_mps:
@@ -391,6 +389,7 @@ class TrayCollabEnv(gym.Env):
     def _human_fill(self, k: int) -> None:
         """The human placed a token in compartment k: it appears there."""
         self.occupancy[k] = True
+        self.n_filled += 1
         self.metrics.targets_filled_human += 1
         if self.next_human_token < self.n:
             body = self._human_tokens[self.next_human_token]
@@ -405,7 +404,8 @@ class TrayCollabEnv(gym.Env):
     def step(self, action):
         if not self.action_space.contains(action):
             raise ValueError(
-                f"action must be an integer in [0, {self.n}] (Discrete({self.n + 1})), got {action!r}"
+                f"action must be an integer in [0, {self.n}] (Discrete({self.n + 1})), "
+                f"got {action!r}"
             )
         a = int(action)
         masked = not self.action_masks()[a]
@@ -501,6 +501,7 @@ class TrayCollabEnv(gym.Env):
                     return "taken"
                 self.cell.release()
                 self.occupancy[arg] = True
+                self.n_filled += 1
                 self.metrics.targets_filled_robot += 1
                 self.robot_target = -1
                 placed = True
@@ -512,9 +513,9 @@ class TrayCollabEnv(gym.Env):
             )
             moved_since = 0.0
             while True:
-                if self.occupancy.all():
+                if self.n_filled == self.n:
                     return "tray_full"
-                if float(self.data.time) >= self.max_episode_s - 1e-9:
+                if self.data.time >= self.max_episode_s - 1e-9:
                     return "time_limit"
                 if a < self.n and not placed and self.occupancy[a]:
                     self.cell.move_to(self.cell.controller.point())  # hold where it is

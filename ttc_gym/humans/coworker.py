@@ -92,6 +92,7 @@ class CoWorker(HumanModel):
     def _reset(self) -> NDArray[np.float64]:
         self.pos = self.layout.rest.astype(np.float64).copy()
         self.offset = np.zeros(3)
+        self._noise, self._noise_k = np.zeros((0, 3)), 0
         self.target = -1
         self._plan: list[tuple] = []  # ("move", goal, duration) | ("hold", duration, event)
         self._phase_t = 0.0
@@ -183,7 +184,11 @@ class CoWorker(HumanModel):
         # a target the robot fills meanwhile is found out on arrival ("place" fills only a free
         # compartment)
         if cfg.noise_std_mps > 0:
-            noise = self.rng.normal(0.0, cfg.noise_std_mps, 3)
+            if self._noise_k == len(self._noise):  # drawn in blocks: one call per 256 ticks
+                self._noise = self.rng.normal(0.0, cfg.noise_std_mps, (256, 3))
+                self._noise_k = 0
+            noise = self._noise[self._noise_k]
+            self._noise_k += 1
             self.offset += (noise - cfg.noise_leak_per_s * self.offset) * dt
             vel = vel + noise
         self.pos = p

@@ -36,7 +36,8 @@ def load_hand_csv(path: str | Path) -> tuple[NDArray[np.float64], NDArray[np.flo
             missing = [c for c in COLUMNS if c not in header]
             if missing:
                 raise ValueError(
-                    f"{path}: missing column(s) {missing}; the header must have {list(COLUMNS)}, got {header}"
+                    f"{path}: missing column(s) {missing}; the header must have "
+                    f"{list(COLUMNS)}, got {header}"
                 )
             rows = []
             for i, row in enumerate(reader, start=2):  # row 1 is the header
@@ -44,13 +45,14 @@ def load_hand_csv(path: str | Path) -> tuple[NDArray[np.float64], NDArray[np.flo
                     values = [float(row[c]) for c in COLUMNS]
                 except (TypeError, ValueError):
                     raise ValueError(
-                        f"{path}: row {i}: {dict((c, row.get(c)) for c in COLUMNS)} is not all numbers"
+                        f"{path}: row {i}: {[row.get(c) for c in COLUMNS]} are not all numbers"
                     ) from None
                 if not all(math.isfinite(v) for v in values):
                     raise ValueError(f"{path}: row {i}: values must be finite, got {values}")
                 if rows and values[0] <= rows[-1][0]:
                     raise ValueError(
-                        f"{path}: row {i}: time must increase strictly, got {values[0]} after {rows[-1][0]}"
+                        f"{path}: row {i}: time must increase strictly, "
+                        f"got {values[0]} after {rows[-1][0]}"
                     )
                 rows.append(values)
     except OSError as exc:

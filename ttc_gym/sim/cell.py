@@ -2,13 +2,15 @@
 
 One :meth:`Cell.tick` is one 100 Hz control period of Algorithm 1 on the simulated robot:
 
-1. the human's arm is placed at the hand position its motion model gives (mocap bodies);
-2. ``mj_step1`` computes the kinematics and velocities of the current state, so sensing reads
-   the state as it is now (no one-substep lag, and no extra ``mj_forward``);
-3. sensing builds the sphere sets, the :class:`~ttc_gym.safety.SafetyMonitor` consults the
-   shield and publishes the speed (nominal, or 0 once a stop latched), the lamp takes its colour;
+1. the human's hand is placed where its motion model says (a mocap body; the arm behind it,
+   which touches nothing, is placed when a picture is taken);
+2. sensing reads the kinematics and velocities of the current state (the previous tick ended
+   by computing them, so there is no one-substep lag) and builds the sphere sets;
+3. the :class:`~ttc_gym.safety.SafetyMonitor` consults the shield and publishes the speed
+   (nominal, or 0 once a stop latched); the lamp takes its colour;
 4. the controller advances the TCP's straight segment at that speed and writes the servos;
-5. ``mj_step2`` finishes the first physics substep, ``mj_step`` runs the others.
+5. ``mj_step`` runs the physics substeps in one call, and ``mj_kinematics``, ``mj_comPos`` and
+   ``mj_comVel`` bring the kinematics to the new state for the next tick.
 
 The shield sits inside the tick: whatever a caller (a planner, an RL agent) asks of the robot
 goes through :meth:`move_to` and is carried out only at the speed the monitor publishes.
@@ -30,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from ttc_gym.safety import SafetyMonitor, Shield, ShieldDecision, _checks
 from ttc_gym.safety.monitor import MonitorEvent
 from ttc_gym.sim.controller import ControllerConfig, Gen3Controller
-from ttc_gym.sim.human_body import HumanBody
+from ttc_gym.sim.human_body import HumanBody, elbow_position
 from ttc_gym.sim.scene import HOME, CellConfig, build_model
 from ttc_gym.sim.sensing import HUMAN_SPHERE_RADII, Sensing
 
@@ -95,6 +97,7 @@ class Tick(NamedTuple):
         surface_distance_m: between the effector and hand spheres (< 0: they overlap), m.
         separation_m: between the hand sphere and the nearest of all the robot's spheres
             (:data:`~ttc_gym.sim.sensing.ROBOT_SPHERES`), whatever set the shield watches, m.
+        tcp_speed_mps: the TCP's speed, m/s.
     """
 
     time_s: float
@@ -108,10 +111,12 @@ class Tick(NamedTuple):
     hand_m: NDArray[np.float64]
     surface_distance_m: float
     separation_m: float
+    tcp_speed_mps: float
 
 
 def _floats3(name: str, x) -> list[float]:
-    v = x.tolist() if type(x) is np.ndarray else [float(c) for c in x]
+    t = type(x)
+    v = x.tolist() if t is np.ndarray else (x if t is list else [float(c) for c in x])
     if len(v) != 3 or isinstance(v[0], list):
         raise ValueError(f"{name} must have shape (3,), got {np.shape(x)}")
     return v
@@ -159,6 +164,7 @@ class Cell:
         self.sensing = Sensing(self.model, self.data, sim.sphere_set)
         m = self.model
         self._lamp = m.geom("lamp").id
+        self._hand_mocap = self.human.mocap["hand"]
         self._qadr = self.controller.qadr
         self._tcp_site = m.site("tcp").id
         self._grasp = _Grasp()
@@ -197,7 +203,7 @@ class Cell:
         d.ctrl[self.controller.act] = q
         self.controller.set_gripper(0.0425)
         self.human.place(hand)
-        self._hand = hand.copy()
+        self._hand_list, self._arm_stale = hand.tolist(), False
         mujoco.mj_forward(m, d)
         self.controller.reset()
         self.monitor.reset()
@@ -217,7 +223,7 @@ class Cell:
         target = np.asarray(tcp_m, dtype=np.float64)
         self.move_to(target)
         for _ in range(round(max_s * self.sim_cfg.control_hz)):
-            self.tick(self._hand, np.zeros(3))
+            self.tick(self._hand_list, [0.0, 0.0, 0.0])
             p, v = self.tcp()
             if (
                 self.controller.arrived
@@ -335,18 +341,23 @@ class Cell:
         )
         valid = math.isfinite(hand[0] + hand[1] + hand[2])
         if valid:  # an invalid reading moves nothing; the shield sees it and stops
-            elbow = self.human.place(hand)
-            self._hand = np.array(hand)
+            # the hand's mocap body every tick (a token may be welded to it); the arm, which
+            # touches nothing, only when a picture is taken (sync_human)
+            d.mocap_pos[self._hand_mocap] = hand
+            self._hand_list = hand
+            self._arm_stale = True
         t = float(d.time)
-        mujoco.mj_step1(m, d)
-        tcp_p, tcp_v = self.sensing.tcp()
-        tp = tcp_p.tolist()
+        tp, tv = self.sensing.tcp_floats()
         self._body_xpos = d.site_xpos[self._body_sites]  # a copy (fancy index), as of now
         if sim.sphere_set == "effector":
-            out = self.monitor.step(tp, tcp_v.tolist(), seen, seen_v)
+            out = self.monitor.step(tp, tv, seen, seen_v)
         else:
             ok = valid and math.isfinite(seen[0] + seen[1] + seen[2])
-            arm = self.human.spheres(seen, elbow) if ok else np.full((5, 3), np.nan)
+            arm = (
+                self.human.spheres(seen, elbow_position(self.human.shoulder, seen))
+                if ok
+                else np.full((5, 3), np.nan)
+            )
             out = self.monitor.step_sets(
                 self.sensing.robot_set(), self.sensing.human_set(arm, seen_v, sim.dt_s)
             )
@@ -359,9 +370,11 @@ class Cell:
             lamp = "clear"
         self._set_lamp(lamp)
         self.controller.tick(out.speed_mps)
-        mujoco.mj_step2(m, d)
-        for _ in range(sim.substeps - 1):
-            mujoco.mj_step(m, d)
+        mujoco.mj_step(m, d, nstep=sim.substeps)
+        # kinematics and velocities of the new state, for the next tick's sensing and IK
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
         dist = math.sqrt(dx * dx + dy * dy + dz * dz) - self._radius_sum
         rel = self._body_xpos - hand
@@ -373,11 +386,12 @@ class Cell:
             out.event,
             dec,
             lamp,
-            tcp_p,
-            tcp_v,
+            np.array(tp),
+            np.array(tv),
             np.array(hand),
             dist,
             sep,
+            math.sqrt(tv[0] * tv[0] + tv[1] * tv[1] + tv[2] * tv[2]),
         )
 
     def _set_lamp(self, state: str) -> None:
@@ -397,8 +411,16 @@ class Cell:
         ):
             self.close()
             self._renderer = mujoco.Renderer(self.model, height=height, width=width)
+        self.sync_human()
         self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
+
+    def sync_human(self) -> None:
+        """Place the human's arm behind the hand's last position (the tick only moves the hand:
+        the arm touches nothing, so it is placed when a picture or a viewer needs it)."""
+        if self._arm_stale:
+            self.human.place(self._hand_list)
+            self._arm_stale = False
 
     def close(self) -> None:
         """Free the renderer's OpenGL context, if one was made."""

@@ -203,16 +203,16 @@ class Gen3Controller:
         twist[2] = uz * speed + k * (sz + uz * s_ - pz)
         # orientation error as a rotation vector (small-angle): 0.5 sum_i r_i x rd_i, whose
         # skew matrix is S - S^T with S = Rd R^T; on floats, as 3 x 3 NumPy calls cost more
-        r = d.site_xmat[self.site].tolist()
-        o = self._orientation_flat
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = d.site_xmat[self.site].tolist()
+        o0, o1, o2, o3, o4, o5, o6, o7, o8 = self._orientation_flat
         g = 0.5 * cfg.orientation_gain
-
-        def s(i, j):  # (Rd R^T)_ij
-            return o[3 * i] * r[3 * j] + o[3 * i + 1] * r[3 * j + 1] + o[3 * i + 2] * r[3 * j + 2]
-
-        twist[3] = g * (s(2, 1) - s(1, 2))
-        twist[4] = g * (s(0, 2) - s(2, 0))
-        twist[5] = g * (s(1, 0) - s(0, 1))
+        # S_ij = row i of Rd . row j of R
+        s01, s10 = o0 * r3 + o1 * r4 + o2 * r5, o3 * r0 + o4 * r1 + o5 * r2
+        s02, s20 = o0 * r6 + o1 * r7 + o2 * r8, o6 * r0 + o7 * r1 + o8 * r2
+        s12, s21 = o3 * r6 + o4 * r7 + o5 * r8, o6 * r3 + o7 * r4 + o8 * r5
+        twist[3] = g * (s21 - s12)
+        twist[4] = g * (s02 - s20)
+        twist[5] = g * (s10 - s01)
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site)
         jac = self._jac6
         jac[:3] = self._jacp[:, self._dofs]

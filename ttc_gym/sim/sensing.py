@@ -94,14 +94,19 @@ class Sensing:
         self._arm_prev = None
 
     def tcp(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The effector sphere's centre (m) and velocity (m/s), copies."""
+        """The effector sphere's centre (m) and velocity (m/s), arrays."""
+        p, v = self.tcp_floats()
+        return np.array(p), np.array(v)
+
+    def tcp_floats(self) -> tuple[list[float], list[float]]:
+        """:meth:`tcp` as lists of floats (the per-tick path: no small NumPy arrays)."""
         d = self.data
-        p = d.site_xpos[self._tcp].copy()
-        w0, w1, w2, v0, v1, v2 = d.cvel[self._tcp_body]
-        r0, r1, r2 = p - d.subtree_com[self._tcp_root]
-        # v + w x r, on floats (np.cross costs ~10 us a call)
-        v = np.array((v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0))
-        return p, v
+        p = d.site_xpos[self._tcp].tolist()
+        w0, w1, w2, v0, v1, v2 = d.cvel[self._tcp_body].tolist()
+        c0, c1, c2 = d.subtree_com[self._tcp_root].tolist()
+        r0, r1, r2 = p[0] - c0, p[1] - c1, p[2] - c2
+        # v + w x r (np.cross costs ~10 us a call)
+        return p, [v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0]
 
     def robot(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """All robot spheres of the set: centres (n, 3) m and velocities (n, 3) m/s."""
