@@ -222,7 +222,7 @@ class TrayCollabEnv(gym.Env):
             shield_obj = (
                 make_shield(shield, **(shield_params or {})) if isinstance(shield, str) else shield
             )
-        except TypeError as exc:
+        except (TypeError, ValueError) as exc:
             raise ValueError(
                 f"shield_params {shield_params!r} do not fit shield={shield!r}: {exc}"
             ) from None
