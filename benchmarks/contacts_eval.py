@@ -41,9 +41,11 @@ FIELDS = (
 )
 
 
-def _episodes(job: tuple[str, str, list[int]]) -> list[dict]:
-    shield, interaction, seeds = job
-    env = gym.make("TrayCollab-v0", shield=shield, interaction=interaction)
+def _episodes(job: tuple[str, str, list[int], float]) -> list[dict]:
+    shield, interaction, seeds, max_episode_s = job
+    env = gym.make(
+        "TrayCollab-v0", shield=shield, interaction=interaction, max_episode_s=max_episode_s
+    )
     out = []
     for seed in seeds:
         info = run_episode(env, RandomPlanner(seed), seed=seed)
@@ -58,13 +60,20 @@ def _episodes(job: tuple[str, str, list[int]]) -> list[dict]:
     return out
 
 
-def run(episodes: int, interaction: str, workers: int) -> dict[str, list[dict]]:
+def run(
+    episodes: int, interaction: str, workers: int, max_episode_s: float = 180.0
+) -> dict[str, list[dict]]:
     chunks = np.array_split(np.arange(episodes), max(1, workers * 2))
-    jobs = [(s, interaction, [int(x) for x in c]) for s in SHIELDS for c in chunks if len(c)]
+    jobs = [
+        (s, interaction, [int(x) for x in c], max_episode_s)
+        for s in SHIELDS
+        for c in chunks
+        if len(c)
+    ]
     with ProcessPoolExecutor(max_workers=workers) as pool:
         results = list(pool.map(_episodes, jobs))
     per = {s: [] for s in SHIELDS}
-    for (shield, _, _), rows in zip(jobs, results, strict=True):
+    for (shield, *_), rows in zip(jobs, results, strict=True):
         per[shield].extend(rows)
     return per
 
@@ -121,6 +130,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     parser.add_argument(
+        "--max-episode-s", type=float, default=180.0, help="episode time limit, s (default 180)"
+    )
+    parser.add_argument(
         "--out", type=Path, default=Path("results"), help="output folder (default results/)"
     )
     args = parser.parse_args(argv)
@@ -129,12 +141,15 @@ def main(argv: list[str] | None = None) -> dict:
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out must be a folder, got the file {args.out}")
     t0 = time.perf_counter()
-    per = run(args.episodes, args.interaction, args.workers)
+    if not args.max_episode_s > 0:
+        fail(f"--max-episode-s must be > 0, got {args.max_episode_s}")
+    per = run(args.episodes, args.interaction, args.workers, args.max_episode_s)
     summ = summary(per)
     doc = {
         "config": {
             "episodes": args.episodes,
             "interaction": args.interaction,
+            "max_episode_s": args.max_episode_s,
             "human": "coworker",
             "planner": "random",
             "wall_s": time.perf_counter() - t0,

@@ -16,7 +16,9 @@ def test_perf_env_reports_rates_and_ratios(capsys):
 
 
 def test_contacts_eval_writes_json_and_table(tmp_path):
-    doc = contacts_eval.main(["--episodes", "1", "--workers", "1", "--out", str(tmp_path)])
+    doc = contacts_eval.main(
+        ["--episodes", "1", "--workers", "1", "--max-episode-s", "8", "--out", str(tmp_path)]
+    )
     data = json.loads((tmp_path / "contacts_eval.json").read_text())
     assert data["shields"] == doc["shields"] and set(data["shields"]) == set(contacts_eval.SHIELDS)
     assert "| ttc |" in (tmp_path / "contacts_eval.md").read_text()
