@@ -1,0 +1,217 @@
+"""Evaluate a task planner on ``TrayCollab-v0`` over seeded episodes.
+
+    python -m agents.evaluate --planner NAME_OR_MODEL_PATH [--shield ttc] [--interaction high]
+                              [--episodes 50] [--seed 100000] [--workers 2] [--out DIR]
+
+``--planner`` is a scripted planner's name (``random``, ``nearest``, ``human_aware``) or the path
+of a saved MaskablePPO ``model.zip`` (acting deterministically, with the action mask). Episode
+``i`` uses seed ``seed + i`` for the env and the planner (the default seeds start at 100000, away
+from training's). Prints a table and writes ``DIR/evaluation.json``: the settings and, per
+metric, the mean and its 95 % confidence interval (Student's t), plus the per-episode values.
+
+Metrics per episode: ``targets_per_min`` (compartments filled by the team per simulated
+minute), ``robot_targets_per_min``, ``time_moving_frac`` (share of the episode the TCP moved),
+``n_stops``, ``episode_min_separation_m``, ``contacts_moving``, ``completion_time_s`` (NaN
+when the tray was not filled in time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+METRICS = (
+    "targets_per_min",
+    "robot_targets_per_min",
+    "time_moving_frac",
+    "n_stops",
+    "episode_min_separation_m",
+    "contacts_moving",
+    "completion_time_s",
+)
+DEFAULT_SEED = 100_000
+
+
+class ModelPlanner:
+    """A saved MaskablePPO policy as a planner (deterministic, masked)."""
+
+    def __init__(self, path: str | Path):
+        from sb3_contrib import MaskablePPO
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise ValueError(f"planner model {self.path} does not exist")
+        self.model = MaskablePPO.load(self.path, device="cpu")
+
+    def reset(self, seed=None) -> None:
+        pass
+
+    def act(self, obs, mask) -> int:
+        action, _ = self.model.predict(obs, action_masks=mask, deterministic=True)
+        return int(action)
+
+
+def make(planner: str, env, seed: int | None):
+    from agents.scripted import PLANNERS, make_planner
+
+    if planner in PLANNERS:
+        return make_planner(planner, env, seed)
+    if planner.endswith(".zip") or Path(planner).is_file():
+        return ModelPlanner(planner)
+    raise ValueError(
+        f"planner must be one of {sorted(PLANNERS)} or a model .zip path, got {planner!r}"
+    )
+
+
+def episode_metrics(info: dict, sim_time_s: float) -> dict[str, float]:
+    minutes = sim_time_s / 60.0
+    filled = info["targets_filled_robot"] + info["targets_filled_human"]
+    return {
+        "targets_per_min": filled / minutes,
+        "robot_targets_per_min": info["targets_filled_robot"] / minutes,
+        "time_moving_frac": info["time_moving_s"] / sim_time_s,
+        "n_stops": float(info["n_stops"]),
+        "episode_min_separation_m": float(info["episode_min_separation_m"]),
+        "contacts_moving": float(info["contacts_moving"]),
+        "completion_time_s": float(info.get("completion_time_s", math.nan)),
+    }
+
+
+def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
+    import gymnasium as gym
+
+    import ttc_gym  # noqa: F401
+    from agents.scripted import run_episode
+
+    planner_name, shield, interaction, seeds, env_kwargs = job
+    env = gym.make("TrayCollab-v0", shield=shield, interaction=interaction, **env_kwargs)
+    planner = make(planner_name, env, None)
+    rows = []
+    for seed in seeds:
+        if hasattr(planner, "rng"):
+            planner.reset(seed)
+        info = run_episode(env, planner, seed=seed)
+        rows.append({"seed": seed, **episode_metrics(info, float(env.unwrapped.data.time))})
+    env.close()
+    return rows
+
+
+def mean_ci95(values) -> dict[str, float | list[float]]:
+    """Mean and the 95 % Student-t interval of the mean (NaNs dropped)."""
+    from scipy import stats
+
+    x = np.asarray([v for v in values if not math.isnan(v)], dtype=float)
+    if x.size == 0:
+        return {"mean": math.nan, "ci95": [math.nan, math.nan], "n": 0}
+    m = float(x.mean())
+    if x.size < 2 or x.std() == 0:
+        return {"mean": m, "ci95": [m, m], "n": int(x.size)}
+    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return {"mean": m, "ci95": [m - half, m + half], "n": int(x.size)}
+
+
+def evaluate(
+    planner: str,
+    shield: str,
+    interaction: str,
+    episodes: int,
+    seed: int,
+    workers: int = 2,
+    env_kwargs: dict | None = None,
+) -> dict:
+    seeds = list(range(seed, seed + episodes))
+    chunks = [
+        c.tolist() for c in np.array_split(np.array(seeds), max(1, min(workers * 2, episodes)))
+    ]
+    jobs = [(planner, shield, interaction, c, env_kwargs or {}) for c in chunks if c]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            parts = list(pool.map(_run, jobs))
+    else:
+        parts = [_run(j) for j in jobs]
+    rows = [r for part in parts for r in part]
+    return {
+        "planner": planner,
+        "shield": shield,
+        "interaction": interaction,
+        "episodes": episodes,
+        "seed": seed,
+        "metrics": {k: mean_ci95([r[k] for r in rows]) for k in METRICS},
+        "per_episode": rows,
+    }
+
+
+def table(doc: dict) -> str:
+    lines = [
+        f"planner {doc['planner']}, shield {doc['shield']}, {doc['interaction']} interaction, "
+        f"{doc['episodes']} episodes from seed {doc['seed']}",
+        "",
+        "| metric | mean | 95 % CI |",
+        "|---|---|---|",
+    ]
+    for k, v in doc["metrics"].items():
+        lo, hi = v["ci95"]
+        lines.append(f"| {k} | {v['mean']:.3f} | [{lo:.3f}, {hi:.3f}] |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> dict:
+    from benchmarks._io import atomic_write_text, fail
+
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument(
+        "--planner", required=True, help="random | nearest | human_aware | path/to/model.zip"
+    )
+    parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
+    parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument(
+        "--seed", type=int, default=DEFAULT_SEED, help=f"first seed (default {DEFAULT_SEED})"
+    )
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--max-episode-s", type=float, default=180.0)
+    parser.add_argument("--out", type=Path, help="folder for evaluation.json (default: print only)")
+    args = parser.parse_args(argv)
+    if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not args.max_episode_s > 0:
+        fail(
+            "--episodes and --workers must be >= 1, --seed >= 0 and --max-episode-s > 0, "
+            f"got {args.episodes}, {args.workers}, {args.seed}, {args.max_episode_s}"
+        )
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        fail(f"--out must be a folder, got the file {args.out}")
+    from agents.scripted import PLANNERS
+
+    if args.planner not in PLANNERS and not Path(args.planner).is_file():
+        fail(
+            f"--planner must be one of {sorted(PLANNERS)} or an existing model .zip, "
+            f"got {args.planner!r}"
+        )
+    doc = evaluate(
+        args.planner,
+        args.shield,
+        args.interaction,
+        args.episodes,
+        args.seed,
+        args.workers,
+        {"max_episode_s": args.max_episode_s},
+    )
+    sys.stdout.write(table(doc))
+    if args.out is not None:
+        try:
+            args.out.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(args.out / "evaluation.json", json.dumps(doc, indent=2) + "\n")
+        except OSError as exc:
+            fail(f"cannot write into --out {args.out}: {exc}")
+    return doc
+
+
+if __name__ == "__main__":
+    main()

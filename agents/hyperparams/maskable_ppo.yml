@@ -1,0 +1,18 @@
+# MaskablePPO hyperparameters keyed by env id, in the RL Baselines3 Zoo's style.
+# n_timesteps counts decisions (env steps), each a whole pick-and-place in simulated time.
+TrayCollab-v0:
+  n_envs: 2
+  n_timesteps: 12000
+  policy: MlpPolicy
+  n_steps: 256            # per env: 512 decisions per update
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.97
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  ent_coef: 0.01
+  clip_range: 0.2
+  policy_kwargs:
+    net_arch: [64, 64]
+  env_kwargs:
+    interaction: high

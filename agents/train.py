@@ -1,0 +1,213 @@
+"""Train a MaskablePPO task planner for ``TrayCollab-v0`` under a shield.
+
+    python -m agents.train --shield ttc [--interaction high] [--timesteps N] [--n-envs 2]
+                           [--seed 0] [--out runs/ppo_ttc_high] [--hyperparams FILE]
+                           [--eval-freq 1000] [--eval-episodes 5] [--no-progress]
+
+Hyperparameters come from ``agents/hyperparams/maskable_ppo.yml``, keyed by env id (RL Zoo
+style); command-line values override them. Several envs run in a ``SubprocVecEnv`` (seeded
+``seed``, ``seed + 1``, ...); a ``MaskableEvalCallback`` evaluates on its own seeds (from
+``seed + 10_000``) and keeps the best model; TensorBoard logs go to ``OUT/tb``, checkpoints to
+``OUT/checkpoints``. The run ends with ``OUT/model.zip`` beside ``OUT/config.yml`` (everything
+needed to rebuild the env and retrain), ``OUT/learning_curve.png`` and the evaluation log
+``OUT/eval/evaluations.npz``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import io
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams" / "maskable_ppo.yml"
+ENV_ID = "TrayCollab-v0"
+EVAL_SEED_OFFSET = 10_000  # evaluation episodes during training use seeds from here
+
+
+def load_hyperparams(path: Path = HYPERPARAMS, env_id: str = ENV_ID) -> dict:
+    try:
+        table = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read hyperparameters {path}: {exc}") from None
+    if not isinstance(table, dict) or env_id not in table:
+        raise ValueError(f"{path} has no entry for {env_id!r}")
+    return copy.deepcopy(table[env_id])
+
+
+def make_env(env_kwargs: dict):
+    """The env, made in whatever process calls it (a SubprocVecEnv worker imports ttc_gym here,
+    which registers the id)."""
+    import gymnasium as gym
+
+    import ttc_gym  # noqa: F401
+
+    return gym.make(ENV_ID, **env_kwargs)
+
+
+def make_vec(env_kwargs: dict, n_envs: int, seed: int, subproc: bool):
+    from functools import partial
+
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    return make_vec_env(
+        partial(make_env, env_kwargs),
+        n_envs=n_envs,
+        seed=seed,
+        vec_env_cls=SubprocVecEnv if subproc and n_envs > 1 else DummyVecEnv,
+    )
+
+
+def learning_curve_png(eval_npz: Path, title: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = np.load(eval_npz)
+    steps, results = data["timesteps"], data["results"]
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    mean, std = results.mean(axis=1), results.std(axis=1)
+    ax.plot(steps, mean, "o-", label="evaluation return (mean)")
+    ax.fill_between(steps, mean - std, mean + std, alpha=0.2)
+    ax.set_xlabel("decisions (env steps)")
+    ax.set_ylabel("episode return")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def train(
+    shield: str,
+    interaction: str,
+    out: Path,
+    timesteps: int | None = None,
+    n_envs: int | None = None,
+    seed: int = 0,
+    hyperparams: Path = HYPERPARAMS,
+    eval_freq: int = 1000,
+    eval_episodes: int = 5,
+    progress: bool = True,
+    subproc: bool = True,
+    tensorboard: bool = True,
+) -> Path:
+    """Train and save; returns the path of ``model.zip``."""
+    from sb3_contrib import MaskablePPO
+    from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    from benchmarks._io import atomic_write_bytes, atomic_write_text
+
+    hp = load_hyperparams(hyperparams)
+    n_envs = int(n_envs or hp.pop("n_envs", 1))
+    hp.pop("n_envs", None)
+    timesteps = int(timesteps or hp.pop("n_timesteps"))
+    hp.pop("n_timesteps", None)
+    env_kwargs = {**hp.pop("env_kwargs", {}), "shield": shield, "interaction": interaction}
+    policy = hp.pop("policy", "MlpPolicy")
+    out.mkdir(parents=True, exist_ok=True)
+    config = {
+        "env_id": ENV_ID,
+        "env_kwargs": env_kwargs,
+        "algo": "MaskablePPO",
+        "policy": policy,
+        "hyperparams": hp,
+        "n_envs": n_envs,
+        "n_timesteps": timesteps,
+        "seed": seed,
+        "eval_seed_offset": EVAL_SEED_OFFSET,
+        "command": " ".join(["python -m agents.train", *sys.argv[1:]]) if sys.argv[1:] else None,
+    }
+    venv = make_vec(env_kwargs, n_envs, seed, subproc)
+    eval_env = make_vec(env_kwargs, 1, seed + EVAL_SEED_OFFSET, subproc=False)
+    model = MaskablePPO(
+        policy,
+        venv,
+        seed=seed,
+        verbose=0,
+        tensorboard_log=str(out / "tb") if tensorboard else None,
+        device="cpu",
+        **hp,
+    )
+    callbacks = [
+        MaskableEvalCallback(
+            eval_env,
+            n_eval_episodes=eval_episodes,
+            eval_freq=max(1, eval_freq // n_envs),
+            log_path=str(out / "eval"),
+            best_model_save_path=str(out / "best"),
+            deterministic=True,
+        ),
+        CheckpointCallback(save_freq=max(1, 5000 // n_envs), save_path=str(out / "checkpoints")),
+    ]
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress)
+    config["wall_s"] = time.perf_counter() - t0
+    model.save(out / "model.zip")
+    atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
+    npz = out / "eval" / "evaluations.npz"
+    if npz.exists():
+        atomic_write_bytes(
+            out / "learning_curve.png",
+            learning_curve_png(npz, f"MaskablePPO, {shield} shield, {interaction} interaction"),
+        )
+    venv.close()
+    eval_env.close()
+    return out / "model.zip"
+
+
+def main(argv: list[str] | None = None) -> Path:
+    from benchmarks._io import fail
+
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.train", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
+    parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")
+    parser.add_argument("--timesteps", type=int, help="decisions to train (default: hyperparams)")
+    parser.add_argument("--n-envs", type=int, help="parallel envs (default: hyperparams)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, help="run folder (default runs/ppo_<shield>_<level>)")
+    parser.add_argument("--hyperparams", type=Path, default=HYPERPARAMS)
+    parser.add_argument("--eval-freq", type=int, default=1000, help="decisions between evaluations")
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    for name in ("timesteps", "n_envs"):
+        v = getattr(args, name)
+        if v is not None and v < 1:
+            fail(f"--{name.replace('_', '-')} must be >= 1, got {v}")
+    if args.eval_freq < 1 or args.eval_episodes < 1:
+        fail("--eval-freq and --eval-episodes must be >= 1")
+    out = args.out or Path("runs") / f"ppo_{args.shield}_{args.interaction}"
+    try:
+        path = train(
+            args.shield,
+            args.interaction,
+            out,
+            args.timesteps,
+            args.n_envs,
+            args.seed,
+            args.hyperparams,
+            args.eval_freq,
+            args.eval_episodes,
+            not args.no_progress,
+        )
+    except ValueError as exc:
+        fail(str(exc))
+    print(f"saved {path} and {path.parent / 'config.yml'}")
+    return path
+
+
+if __name__ == "__main__":
+    main()
