@@ -11,7 +11,7 @@ metric, the mean and its 95 % confidence interval (Student's t), plus the per-ep
 
 Metrics per episode: ``targets_per_min`` (compartments filled by the team per simulated
 minute), ``robot_targets_per_min``, ``time_moving_frac`` (share of the episode the TCP moved),
-``n_stops``, ``episode_min_separation_m``, ``contacts_moving``, ``completion_time_s`` (NaN
+``n_stops``, ``episode_min_separation_m``, ``contacts_moving``, ``completion_time_s`` (null
 when the tray was not filled in time).
 """
 
@@ -79,7 +79,7 @@ def episode_metrics(info: dict, sim_time_s: float) -> dict[str, float]:
         "n_stops": float(info["n_stops"]),
         "episode_min_separation_m": float(info["episode_min_separation_m"]),
         "contacts_moving": float(info["contacts_moving"]),
-        "completion_time_s": float(info.get("completion_time_s", math.nan)),
+        "completion_time_s": info.get("completion_time_s"),  # None: the tray was not filled
     }
 
 
@@ -103,12 +103,13 @@ def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
 
 
 def mean_ci95(values) -> dict[str, float | list[float]]:
-    """Mean and the 95 % Student-t interval of the mean (NaNs dropped)."""
+    """Mean and the 95 % Student-t interval of the mean (None and NaN dropped; all None when
+    nothing is left)."""
     from scipy import stats
 
-    x = np.asarray([v for v in values if not math.isnan(v)], dtype=float)
+    x = np.asarray([v for v in values if v is not None and not math.isnan(v)], dtype=float)
     if x.size == 0:
-        return {"mean": math.nan, "ci95": [math.nan, math.nan], "n": 0}
+        return {"mean": None, "ci95": [None, None], "n": 0}
     m = float(x.mean())
     if x.size < 2 or x.std() == 0:
         return {"mean": m, "ci95": [m, m], "n": int(x.size)}
@@ -156,6 +157,9 @@ def table(doc: dict) -> str:
         "|---|---|---|",
     ]
     for k, v in doc["metrics"].items():
+        if v["mean"] is None:
+            lines.append(f"| {k} | - | - |")
+            continue
         lo, hi = v["ci95"]
         lines.append(f"| {k} | {v['mean']:.3f} | [{lo:.3f}, {hi:.3f}] |")
     return "\n".join(lines) + "\n"

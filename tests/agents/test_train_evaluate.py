@@ -1,0 +1,133 @@
+"""MaskablePPO training runs end to end (tiny), a saved model loads and acts, evaluate's CLI."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from agents import evaluate, train
+
+ROOT = Path(__file__).parents[2]
+SHIPPED = ROOT / "agents" / "models" / "ppo_ttc_high" / "model.zip"
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ppo")
+    hp = out / "hp.yml"
+    hp.write_text(
+        yaml.safe_dump(
+            {
+                "TrayCollab-v0": {
+                    "n_envs": 1,
+                    "n_timesteps": 32,
+                    "policy": "MlpPolicy",
+                    "n_steps": 16,
+                    "batch_size": 16,
+                    "n_epochs": 2,
+                    "policy_kwargs": {"net_arch": [16]},
+                    "env_kwargs": {"max_episode_s": 20.0},
+                }
+            }
+        )
+    )
+    path = train.train(
+        "ttc",
+        "high",
+        out / "run",
+        hyperparams=hp,
+        eval_freq=16,
+        eval_episodes=1,
+        progress=False,
+        subproc=False,
+        tensorboard=False,
+    )
+    return path
+
+
+def test_a_short_training_run_saves_model_config_and_curve(tiny_run):
+    run = tiny_run.parent
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    assert cfg["algo"] == "MaskablePPO" and cfg["env_kwargs"]["shield"] == "ttc"
+    assert cfg["env_kwargs"]["interaction"] == "high" and cfg["n_timesteps"] == 32
+    assert tiny_run.is_file() and (run / "eval" / "evaluations.npz").is_file()
+    assert (run / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_saved_model_acts_within_the_mask(tiny_run):
+    import gymnasium as gym
+
+    import ttc_gym  # noqa: F401
+
+    planner = evaluate.ModelPlanner(tiny_run)
+    env = gym.make("TrayCollab-v0", interaction="low")
+    obs, info = env.reset(seed=3)
+    for _ in range(3):
+        mask = env.unwrapped.action_masks()
+        a = planner.act(obs, mask)
+        assert mask[a]
+        obs, *_ = env.step(a)
+
+
+def test_the_shipped_planner_loads_is_small_and_acts():
+    assert SHIPPED.is_file() and SHIPPED.stat().st_size < 1_000_000
+    cfg = yaml.safe_load((SHIPPED.parent / "config.yml").read_text())
+    assert cfg["env_kwargs"]["shield"] == "ttc"
+    planner = evaluate.ModelPlanner(SHIPPED)
+    obs = np.zeros(66, dtype=np.float32)
+    mask = np.zeros(13, dtype=bool)
+    mask[[2, 12]] = True
+    assert planner.act(obs, mask) in (2, 12)
+
+
+def test_evaluate_writes_metrics_with_confidence_intervals(tmp_path):
+    doc = evaluate.main(
+        [
+            "--planner",
+            "nearest",
+            "--episodes",
+            "2",
+            "--workers",
+            "1",
+            "--max-episode-s",
+            "15",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    data = json.loads((tmp_path / "evaluation.json").read_text())
+    assert data["planner"] == "nearest" and data["episodes"] == 2 and data["shield"] == "ttc"
+    for key in (
+        "targets_per_min",
+        "time_moving_frac",
+        "n_stops",
+        "episode_min_separation_m",
+        "contacts_moving",
+    ):
+        m = data["metrics"][key]
+        assert m["ci95"][0] <= m["mean"] <= m["ci95"][1]
+    assert doc["metrics"] == data["metrics"]
+
+
+def test_mean_ci95_by_hand():
+    r = evaluate.mean_ci95([1.0, 2.0, 3.0])
+    # t(0.975, 2) = 4.3027; sd = 1; half width = 4.3027 / sqrt(3)
+    assert r["mean"] == 2.0 and r["ci95"][1] - 2.0 == pytest.approx(4.3027 / 3**0.5, rel=1e-4)
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--planner", "greedy"], "--planner"),
+        (["--planner", "nearest", "--episodes", "0"], "--episodes"),
+    ],
+)
+def test_cli_errors_exit_2(args, match):
+    proc = subprocess.run(
+        [sys.executable, "-m", "agents.evaluate", *args], cwd=ROOT, capture_output=True, text=True
+    )
+    assert proc.returncode == 2 and match in proc.stderr
