@@ -1,0 +1,67 @@
+"""The ``ttc-gym`` command line: one door to the project's jobs.
+
+    ttc-gym paper eval1 [...]     the chapter's Evaluation I      (benchmarks.paper_eval1)
+    ttc-gym paper eval2 [...]     the chapter's Evaluation II     (benchmarks.paper_eval2)
+    ttc-gym render [...]          a PNG of the cell               (benchmarks.render_cell)
+    ttc-gym contacts [...]        contacts per shield, seeded     (benchmarks.contacts_eval)
+    ttc-gym perf safety|cell|env  speed benchmarks                (benchmarks.perf_*)
+    ttc-gym train [...]           train a MaskablePPO planner     (agents.train)
+    ttc-gym evaluate [...]        evaluate a planner              (agents.evaluate)
+
+Each subcommand takes the options of the module it runs (``ttc-gym paper eval2 --help``).
+It lives in ``benchmarks/`` because it composes every layer (DESIGN.md).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+COMMANDS = {
+    ("paper", "eval1"): "benchmarks.paper_eval1",
+    ("paper", "eval2"): "benchmarks.paper_eval2",
+    ("render",): "benchmarks.render_cell",
+    ("contacts",): "benchmarks.contacts_eval",
+    ("perf", "safety"): "benchmarks.perf_safety",
+    ("perf", "cell"): "benchmarks.perf_cell",
+    ("perf", "env"): "benchmarks.perf_env",
+    ("train",): "agents.train",
+    ("evaluate",): "agents.evaluate",
+}
+
+
+def _usage() -> str:
+    rows = "\n".join(f"  ttc-gym {' '.join(k):<16} {m}" for k, m in COMMANDS.items())
+    return (
+        f"usage: ttc-gym COMMAND [options]\n\ncommands:\n{rows}\n\n"
+        "'ttc-gym COMMAND --help' for each."
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(__doc__.split("\n\n")[0] + "\n\n" + _usage())
+        return 0
+    for key, module in COMMANDS.items():
+        if tuple(argv[: len(key)]) == key:
+            target = importlib.import_module(module)  # render_cell sets MUJOCO_GL=egl itself
+            target.main(argv[len(key) :])
+            return 0
+    groups = sorted({k[0] for k in COMMANDS if len(k) > 1})
+    if argv[0] in groups:
+        subs = sorted(k[1] for k in COMMANDS if k[0] == argv[0])
+        msg = f"'ttc-gym {argv[0]}' needs one of {subs}, got {argv[1:2] or 'nothing'}"
+    else:
+        msg = f"unknown command {argv[0]!r}; commands: {sorted({k[0] for k in COMMANDS})}"
+    print(f"error: {msg}", file=sys.stderr)
+    return 2
+
+
+def entry() -> None:
+    """The console script."""
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

@@ -1,0 +1,49 @@
+"""The ttc-gym command line: help, dispatch to the modules, one-line errors with exit code 2."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+from benchmarks import cli
+
+ROOT = Path(__file__).parents[2]
+
+
+def test_help_lists_every_command(capsys):
+    assert cli.main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for key in cli.COMMANDS:
+        assert "ttc-gym " + " ".join(key) in out
+
+
+def test_dispatches_with_the_remaining_arguments(tmp_path):
+    assert (
+        cli.main(
+            [
+                "paper",
+                "eval1",
+                "--runs",
+                "5",
+                "--loop-runs",
+                "1",
+                "--no-figures",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
+    assert (tmp_path / "paper_eval1.json").is_file()
+
+
+def test_unknown_command_and_missing_subcommand_exit_2(capsys):
+    assert cli.main(["bake"]) == 2
+    assert "unknown command 'bake'" in capsys.readouterr().err
+    assert cli.main(["paper"]) == 2
+    assert "eval1" in capsys.readouterr().err
+
+
+def test_the_console_script_is_installed():
+    exe = Path(sys.executable).parent / "ttc-gym"
+    proc = subprocess.run([str(exe), "perf", "nope"], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 2 and proc.stderr.startswith("error: ")
