@@ -1,0 +1,26 @@
+env_id: TrayCollab-v0
+env_kwargs:
+  interaction: high
+  shield: ttc
+algo: MaskablePPO
+policy: MlpPolicy
+hyperparams:
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.97
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  ent_coef: 0.01
+  clip_range: 0.2
+  policy_kwargs:
+    net_arch:
+    - 64
+    - 64
+n_envs: 2
+n_timesteps: 12000
+seed: 0
+eval_seed_offset: 10000
+command: python -m agents.train --shield ttc --interaction high --seed 0 --out runs/ppo_ttc_high
+  --eval-freq 2000 --eval-episodes 5 --no-progress
+wall_s: 1652.109064918
