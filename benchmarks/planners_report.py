@@ -1,0 +1,162 @@
+"""Compare task planners from ``agents.evaluate`` outputs: a table with 95 % CIs and a figure.
+
+    python -m benchmarks.planners_report EVAL_DIR [EVAL_DIR ...] [--out results/] [--ceiling X]
+
+Each ``EVAL_DIR`` holds an ``evaluation.json``. Writes ``planners.md`` (per shield: each planner's
+targets per minute, robot targets per minute, time moving, stops, minimum separation and contacts
+while moving, mean [95 % CI], and each planner against ``nearest``: the relative difference of
+the means and the paired difference over the same seeds with its 95 % CI) and
+``planners.png`` (targets per minute with the CIs, per shield and planner; the ceiling of
+:mod:`benchmarks.planner_ceiling` as a line when given).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+from pathlib import Path
+
+from benchmarks._io import atomic_write_bytes, atomic_write_text, fail
+
+COLUMNS = (
+    "targets_per_min",
+    "robot_targets_per_min",
+    "time_moving_frac",
+    "n_stops",
+    "episode_min_separation_m",
+    "contacts_moving",
+)
+
+
+def label(doc: dict) -> str:
+    p = doc["planner"]
+    return f"MaskablePPO ({Path(p).parent.name})" if p.endswith(".zip") else p
+
+
+def load(dirs: list[Path]) -> list[dict]:
+    docs = []
+    for d in dirs:
+        f = d / "evaluation.json"
+        try:
+            docs.append(json.loads(f.read_text()))
+        except (OSError, ValueError) as exc:
+            fail(f"cannot read {f}: {exc}")
+    return docs
+
+
+def paired_difference(doc: dict, ref: dict) -> dict | None:
+    """Targets per minute of ``doc`` minus ``ref`` on the episodes of the same seeds: the mean
+    and its 95 % t interval (the planners saw the same humans), or None without common seeds."""
+    from agents.evaluate import mean_ci95
+
+    base = {r["seed"]: r["targets_per_min"] for r in ref.get("per_episode", [])}
+    diffs = [
+        r["targets_per_min"] - base[r["seed"]]
+        for r in doc.get("per_episode", [])
+        if r["seed"] in base
+    ]
+    return mean_ci95(diffs) if diffs else None
+
+
+def markdown(docs: list[dict]) -> str:
+    lines = []
+    for shield in sorted(
+        {d["shield"] for d in docs}, key=("ttc", "iso", "fuzzy_iso", "none").index
+    ):
+        rows = [d for d in docs if d["shield"] == shield]
+        ref = next((d for d in rows if d["planner"] == "nearest"), None)
+        lines += [
+            f"### Shield `{shield}`, {rows[0]['interaction']} interaction, "
+            f"{rows[0]['episodes']} episodes (seeds from {rows[0]['seed']})",
+            "",
+            "| planner | targets / min | vs nearest | robot targets / min | time moving "
+            "| stops | min separation (m) | contacts moving |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for d in rows:
+            m = d["metrics"]
+
+            def cell(k, fmt="{:.2f}", m=m):
+                lo, hi = m[k]["ci95"]
+                return f"{fmt.format(m[k]['mean'])} [{fmt.format(lo)}, {fmt.format(hi)}]"
+
+            rel = "-"
+            if ref is not None and d is not ref:
+                base = ref["metrics"]["targets_per_min"]["mean"]
+                rel = f"{100 * (m['targets_per_min']['mean'] - base) / base:+.1f} %"
+                paired = paired_difference(d, ref)
+                if paired is not None:
+                    lo, hi = paired["ci95"]
+                    rel += f" (paired {paired['mean']:+.2f} [{lo:+.2f}, {hi:+.2f}])"
+            lines.append(
+                f"| {label(d)} | {cell('targets_per_min')} | {rel} | "
+                f"{cell('robot_targets_per_min')} | {cell('time_moving_frac', '{:.3f}')} | "
+                f"{cell('n_stops')} | {cell('episode_min_separation_m', '{:.3f}')} | "
+                f"{m['contacts_moving']['mean']:.2f} |"
+            )
+        lines.append("")
+    return "\n".join(lines)
+
+
+def figure(docs: list[dict], ceiling: float | None) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    shields = [
+        s for s in ("ttc", "iso", "fuzzy_iso", "none") if any(d["shield"] == s for d in docs)
+    ]
+    planners = list(dict.fromkeys(label(d) for d in docs))
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    width = 0.8 / max(1, len(planners))
+    for i, p in enumerate(planners):
+        xs, ys, errs = [], [], []
+        for j, s in enumerate(shields):
+            d = next((d for d in docs if d["shield"] == s and label(d) == p), None)
+            if d is None:
+                continue
+            m = d["metrics"]["targets_per_min"]
+            xs.append(j + (i - (len(planners) - 1) / 2) * width)
+            ys.append(m["mean"])
+            errs.append([[m["mean"] - m["ci95"][0]], [m["ci95"][1] - m["mean"]]])
+        if xs:
+            yerr = [[e[0][0] for e in errs], [e[1][0] for e in errs]]
+            ax.bar(xs, ys, width, yerr=yerr, capsize=3, label=p)
+    if ceiling:
+        ax.axhline(ceiling, color="k", ls="--", lw=1, label=f"ceiling {ceiling:.1f}")
+    ax.set_xticks(range(len(shields)), shields)
+    ax.set_ylabel("targets filled per minute (team)")
+    lo = min(d["metrics"]["targets_per_min"]["ci95"][0] for d in docs)
+    ax.set_ylim(lo * 0.9, (ceiling or 0) * 1.03 or None)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3, axis="y")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def main(argv: list[str] | None = None) -> str:
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.planners_report", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument("dirs", nargs="+", type=Path)
+    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--ceiling", type=float, help="targets/min ceiling to draw")
+    args = parser.parse_args(argv)
+    docs = load(args.dirs)
+    md = markdown(docs)
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(args.out / "planners.md", md)
+        atomic_write_bytes(args.out / "planners.png", figure(docs, args.ceiling))
+    except OSError as exc:
+        fail(f"cannot write into --out {args.out}: {exc}")
+    print(md)
+    return md
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,50 @@
+"""planners_report: paired differences by seed, the table and the figure; the ceiling's bound."""
+
+import json
+
+import pytest
+
+from benchmarks import planner_ceiling, planners_report
+
+
+def fake(tmp_path, planner, rates):
+    d = tmp_path / planner.replace("/", "_")
+    d.mkdir()
+    rows = [{"seed": s, "targets_per_min": r} for s, r in enumerate(rates)]
+    from agents.evaluate import METRICS, mean_ci95
+
+    metrics = {k: mean_ci95([r["targets_per_min"] for r in rows]) for k in METRICS}
+    doc = {
+        "planner": planner,
+        "shield": "ttc",
+        "interaction": "high",
+        "episodes": len(rates),
+        "seed": 0,
+        "metrics": metrics,
+        "per_episode": rows,
+    }
+    (d / "evaluation.json").write_text(json.dumps(doc))
+    return d
+
+
+def test_paired_difference_table_and_figure(tmp_path):
+    a = fake(tmp_path, "nearest", [10.0, 12.0, 14.0])
+    b = fake(tmp_path, "runs/x/model.zip", [11.0, 13.5, 15.0])
+    md = planners_report.main([str(a), str(b), "--out", str(tmp_path / "out"), "--ceiling", "16"])
+    # differences 1.0, 1.5, 1.0: mean 1.1667
+    assert "paired +1.17" in md and "MaskablePPO (x)" in md
+    assert (tmp_path / "out" / "planners.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_unreadable_evaluation_exits_2(tmp_path):
+    with pytest.raises(SystemExit) as e:
+        planners_report.main([str(tmp_path / "missing")])
+    assert e.value.code == 2
+
+
+def test_ceiling_is_the_sum_of_the_two_rates():
+    c = planner_ceiling.ceiling(episodes=1)
+    assert 5.0 < c["robot_s_per_token"] < 12.0 and 4.0 < c["human_s_per_token"] < 10.0
+    assert c["ceiling_targets_per_min"] == pytest.approx(
+        60 / c["robot_s_per_token"] + 60 / c["human_s_per_token"]
+    )
