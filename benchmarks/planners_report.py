@@ -130,7 +130,7 @@ def figure(docs: list[dict], ceiling: float | None) -> bytes:
     ax.set_ylabel("targets filled per minute (team)")
     lo = min(d["metrics"]["targets_per_min"]["ci95"][0] for d in docs)
     ax.set_ylim(lo * 0.9, (ceiling or 0) * 1.03 or None)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.grid(alpha=0.3, axis="y")
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
