@@ -19,6 +19,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ttc_gym.envs.tray_collab import ABOVE_Z
+
 __all__ = [
     "PLANNERS",
     "HumanAwarePlanner",
@@ -60,8 +62,8 @@ class _Geometric:
             raise ValueError(f"{type(self).__name__} needs the env (its tray geometry)")
         u = env.unwrapped
         self.n = u.n
-        self.centres = u.compartments + (0.0, 0.0, 0.12)
-        self.feeder = u.model.site("robot_feeder").pos + (0.0, 0.0, 0.12)
+        self.centres = u.compartments + (0.0, 0.0, ABOVE_Z)
+        self.feeder = u.model.site("robot_feeder").pos + (0.0, 0.0, ABOVE_Z)
 
     def reset(self, seed: int | None = None) -> None:
         pass

@@ -19,15 +19,6 @@ from pathlib import Path
 
 from benchmarks._io import atomic_write_bytes, atomic_write_text, fail
 
-COLUMNS = (
-    "targets_per_min",
-    "robot_targets_per_min",
-    "time_moving_frac",
-    "n_stops",
-    "episode_min_separation_m",
-    "contacts_moving",
-)
-
 
 def label(doc: dict) -> str:
     p = doc["planner"]

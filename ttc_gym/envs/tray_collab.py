@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -74,6 +73,13 @@ def _make_human(human: str | HumanModel, params: dict, interaction: str) -> Huma
         "human must be 'coworker', 'scripted:<A-G>', 'replay' or 'replay:<csv path>', "
         f"or a HumanModel, got {human!r}"
     )
+
+
+def _visit(point: NDArray, low_z: float, act: tuple) -> list[tuple]:
+    """Above ``point``, down to ``low_z`` over it, ``act`` (grasp or release), wait for the
+    gripper, back up."""
+    above, low = point + (0, 0, ABOVE_Z), point + (0, 0, low_z)
+    return [("move", above), ("move", low), act, ("dwell", DWELL_S), ("move", above.copy())]
 
 
 class TrayCollabEnv(gym.Env):
@@ -469,22 +475,9 @@ class TrayCollabEnv(gym.Env):
         else:
             plan = []
             if not self.cell.holding:
-                token = self.data.xpos[self._robot_tokens[min(self.next_token, self.n - 1)]].copy()
-                plan += [
-                    ("move", token + (0, 0, ABOVE_Z)),
-                    ("move", token + (0, 0, GRASP_DZ)),
-                    ("grasp", None),
-                    ("dwell", DWELL_S),
-                    ("move", token + (0, 0, ABOVE_Z)),
-                ]
-            c = self.compartments[a]
-            plan += [
-                ("move", c + (0, 0, ABOVE_Z)),
-                ("move", c + (0, 0, RELEASE_Z)),
-                ("release", a),
-                ("dwell", DWELL_S),
-                ("move", c + (0, 0, ABOVE_Z)),
-            ]
+                token = self.data.xpos[self._robot_tokens[min(self.next_token, self.n - 1)]]
+                plan += _visit(token, GRASP_DZ, ("grasp", None))
+            plan += _visit(self.compartments[a], RELEASE_Z, ("release", a))
         placed = False
         for kind, arg in plan:
             if kind == "move":
@@ -588,10 +581,3 @@ class TrayCollabEnv(gym.Env):
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
-
-
-def default_sample_csv() -> Path:
-    """The hand recording shipped in ``assets/`` (for ``human="replay"``)."""
-    from ttc_gym.humans.replay import SAMPLE
-
-    return SAMPLE

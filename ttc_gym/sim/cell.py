@@ -348,7 +348,7 @@ class Cell:
             self._arm_stale = True
         t = float(d.time)
         tp, tv = self.sensing.tcp_floats()
-        self._body_xpos = d.site_xpos[self._body_sites]  # a copy (fancy index), as of now
+        body_xpos = d.site_xpos[self._body_sites]  # a copy (fancy index), as of now
         if sim.sphere_set == "effector":
             out = self.monitor.step(tp, tv, seen, seen_v)
         else:
@@ -377,7 +377,7 @@ class Cell:
         mujoco.mj_comVel(m, d)
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
         dist = math.sqrt(dx * dx + dy * dy + dz * dz) - self._radius_sum
-        rel = self._body_xpos - hand
+        rel = body_xpos - hand
         sep = float((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - self._body_radii).min())
         return Tick(
             t,
