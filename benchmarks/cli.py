@@ -1,8 +1,9 @@
 """The ``ttc-gym`` command line: one door to the project's jobs.
 
+    ttc-gym bench [...]           the shield benchmark suite      (benchmarks.bench)
     ttc-gym paper eval1 [...]     the chapter's Evaluation I      (benchmarks.paper_eval1)
     ttc-gym paper eval2 [...]     the chapter's Evaluation II     (benchmarks.paper_eval2)
-    ttc-gym render [...]          a PNG of the cell               (benchmarks.render_cell)
+    ttc-gym render [...]          a PNG or an MP4 of an episode   (benchmarks.render_cell)
     ttc-gym contacts [...]        contacts per shield, seeded     (benchmarks.contacts_eval)
     ttc-gym perf safety|cell|env  speed benchmarks                (benchmarks.perf_*)
     ttc-gym train [...]           train a MaskablePPO planner     (agents.train)
@@ -18,6 +19,7 @@ import importlib
 import sys
 
 COMMANDS = {
+    ("bench",): "benchmarks.bench",
     ("paper", "eval1"): "benchmarks.paper_eval1",
     ("paper", "eval2"): "benchmarks.paper_eval2",
     ("render",): "benchmarks.render_cell",
@@ -46,8 +48,8 @@ def main(argv: list[str] | None = None) -> int:
     for key, module in COMMANDS.items():
         if tuple(argv[: len(key)]) == key:
             target = importlib.import_module(module)  # render_cell sets MUJOCO_GL=egl itself
-            target.main(argv[len(key) :])
-            return 0
+            code = target.main(argv[len(key) :])
+            return code if isinstance(code, int) else 0  # some mains return their results
     groups = sorted({k[0] for k in COMMANDS if len(k) > 1})
     if argv[0] in groups:
         subs = sorted(k[1] for k in COMMANDS if k[0] == argv[0])

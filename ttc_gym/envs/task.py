@@ -100,6 +100,7 @@ class EpisodeMetrics:
         self.targets_filled_robot = 0
         self.targets_filled_human = 0
         self.episode_min_separation_m = math.inf
+        self.min_separation_moving_m = math.inf  # over the ticks the TCP moved
         self.contacts_moving = 0
         self.contacts_stopped = 0
         self.episode_cost = 0.0
@@ -113,6 +114,7 @@ class EpisodeMetrics:
             "targets_filled_robot": self.targets_filled_robot,
             "targets_filled_human": self.targets_filled_human,
             "episode_min_separation_m": self.episode_min_separation_m,
+            "min_separation_moving_m": self.min_separation_moving_m,
             "contacts_moving": self.contacts_moving,
             "contacts_stopped": self.contacts_stopped,
             "episode_cost": self.episode_cost,

@@ -379,6 +379,8 @@ class TrayCollabEnv(gym.Env):
             step["resumed"] = True
         sep = t.separation_m
         self._separation = sep
+        if speed > self.moving_threshold_mps and sep < met.min_separation_moving_m:
+            met.min_separation_moving_m = sep
         if sep < step["min_separation_m"]:
             step["min_separation_m"] = sep
         if sep <= 0.0:

@@ -1,0 +1,306 @@
+"""``ttc-gym bench``: the shield benchmark suite, on this machine or on a Ray cluster.
+
+    ttc-gym bench [--quick | --full] [--shields ...] [--humans ...] [--interaction ...]
+                  [--planners ...] [--episodes N] [--seed S] [--max-episode-s T]
+                  [--workers N | --ray ADDRESS] [--out DIR] [--no-progress]
+
+Runs the matrix shields x humans x interaction levels x planners x seeds of ``TrayCollab-v0``,
+one work unit per episode (episode ``i`` of every setting and shield uses seed ``S + i``, so
+the shields are compared on the same episodes), and writes into ``--out``:
+
+- ``episodes.csv``: one row per episode (the unit and the env's metrics), appended as each
+  finishes; a rerun into the same folder skips the units it holds (resume);
+- ``summary.md``: the headline per shield, mean and 95 % CI per shield and setting, and the
+  Kruskal-Wallis and Dunn-Sidak comparisons between shields (also printed);
+- ``stats.json``: the same numbers; ``tradeoff.png``: productivity against safety per shield;
+  ``run.json``: the settings, the wall time and any unit that failed twice.
+
+Presets (options given explicitly override them): ``--quick`` (the default) is the four shields
+beside the co-worker at high interaction with the nearest and human-aware planners, 20 seeds:
+160 episodes, about 3 minutes on 2 cores. ``--full`` is the study: 4 shields x 2 humans
+(co-worker, replay) x 3 interaction levels x 3 scripted planners x 30 seeds, 2160 episodes,
+about 45 minutes on 2 cores (scales with the cores or the Ray cluster).
+
+Execution: a local process pool of ``--workers`` processes (default: all cores), or with
+``--ray ADDRESS`` (``auto``, ``HOST:PORT`` or ``ray://HOST:PORT``) the same units as Ray tasks
+on a cluster whose nodes have ttc-gym installed (``pip install -e '.[ray]'``); both give the
+same rows. A failed unit is retried once, then reported (exit code 1). Ctrl-C keeps every
+finished episode on disk (exit code 130); run the same command to go on. Bad arguments end with
+a one-line error and exit code 2, before anything is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import NoReturn
+
+from benchmarks._io import atomic_write_bytes, atomic_write_text, fail
+from benchmarks.suite import report
+from benchmarks.suite.runner import Failure, connect_ray, default_workers, run_units
+from benchmarks.suite.store import EpisodeStore, StoreError
+from benchmarks.suite.units import (
+    HUMANS,
+    SCRIPTED_PLANNERS,
+    WorkUnit,
+    check_human,
+    check_planner,
+    matrix,
+)
+from ttc_gym.envs.task import INTERACTIONS
+from ttc_gym.safety import SHIELD_NAMES
+
+DEFAULT_SEED = 100_000  # as agents.evaluate: away from the seeds planners were trained on
+PRESETS = {
+    "quick": {
+        "shields": list(SHIELD_NAMES),
+        "humans": ["coworker"],
+        "interaction": ["high"],
+        "planners": ["nearest", "human_aware"],
+        "episodes": 20,
+    },
+    "full": {
+        "shields": list(SHIELD_NAMES),
+        "humans": ["coworker", "replay"],
+        "interaction": list(INTERACTIONS),
+        "planners": list(SCRIPTED_PLANNERS),
+        "episodes": 30,
+    },
+}
+FILES = ("episodes.csv", "summary.md", "stats.json", "tradeoff.png", "run.json")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line, exit 2 (argparse prints usage too)
+        fail(f"{message} (see 'ttc-gym bench --help')")
+
+
+def _names(values: list[str] | None) -> list[str] | None:
+    """``--shields ttc iso`` and ``--shields ttc,iso`` alike; order kept, repeats dropped."""
+    if values is None:
+        return None
+    out = [v for item in values for v in item.split(",") if v]
+    return list(dict.fromkeys(out))
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = _Parser(
+        prog="ttc-gym bench",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="\n\n".join(__doc__.split("\n\n")[2:]),
+    )
+    preset = p.add_mutually_exclusive_group()
+    preset.add_argument(
+        "--quick",
+        action="store_const",
+        dest="preset",
+        const="quick",
+        help="the quick preset (the default)",
+    )
+    preset.add_argument(
+        "--full", action="store_const", dest="preset", const="full", help="the full study"
+    )
+    p.add_argument("--shields", nargs="+", metavar="NAME", help=f"of {list(SHIELD_NAMES)}")
+    p.add_argument(
+        "--humans", nargs="+", metavar="NAME", help=f"of {list(HUMANS)} or replay:<csv path>"
+    )
+    p.add_argument("--interaction", nargs="+", metavar="LEVEL", help=f"of {list(INTERACTIONS)}")
+    p.add_argument(
+        "--planners",
+        nargs="+",
+        metavar="NAME",
+        help=f"of {list(SCRIPTED_PLANNERS)} or a MaskablePPO model .zip",
+    )
+    p.add_argument("--episodes", type=int, help="seeds per setting and shield")
+    p.add_argument(
+        "--seed", type=int, default=DEFAULT_SEED, help=f"first seed (default {DEFAULT_SEED})"
+    )
+    p.add_argument(
+        "--max-episode-s",
+        type=float,
+        default=180.0,
+        help="episode time limit, simulated s (default 180)",
+    )
+    p.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    p.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster: auto or HOST:PORT")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results/bench"),
+        help="output folder (default results/bench)",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = p.parse_args(argv)
+    args.preset = args.preset or "quick"
+    for key, value in PRESETS[args.preset].items():
+        given = getattr(args, key)
+        setattr(
+            args, key, value if given is None else (_names(given) if key != "episodes" else given)
+        )
+    return args
+
+
+def validate(args: argparse.Namespace) -> list[WorkUnit]:
+    """The run's units, or a one-line error (exit 2) before anything is written."""
+    for name in args.shields:
+        if name not in SHIELD_NAMES:
+            fail(f"unknown shield {name!r}: --shields takes {list(SHIELD_NAMES)}")
+    for name in args.interaction:
+        if name not in INTERACTIONS:
+            fail(f"unknown interaction level {name!r}: --interaction takes {list(INTERACTIONS)}")
+    for name, check in [(h, check_human) for h in args.humans] + [
+        (q, check_planner) for q in args.planners
+    ]:
+        try:
+            check(name)
+        except ValueError as exc:
+            fail(str(exc))
+    if args.episodes < 1:
+        fail(f"--episodes must be >= 1, got {args.episodes}")
+    if args.seed < 0:
+        fail(f"--seed must be >= 0, got {args.seed}")
+    if not args.max_episode_s > 0:
+        fail(f"--max-episode-s must be > 0, got {args.max_episode_s}")
+    if args.workers is not None and args.ray is not None:
+        fail("--workers and --ray exclude each other (Ray schedules one CPU per episode)")
+    if args.workers is not None and args.workers < 1:
+        fail(f"--workers must be >= 1, got {args.workers}")
+    out = args.out
+    if out.exists() and not out.is_dir():
+        fail(f"--out must be a folder, got the file {out}")
+    if out.is_dir() and any(out.iterdir()) and not (out / "episodes.csv").is_file():
+        fail(f"--out {out} holds other files and no episodes.csv: give an empty or a bench folder")
+    seeds = range(args.seed, args.seed + args.episodes)
+    return matrix(
+        args.shields, args.humans, args.interaction, args.planners, seeds, args.max_episode_s
+    )
+
+
+def _title(args, n: int) -> str:
+    return (
+        f"TrayCollab-v0 shield benchmark: {n} episodes ({args.preset} preset), "
+        f"humans {', '.join(args.humans)}, {', '.join(args.interaction)} interaction, "
+        f"planners {', '.join(Path(q).stem if q.endswith('.zip') else q for q in args.planners)}, "
+        f"seeds {args.seed}-{args.seed + args.episodes - 1}"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    units = validate(args)
+    store = EpisodeStore(args.out / "episodes.csv")
+    try:
+        store.load()
+    except (StoreError, OSError) as exc:
+        fail(str(exc))
+    if args.ray is not None:
+        try:
+            connect_ray(args.ray)
+        except (ConnectionError, ValueError) as exc:
+            fail(f"--ray {args.ray}: {exc}".splitlines()[0])
+    todo = [u for u in units if u.key not in store.rows]
+    workers = args.workers or default_workers()
+    where = f"Ray at {args.ray}" if args.ray else f"{workers} local processes"
+    print(
+        f"{len(units)} episodes, {len(units) - len(todo)} already in {store.path}, "
+        f"{len(todo)} to run on {where}",
+        file=sys.stderr,
+    )
+    created = not args.out.exists()
+    args.out.mkdir(parents=True, exist_ok=True)
+    failures: list[Failure] = []
+    t0 = time.perf_counter()
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=len(units),
+        initial=len(units) - len(todo),
+        unit="ep",
+        file=sys.stderr,
+        disable=args.no_progress,
+        dynamic_ncols=True,
+        smoothing=0.1,
+    )
+
+    def on_row(unit: WorkUnit, row: dict) -> None:
+        store.append(row)
+        bar.update(1)
+
+    def on_failure(f: Failure) -> None:
+        failures.append(f)
+        bar.write(f"failed twice: {f.unit.key}: {f.error}", file=sys.stderr)
+
+    try:
+        result = run_units(
+            todo, on_row, workers=workers, ray=args.ray is not None, on_failure=on_failure
+        )
+    finally:
+        bar.close()
+        store.close()
+    wall = time.perf_counter() - t0
+    if result.interrupted:
+        if created and not store.path.exists():
+            args.out.rmdir()
+        print(
+            f"interrupted: {len(store.rows)} episodes on disk in {store.path}; run the same "
+            "command to go on",
+            file=sys.stderr,
+        )
+        return 130
+    store.finalize([u.key for u in units])
+    rows = [store.rows[u.key] for u in units if u.key in store.rows]
+    if not rows:
+        fail("no episode finished; nothing to summarise")
+    title = _title(args, len(units))
+    stats = report.statistics(rows)
+    text = report.markdown(rows, stats, title)
+    if failures:
+        text += "\n## Units that failed twice (not in the numbers above)\n\n" + "".join(
+            f"- {f.unit.key}: {f.error}\n" for f in failures
+        )
+    doc = {
+        "headline": report.headline(rows),
+        "per_setting": [
+            {"setting": list(k), "shields": v} for k, v in report.per_setting(rows).items()
+        ],
+        "statistics": stats,
+    }
+    run = {
+        "preset": args.preset,
+        "units": len(units),
+        "ran": result.done,
+        "resumed": len(units) - len(todo),
+        "retried": result.retried,
+        "failed": [{**asdict(f.unit), "attempts": f.attempts, "error": f.error} for f in failures],
+        "backend": f"ray {args.ray}" if args.ray else f"local pool, {workers} workers",
+        "wall_s": wall,
+        "argv": sys.argv[1:] if argv is None else list(argv),
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+    }
+    from benchmarks.suite.figures import tradeoff_png
+
+    try:
+        atomic_write_text(args.out / "summary.md", text)
+        atomic_write_text(args.out / "stats.json", json.dumps(doc, indent=2) + "\n")
+        atomic_write_bytes(args.out / "tradeoff.png", tradeoff_png(rows, title))
+        atomic_write_text(args.out / "run.json", json.dumps(run, indent=2) + "\n")
+    except OSError as exc:
+        fail(f"cannot write into --out {args.out}: {exc}")
+    sys.stdout.write(text)
+    print(
+        f"\n{result.done} episodes run in {wall:.0f} s ({len(units) - len(todo)} resumed); "
+        f"wrote {', '.join(str(args.out / f) for f in FILES)}",
+        file=sys.stderr,
+    )
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

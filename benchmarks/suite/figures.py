@@ -1,0 +1,74 @@
+"""The suite's figure: productivity against safety per shield, the trade-off in one picture.
+
+Two panels share the x axis, the episode's minimum hand-robot separation while the robot
+moved (safety, right is safer); the y axes are productivity: targets filled per minute (left)
+and the share of time the robot moved (right). Each dot is an episode; the large marker is the
+shield's mean with its 95 % CI on both axes. Episodes with a contact while the robot moved are
+ringed in black.
+"""
+
+from __future__ import annotations
+
+import io
+
+from benchmarks.suite.report import headline
+
+__all__ = ["tradeoff_png"]
+
+COLOURS = {"ttc": "#1b9e77", "iso": "#d95f02", "fuzzy_iso": "#7570b3", "none": "#777777"}
+LABELS = {"ttc": "TTC", "iso": "ISO", "fuzzy_iso": "Fuzzy ISO", "none": "no shield"}
+
+
+def tradeoff_png(rows: list[dict], title: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    stats = headline(rows)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharex=True, constrained_layout=True)
+    panels = (
+        ("targets_per_min", "targets filled / min", 1.0),
+        ("time_moving_frac", "% time moving", 100.0),
+    )
+    for ax, (metric, label, scale) in zip(axes, panels, strict=True):
+        for shield, st in stats.items():
+            mine = [r for r in rows if r["shield"] == shield]
+            x = [r["min_separation_moving_m"] for r in mine]
+            y = [r[metric] * scale for r in mine]
+            colour = COLOURS.get(shield, "black")
+            ax.scatter(x, y, s=10, alpha=0.25, color=colour, linewidths=0)
+            hit = [(a, b) for a, b, r in zip(x, y, mine, strict=True) if r["contacts_moving"]]
+            if hit:
+                ax.scatter(
+                    *zip(*hit, strict=True),
+                    s=22,
+                    facecolors="none",
+                    edgecolors="black",
+                    linewidths=0.6,
+                )
+            sx, sy = st["min_separation_moving_m"], st[metric]
+            ax.errorbar(
+                sx["mean"],
+                sy["mean"] * scale,
+                xerr=[[sx["mean"] - sx["ci95"][0]], [sx["ci95"][1] - sx["mean"]]],
+                yerr=[
+                    [(sy["mean"] - sy["ci95"][0]) * scale],
+                    [(sy["ci95"][1] - sy["mean"]) * scale],
+                ],
+                fmt="o",
+                ms=8,
+                color=colour,
+                mec="black",
+                capsize=3,
+                label=f"{LABELS.get(shield, shield)} ({st['contacts_moving']} contacts moving)",
+            )
+        ax.set_xlabel("minimum separation while the robot moved (m)  - safer →")
+        ax.set_ylabel(f"{label}  - more productive →")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="best")
+    fig.suptitle(title, fontsize=10)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    plt.close(fig)
+    return buf.getvalue()

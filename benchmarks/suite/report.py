@@ -1,0 +1,175 @@
+"""The suite's numbers from its rows: the headline per shield, means and 95 % CIs per shield and
+setting, and the Kruskal-Wallis and Dunn-Sidak comparisons between shields.
+
+A *setting* is (human, interaction, planner): the shields are compared within one, on the same
+seeds. The headline pools a shield's episodes over every setting of the run.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections import defaultdict
+
+import numpy as np
+
+from agents.evaluate import mean_ci95
+
+__all__ = ["HEADLINE", "TESTED", "headline", "markdown", "per_setting", "statistics"]
+
+HEADLINE = (
+    ("targets_per_min", "targets / min", 1.0, "{:.2f}"),
+    ("time_moving_frac", "% time moving", 100.0, "{:.1f}"),
+    ("n_stops", "stops / episode", 1.0, "{:.2f}"),
+    ("min_separation_moving_m", "min separation moving (m)", 1.0, "{:.3f}"),
+    ("episode_min_separation_m", "min separation (m)", 1.0, "{:.3f}"),
+)
+"""(metric, label, scale, format) of the mean-and-CI columns; contacts are counted apart."""
+
+TESTED = (
+    "targets_per_min",
+    "time_moving_frac",
+    "n_stops",
+    "min_separation_moving_m",
+    "episode_min_separation_m",
+)
+"""The metrics compared between shields (Kruskal-Wallis, then Dunn-Sidak)."""
+
+
+def _stats(rows: list[dict]) -> dict:
+    out = {m: mean_ci95([r[m] for r in rows]) for m, *_ in HEADLINE}
+    out["episodes"] = len(rows)
+    out["contacts_moving"] = int(sum(r["contacts_moving"] for r in rows))
+    out["episodes_with_contact_moving"] = int(sum(r["contacts_moving"] > 0 for r in rows))
+    out["closest_moving_m"] = float(min(r["min_separation_moving_m"] for r in rows))
+    out["completed"] = int(sum(r["completion_time_s"] is not None for r in rows))
+    return out
+
+
+def _group(rows, key) -> dict:
+    groups: dict = defaultdict(list)
+    for r in rows:
+        groups[key(r)].append(r)
+    return groups
+
+
+def _shield_order(rows) -> list[str]:
+    from ttc_gym.safety import SHIELD_NAMES
+
+    present = {r["shield"] for r in rows}
+    return [s for s in SHIELD_NAMES if s in present]
+
+
+def headline(rows: list[dict]) -> dict[str, dict]:
+    """Per shield, pooled over the run's settings."""
+    groups = _group(rows, lambda r: r["shield"])
+    return {s: _stats(groups[s]) for s in _shield_order(rows)}
+
+
+def per_setting(rows: list[dict]) -> dict[tuple, dict[str, dict]]:
+    """Per setting (human, interaction, planner), per shield."""
+    out = {}
+    for setting, group in _group(
+        rows, lambda r: (r["human"], r["interaction"], r["planner"])
+    ).items():
+        by_shield = _group(group, lambda r: r["shield"])
+        out[setting] = {s: _stats(by_shield[s]) for s in _shield_order(group)}
+    return out
+
+
+def statistics(rows: list[dict]) -> list[dict]:
+    """Per setting with two or more shields and per metric of :data:`TESTED`: Kruskal-Wallis H
+    and p between the shields, and Dunn's pairwise p-values with the Sidak adjustment."""
+    import scikit_posthocs as sp
+    from scipy.stats import kruskal
+
+    out = []
+    for setting, group in _group(
+        rows, lambda r: (r["human"], r["interaction"], r["planner"])
+    ).items():
+        shields = _shield_order(group)
+        if len(shields) < 2:
+            continue
+        by_shield = _group(group, lambda r: r["shield"])
+        for metric in TESTED:
+            samples = [np.array([r[metric] for r in by_shield[s]], dtype=float) for s in shields]
+            entry = {"setting": list(setting), "metric": metric, "shields": shields}
+            if np.ptp(np.concatenate(samples)) == 0:  # all equal: nothing to rank
+                entry |= {"H": 0.0, "p": 1.0, "dunn_sidak": None}
+            else:
+                h, p = kruskal(*samples)
+                with warnings.catch_warnings():  # Sidak's log1p(-p) at p = 1 is -inf: harmless
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    dunn = sp.posthoc_dunn(samples, p_adjust="sidak").to_numpy()
+                entry |= {"H": float(h), "p": float(p), "dunn_sidak": dunn.tolist()}
+            out.append(entry)
+    return out
+
+
+def _cell(stat: dict, scale: float, fmt: str) -> str:
+    if stat["mean"] is None:
+        return "-"
+    lo, hi = stat["ci95"]
+    return (
+        f"{fmt.format(stat['mean'] * scale)} [{fmt.format(lo * scale)}, {fmt.format(hi * scale)}]"
+    )
+
+
+def _table(per_shield: dict[str, dict]) -> list[str]:
+    head = ["shield", "episodes"] + [label for _, label, *_ in HEADLINE]
+    head += ["contacts while moving (episodes)", "closest while moving (m)", "tray filled"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for shield, st in per_shield.items():
+        cells = [shield, str(st["episodes"])]
+        cells += [_cell(st[m], scale, fmt) for m, _, scale, fmt in HEADLINE]
+        cells += [
+            f"{st['contacts_moving']} ({st['episodes_with_contact_moving']})",
+            f"{st['closest_moving_m']:.3f}",
+            f"{st['completed']}/{st['episodes']}",
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def _p(p: float) -> str:
+    return "< 1e-4" if p < 1e-4 else f"{p:.4f}"
+
+
+def markdown(rows: list[dict], stats: list[dict], title: str) -> str:
+    """``summary.md``: the headline, the table of every setting, the comparisons."""
+    lines = [
+        f"# {title}",
+        "",
+        "Mean [95 % CI] over episodes; contacts are counted (episodes with one in brackets). "
+        "Separations are between surfaces (negative: the hand inside a robot sphere); "
+        "*moving*: over the ticks the robot's TCP moved.",
+        "",
+    ]
+    lines += ["## Per shield (all settings pooled)", "", *_table(headline(rows)), ""]
+    settings = per_setting(rows)
+    if len(settings) > 1:
+        for (human, interaction, planner), per_shield in sorted(settings.items()):
+            lines += [f"## human {human}, {interaction} interaction, planner {planner}", ""]
+            lines += [*_table(per_shield), ""]
+    if stats:
+        lines += [
+            "## Between shields: Kruskal-Wallis, then Dunn's test (Sidak-adjusted p)",
+            "",
+            "| setting | metric | H | p | pairs with p < 0.05 |",
+            "|---|---|---|---|---|",
+        ]
+        for e in stats:
+            pairs = []
+            if e["dunn_sidak"] is not None:
+                sh = e["shields"]
+                for i in range(len(sh)):
+                    for j in range(i + 1, len(sh)):
+                        p = e["dunn_sidak"][i][j]
+                        if not math.isnan(p) and p < 0.05:
+                            pairs.append(f"{sh[i]}-{sh[j]} ({_p(p)})")
+            lines.append(
+                f"| {' / '.join(e['setting'])} | {e['metric']} | {e['H']:.1f} | {_p(e['p'])} | "
+                f"{', '.join(pairs) or 'none'} |"
+            )
+        lines.append("")
+    return "\n".join(lines).rstrip("\n") + "\n"

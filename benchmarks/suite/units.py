@@ -1,0 +1,188 @@
+"""The suite's work unit: one seeded episode of ``TrayCollab-v0`` in one setting, and its row.
+
+A :class:`WorkUnit` names everything that decides an episode (shield, human model, interaction
+level, planner, seed, time limit); :func:`run_unit` builds a fresh env for it, runs the episode
+and returns its row, a flat dict of :data:`COLUMNS`. The row depends on the unit alone, so the
+same unit gives the same row in any process, on any backend (local pool or Ray).
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from ttc_gym.envs.task import INTERACTIONS
+from ttc_gym.safety import SHIELD_NAMES
+
+__all__ = [
+    "COLUMNS",
+    "HUMANS",
+    "WorkUnit",
+    "check_human",
+    "check_planner",
+    "matrix",
+    "run_unit",
+]
+
+HUMANS = ("coworker", "replay", *(f"scripted:{c}" for c in "ABCDEFG"))
+"""Human models by name; ``replay:<csv path>`` replays a recorded hand trajectory too."""
+
+SCRIPTED_PLANNERS = ("random", "nearest", "human_aware")
+
+# (name, type) of each column of episodes.csv, in order; "float?" may be empty (None).
+COLUMNS: tuple[tuple[str, str], ...] = (
+    ("unit", "str"),
+    ("shield", "str"),
+    ("human", "str"),
+    ("interaction", "str"),
+    ("planner", "str"),
+    ("seed", "int"),
+    ("max_episode_s", "float"),
+    ("targets_per_min", "float"),
+    ("robot_targets_per_min", "float"),
+    ("time_moving_frac", "float"),
+    ("n_stops", "int"),
+    ("episode_min_separation_m", "float"),
+    ("min_separation_moving_m", "float"),
+    ("contacts_moving", "int"),
+    ("contacts_stopped", "int"),
+    ("completion_time_s", "float?"),
+    ("targets_filled_robot", "int"),
+    ("targets_filled_human", "int"),
+    ("time_moving_s", "float"),
+    ("time_stopped_s", "float"),
+    ("sim_time_s", "float"),
+    ("steps", "int"),
+    ("return", "float"),
+    ("terminated", "bool"),
+)
+
+
+def check_human(human: str) -> str:
+    """``human`` if the suite knows it, else ``ValueError`` naming what is allowed."""
+    if human in HUMANS:
+        return human
+    if human.startswith("replay:"):
+        path = Path(human.split(":", 1)[1])
+        if not path.is_file():
+            raise ValueError(f"human {human!r}: the replay file {path} does not exist")
+        return human
+    raise ValueError(f"human must be one of {list(HUMANS)} or 'replay:<csv path>', got {human!r}")
+
+
+def check_planner(planner: str) -> str:
+    """``planner`` if it is a scripted planner's name or an existing model ``.zip``."""
+    if planner in SCRIPTED_PLANNERS:
+        return planner
+    if planner.endswith(".zip") and Path(planner).is_file():
+        return planner
+    raise ValueError(
+        f"planner must be one of {list(SCRIPTED_PLANNERS)} or an existing MaskablePPO model "
+        f".zip, got {planner!r}"
+    )
+
+
+@dataclass(frozen=True)
+class WorkUnit:
+    """One episode of the suite's matrix."""
+
+    shield: str
+    human: str
+    interaction: str
+    planner: str
+    seed: int
+    max_episode_s: float = 180.0
+    """The episode's simulated time limit, s."""
+
+    def __post_init__(self) -> None:
+        if self.shield not in SHIELD_NAMES:
+            raise ValueError(f"shield must be one of {list(SHIELD_NAMES)}, got {self.shield!r}")
+        check_human(self.human)
+        if self.interaction not in INTERACTIONS:
+            raise ValueError(
+                f"interaction must be one of {list(INTERACTIONS)}, got {self.interaction!r}"
+            )
+        check_planner(self.planner)
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        if not self.max_episode_s > 0:
+            raise ValueError(f"max_episode_s must be > 0, got {self.max_episode_s!r}")
+
+    @property
+    def key(self) -> str:
+        """A stable identifier: the unit's fields joined by ``/``."""
+        return "/".join(str(v) for v in asdict(self).values())
+
+    @property
+    def setting(self) -> tuple[str, str, str]:
+        """What the shields are compared within: (human, interaction, planner)."""
+        return (self.human, self.interaction, self.planner)
+
+
+def matrix(
+    shields, humans, interactions, planners, seeds, max_episode_s: float = 180.0
+) -> list[WorkUnit]:
+    """Every combination, in a fixed order (settings outermost, then seeds, shields innermost,
+    so that an interrupted run has all shields of the seeds it reached)."""
+    return [
+        WorkUnit(shield, human, interaction, planner, int(seed), float(max_episode_s))
+        for human, interaction, planner, seed, shield in itertools.product(
+            humans, interactions, planners, seeds, shields
+        )
+    ]
+
+
+@functools.lru_cache(maxsize=8)
+def _model(path: str):
+    from agents.evaluate import ModelPlanner  # needs the rl extra (sb3-contrib, torch)
+
+    return ModelPlanner(path)
+
+
+def run_unit(unit: WorkUnit) -> dict:
+    """Run the unit's episode in a fresh env; returns its row (keys: :data:`COLUMNS`)."""
+    import gymnasium as gym
+
+    import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
+    from agents.evaluate import episode_metrics
+    from agents.scripted import make_planner, run_episode
+
+    env = gym.make(
+        "TrayCollab-v0",
+        shield=unit.shield,
+        human=unit.human,
+        interaction=unit.interaction,
+        max_episode_s=unit.max_episode_s,
+    )
+    try:
+        if unit.planner in SCRIPTED_PLANNERS:
+            planner = make_planner(unit.planner, env, unit.seed)
+        else:
+            planner = _model(unit.planner)
+        info = run_episode(env, planner, seed=unit.seed)
+        sim_time = float(env.unwrapped.data.time)
+    finally:
+        env.close()
+    row = {"unit": unit.key, **asdict(unit), **episode_metrics(info, sim_time)}
+    for name in (
+        "min_separation_moving_m",
+        "contacts_stopped",
+        "targets_filled_robot",
+        "targets_filled_human",
+        "time_moving_s",
+        "time_stopped_s",
+        "steps",
+        "return",
+        "terminated",
+    ):
+        row[name] = info[name]
+    row["sim_time_s"] = sim_time
+    return {name: _typed(row[name], kind) for name, kind in COLUMNS}
+
+
+def _typed(value, kind: str):
+    if kind == "float?":
+        return None if value is None else float(value)
+    return {"str": str, "int": int, "float": float, "bool": bool}[kind](value)

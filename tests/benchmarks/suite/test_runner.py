@@ -1,0 +1,90 @@
+"""The runner: the same rows on every backend, retry once, report what failed twice, survive a
+dead worker, stop on Ctrl-C with what finished already handed over."""
+
+import functools
+import os
+from pathlib import Path
+
+import pytest
+
+from benchmarks.suite import runner
+from benchmarks.suite.units import WorkUnit, run_unit
+
+UNITS = [
+    WorkUnit(s, "coworker", "high", "nearest", seed, 6.0)
+    for seed in (0, 1)
+    for s in ("ttc", "none")
+]
+
+
+def fake(unit: WorkUnit) -> dict:
+    return {"unit": unit.key, "value": unit.seed * 10 + len(unit.shield)}
+
+
+def flaky(marks: str, mode: str, unit: WorkUnit) -> dict:
+    """Fails (raises, or kills its process) on the first attempt at seed 1, or always."""
+    mark = Path(marks) / unit.key.replace("/", "_")
+    if unit.seed == 1 and (mode.startswith("always") or not mark.exists()):
+        mark.touch()
+        if mode.endswith("crash"):
+            os._exit(3)
+        raise RuntimeError(f"boom at {unit.key}\nsecond line")
+    return fake(unit)
+
+
+def _collect(units, **kw):
+    rows = {}
+    rep = runner.run_units(units, lambda u, r: rows.__setitem__(u.key, r), **kw)
+    return rows, rep
+
+
+def test_serial_and_pool_give_the_same_rows_of_real_episodes():
+    serial, rep1 = _collect(UNITS, workers=1)
+    pooled, rep2 = _collect(UNITS, workers=2)
+    assert serial == pooled and len(serial) == len(UNITS)
+    assert serial[UNITS[0].key] == run_unit(UNITS[0])
+    assert rep1.done == rep2.done == len(UNITS) and not rep1.failures
+
+
+@pytest.mark.parametrize(("workers", "mode"), [(1, "once"), (2, "once"), (2, "once-crash")])
+def test_a_failed_unit_is_retried_once(tmp_path, workers, mode):
+    fn = functools.partial(flaky, str(tmp_path), mode)
+    rows, rep = _collect(UNITS, workers=workers, fn=fn)
+    assert rows == {u.key: fake(u) for u in UNITS}
+    assert not rep.failures and rep.retried >= 2  # both seed-1 units (a crash may take more)
+
+
+@pytest.mark.parametrize(("workers", "mode"), [(1, "always"), (2, "always")])
+def test_a_unit_that_fails_twice_is_reported_not_dropped(tmp_path, workers, mode):
+    seen = []
+    fn = functools.partial(flaky, str(tmp_path), mode)
+    rows, rep = _collect(UNITS, workers=workers, fn=fn, on_failure=seen.append)
+    failed = {f.unit for f in rep.failures}
+    assert failed == {u for u in UNITS if u.seed == 1} and seen == rep.failures
+    assert all(f.attempts == 2 and f.error.startswith("RuntimeError: boom") for f in rep.failures)
+    assert "\n" not in rep.failures[0].error
+    assert set(rows) == {u.key for u in UNITS if u.seed == 0}
+    assert rep.done + len(rep.failures) == len(UNITS)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_ctrl_c_stops_with_the_finished_rows_handed_over(workers):
+    rows = []
+
+    def on_row(unit, row):
+        rows.append(row)
+        if len(rows) == 2:
+            raise KeyboardInterrupt
+
+    rep = runner.run_units(UNITS * 3, on_row, workers=workers, fn=fake)
+    assert rep.interrupted and rep.done == 1 and len(rows) == 2
+
+
+def test_bad_workers_and_ray_addresses():
+    with pytest.raises(ValueError, match="workers must be >= 1, got 0"):
+        runner.run_units(UNITS, lambda u, r: None, workers=0)
+    with pytest.raises(ValueError, match="'auto' or HOST:PORT"):
+        runner.check_ray_address("nowhere")
+    with pytest.raises(ConnectionError, match=r"no Ray cluster answers at 127\.0\.0\.1:1"):
+        runner.check_ray_address("127.0.0.1:1")
+    assert runner.default_workers() >= 1
