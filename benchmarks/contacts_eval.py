@@ -18,15 +18,13 @@ import argparse
 import json
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 
-import ttc_gym  # noqa: F401
-from agents.scripted import RandomPlanner, run_episode
 from benchmarks._io import atomic_write_bytes, fail
+from benchmarks.suite.runner import run_units
+from benchmarks.suite.units import matrix
 
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
 FIELDS = (
@@ -41,40 +39,22 @@ FIELDS = (
 )
 
 
-def _episodes(job: tuple[str, str, list[int], float]) -> list[dict]:
-    shield, interaction, seeds, max_episode_s = job
-    env = gym.make(
-        "TrayCollab-v0", shield=shield, interaction=interaction, max_episode_s=max_episode_s
-    )
-    out = []
-    for seed in seeds:
-        info = run_episode(env, RandomPlanner(seed), seed=seed)
-        row = {k: info[k] for k in FIELDS}
-        row |= {
-            "seed": seed,
-            "completion_time_s": info.get("completion_time_s"),
-            "terminated": info["terminated"],
-        }
-        out.append(row)
-    env.close()
-    return out
-
-
 def run(
     episodes: int, interaction: str, workers: int, max_episode_s: float = 180.0
 ) -> dict[str, list[dict]]:
-    chunks = np.array_split(np.arange(episodes), max(1, workers * 2))
-    jobs = [
-        (s, interaction, [int(x) for x in c], max_episode_s)
-        for s in SHIELDS
-        for c in chunks
-        if len(c)
-    ]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        results = list(pool.map(_episodes, jobs))
-    per = {s: [] for s in SHIELDS}
-    for (shield, *_), rows in zip(jobs, results, strict=True):
-        per[shield].extend(rows)
+    """Episodes of seeds 0 .. episodes - 1 under each shield (the suite's runner), per shield."""
+    units = matrix(SHIELDS, ["coworker"], [interaction], ["random"], range(episodes), max_episode_s)
+    rows: dict[str, dict] = {}
+    report = run_units(units, lambda u, row: rows.__setitem__(u.key, row), workers=workers)
+    if report.interrupted:
+        raise KeyboardInterrupt
+    if report.failures:
+        f = report.failures[0]
+        fail(f"{len(report.failures)} episodes failed twice, the first {f.unit.key}: {f.error}")
+    keep = (*FIELDS, "seed", "completion_time_s", "terminated")
+    per: dict[str, list[dict]] = {s: [] for s in SHIELDS}
+    for u in units:
+        per[u.shield].append({k: rows[u.key][k] for k in keep})
     return per
 
 

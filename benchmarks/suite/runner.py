@@ -172,7 +172,7 @@ def run_units(
     *,
     workers: int = 1,
     ray: bool = False,
-    fn: Callable[[WorkUnit], dict] = run_unit,
+    fn: Callable[[WorkUnit], dict] | None = None,
     on_failure: Callable[[Failure], None] | None = None,
     retries: int = 1,
 ) -> RunReport:
@@ -185,11 +185,13 @@ def run_units(
             which schedules one CPU per unit.
         ray: send the units to the Ray cluster this process is connected to
             (:func:`connect_ray`).
-        fn: the function that runs a unit (tests pass one that fails on purpose).
+        fn: the function that runs a unit (default :func:`~benchmarks.suite.units.run_unit`;
+            tests pass one that fails on purpose).
         on_failure: receives each unit that failed ``retries + 1`` times.
         retries: how often a failed unit is run again.
     """
     units = list(units)
+    fn = run_unit if fn is None else fn
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers!r}")
     report = RunReport()

@@ -160,7 +160,9 @@ class TrayCollabEnv(gym.Env):
     ``stopping_time_s``, ``sphere_set`` ("effector", "whole_body"), ``sensor_noise_std_m``,
     ``sensor_latency_s``, ``reward_weights`` (dict or RewardWeights), ``max_episode_s``,
     ``wait_s``, ``moving_threshold_mps``, ``render_mode`` ("rgb_array", "human"), ``width``,
-    ``height``, ``camera``. A bad value raises ``ValueError`` naming it.
+    ``height``, ``camera``. A bad value raises ``ValueError`` naming it. The attribute
+    ``on_tick`` (default None) takes a callable run with the env after every 100 Hz tick, for
+    videos and logs (``ttc-gym render --out episode.mp4`` records its frames so).
 
     ## Version History
     * v0: initial version.
@@ -263,6 +265,8 @@ class TrayCollabEnv(gym.Env):
         self.moving_threshold_mps = float(moving_threshold_mps)
         self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera
         self._viewer = None
+        self.on_tick = None
+        """A callable run with the env after every 100 Hz tick (videos, logging), or None."""
         self._robot_tokens = [m.body(f"token_robot_{k}").id for k in range(n)]
         self._human_tokens = [m.body(f"token_human_{k}").id for k in range(n)]
         self._ready_q = _ready_pose(self.cell_cfg)
@@ -393,6 +397,8 @@ class TrayCollabEnv(gym.Env):
             met.in_contact = True
         else:
             met.in_contact = False
+        if self.on_tick is not None:
+            self.on_tick(self)
 
     def _human_fill(self, k: int) -> None:
         """The human placed a token in compartment k: it appears there."""

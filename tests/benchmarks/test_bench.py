@@ -1,0 +1,254 @@
+"""``ttc-gym bench``: presets, one-line errors before anything is written, a run and its files,
+resume, a failed unit, Ctrl-C, and the same rows from a local Ray cluster as from the pool."""
+
+import csv
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from benchmarks import bench, cli
+from benchmarks.suite import runner
+from benchmarks.suite.units import COLUMNS
+
+ROOT = Path(__file__).parents[2]
+SMALL = [
+    "--shields",
+    "ttc,none",
+    "--planners",
+    "nearest",
+    "--episodes",
+    "2",
+    "--max-episode-s",
+    "8",
+]
+
+
+def _bench(args, out):
+    return bench.main([*args, "--out", str(out), "--no-progress"])
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_presets_and_overrides():
+    quick = bench.parse_args([])
+    assert quick.preset == "quick" and quick.shields == ["ttc", "iso", "fuzzy_iso", "none"]
+    assert quick.planners == ["nearest", "human_aware"] and quick.episodes == 20
+    full = bench.parse_args(["--full", "--shields", "ttc", "iso,ttc", "--episodes", "3"])
+    assert full.interaction == ["low", "medium", "high"] and full.humans == ["coworker", "replay"]
+    assert full.shields == ["ttc", "iso"] and full.episodes == 3
+    assert len(bench.validate(full)) == 2 * 2 * 3 * 3 * 3
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--shields", "ttc,laser"], "unknown shield 'laser': --shields takes"),
+        (["--episodes", "-3"], "--episodes must be >= 1, got -3"),
+        (["--episodes", "many"], "argument --episodes: invalid int value: 'many'"),
+        (["--interaction", "extreme"], "unknown interaction level 'extreme'"),
+        (["--humans", "robot"], "human must be one of"),
+        (["--planners", "oracle"], "planner must be one of"),
+        (["--seed", "-1"], "--seed must be >= 0"),
+        (["--workers", "0"], "--workers must be >= 1, got 0"),
+        (["--quick", "--full"], "not allowed with argument"),
+        (["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster answers at 127.0.0.1:1"),
+        (["--ray", "nowhere"], "--ray must be 'auto' or HOST:PORT, got 'nowhere'"),
+    ],
+)
+def test_bad_arguments_end_with_one_line_and_exit_2_writing_nothing(tmp_path, capsys, args, needle):
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exit_:
+        _bench(args, out)
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1 and needle in err, err
+    assert not out.exists()
+
+
+def test_an_out_that_is_a_file_or_a_foreign_folder_is_refused(tmp_path, capsys):
+    (tmp_path / "f").write_text("x")
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    for out, needle in ((tmp_path / "f", "got the file"), (tmp_path / "other", "no episodes.csv")):
+        with pytest.raises(SystemExit):
+            _bench(SMALL, out)
+        assert needle in capsys.readouterr().err
+    assert (tmp_path / "f").read_text() == "x"
+    assert sorted(p.name for p in (tmp_path / "other").iterdir()) == ["notes.txt"]
+
+
+def test_a_run_writes_its_files_and_a_rerun_resumes(tmp_path, capsys):
+    out = tmp_path / "bench"
+    assert _bench([*SMALL, "--workers", "2"], out) == 0
+    printed = capsys.readouterr().out
+    assert "## Per shield (all settings pooled)" in printed and "| ttc | 2 |" in printed
+    for name in bench.FILES:
+        assert (out / name).stat().st_size > 0, name
+    rows = _rows(out / "episodes.csv")
+    assert list(rows[0]) == [n for n, _ in COLUMNS]
+    assert [(r["shield"], r["seed"]) for r in rows] == [
+        ("ttc", "100000"),
+        ("none", "100000"),
+        ("ttc", "100001"),
+        ("none", "100001"),
+    ]
+    assert (out / "summary.md").read_text() == printed
+    stats = json.loads((out / "stats.json").read_text())
+    assert stats["headline"]["none"]["episodes"] == 2
+    assert (out / "tradeoff.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    first = (out / "episodes.csv").read_text()
+
+    assert _bench([*SMALL, "--workers", "1"], out) == 0  # everything on disk: nothing runs
+    run = json.loads((out / "run.json").read_text())
+    assert (run["ran"], run["resumed"]) == (0, 4)
+    lines = first.splitlines(keepends=True)
+    (out / "episodes.csv").write_text("".join(lines[:-1]) + lines[-1][:20])  # torn last row
+    assert _bench([*SMALL, "--workers", "1"], out) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert (run["ran"], run["resumed"]) == (1, 3)
+    assert (out / "episodes.csv").read_text() == first  # the same row again, in its place
+
+    assert _bench([*SMALL, "--episodes", "3", "--workers", "1"], out) == 0  # a bigger matrix
+    run = json.loads((out / "run.json").read_text())
+    assert (run["ran"], run["resumed"], run["units"]) == (2, 4, 6)
+
+
+def _fails_at_ttc(unit):
+    if unit.shield == "ttc" and unit.seed == 100001:
+        raise RuntimeError("the simulator fell over")
+    return ORIGINAL(unit)
+
+
+ORIGINAL = runner.run_unit
+
+
+def test_a_unit_that_fails_twice_is_reported_and_the_exit_code_is_1(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(runner, "run_unit", _fails_at_ttc)
+    out = tmp_path / "bench"
+    assert _bench([*SMALL, "--workers", "1"], out) == 1
+    cap = capsys.readouterr()
+    assert (
+        "failed twice: ttc/coworker/high/nearest/100001/8.0: RuntimeError: the simulator" in cap.err
+    )
+    assert "## Units that failed twice" in cap.out
+    run = json.loads((out / "run.json").read_text())
+    assert run["failed"][0]["attempts"] == 2 and run["retried"] == 1
+    assert len(_rows(out / "episodes.csv")) == 3
+    monkeypatch.setattr(runner, "run_unit", ORIGINAL)
+    assert _bench([*SMALL, "--workers", "1"], out) == 0  # the rerun runs only the failed one
+    assert json.loads((out / "run.json").read_text())["ran"] == 1
+
+
+def _cmd(*args):
+    return [sys.executable, "-m", "benchmarks.bench", *args, "--no-progress"]
+
+
+def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_goes_on(tmp_path):
+    out = tmp_path / "bench"
+    args = ["--shields", "ttc", "--planners", "nearest", "--episodes", "40", "--max-episode-s", "5"]
+    proc = subprocess.Popen(
+        _cmd(*args, "--workers", "2", "--out", str(out)),
+        cwd=ROOT,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    csv_path = out / "episodes.csv"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (
+        not csv_path.exists() or csv_path.read_text().count("\n") < 3
+    ):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted:" in err and "run the same command to go on" in err
+    kept = _rows(csv_path)
+    assert 2 <= len(kept) < 40
+    assert not (out / "summary.md").exists()
+    done = subprocess.run(
+        _cmd(*args, "--workers", "2", "--out", str(out)), cwd=ROOT, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads((out / "run.json").read_text())["resumed"] == len(kept)
+    final = {r["unit"]: r for r in _rows(csv_path)}
+    assert len(final) == 40 and all(final[r["unit"]] == r for r in kept)  # kept, unchanged
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def ray_cluster():
+    """A local Ray head node with two CPUs (``ray start``), stopped afterwards."""
+    ray_bin = Path(sys.executable).with_name("ray")
+    if not ray_bin.exists():
+        pytest.fail("the test extra installs Ray; its 'ray' command is missing")
+    port = _free_port()
+    temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # Ray's socket paths must stay short
+    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
+    start = [
+        str(ray_bin),
+        "start",
+        "--head",
+        "--num-cpus=2",
+        f"--port={port}",
+        "--include-dashboard=false",
+        "--disable-usage-stats",
+        f"--temp-dir={temp}",
+    ]
+    subprocess.run(start, check=True, capture_output=True, env=env, timeout=120)
+    try:
+        yield f"127.0.0.1:{port}"
+    finally:
+        subprocess.run([str(ray_bin), "stop", "--force"], capture_output=True, timeout=120)
+        shutil.rmtree(temp, ignore_errors=True)
+
+
+def test_ray_and_the_local_pool_give_identical_rows(tmp_path, ray_cluster):
+    common = [*SMALL, "--humans", "coworker", "replay"]
+    local = subprocess.run(
+        _cmd(*common, "--workers", "2", "--out", str(tmp_path / "local")),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert local.returncode == 0, local.stderr
+    on_ray = subprocess.run(
+        _cmd(*common, "--ray", ray_cluster, "--out", str(tmp_path / "ray")),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert on_ray.returncode == 0, on_ray.stderr
+    assert json.loads((tmp_path / "ray" / "run.json").read_text())["backend"].startswith("ray ")
+    a = (tmp_path / "local" / "episodes.csv").read_text()
+    b = (tmp_path / "ray" / "episodes.csv").read_text()
+    assert a == b and a.count("\n") == 1 + 8
+    assert (tmp_path / "local" / "summary.md").read_text() == (
+        tmp_path / "ray" / "summary.md"
+    ).read_text()
+
+
+def test_the_console_script_dispatches_bench_with_its_exit_code(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["bench", "--help"])
+    assert exit_.value.code == 0 and "--ray ADDRESS" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["bench", "--shields", "laser", "--out", str(tmp_path / "x")])
+    assert exit_.value.code == 2
