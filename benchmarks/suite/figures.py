@@ -10,6 +10,7 @@ ringed in black.
 from __future__ import annotations
 
 import io
+import textwrap
 
 from benchmarks.suite.report import headline
 
@@ -63,11 +64,21 @@ def tradeoff_png(rows: list[dict], title: str) -> bytes:
                 capsize=3,
                 label=f"{LABELS.get(shield, shield)} ({st['contacts_moving']} contacts moving)",
             )
+        ax.axvline(0.0, color="black", lw=0.8, ls="--")
+        ax.annotate(
+            "contact",
+            (0.0, 0.02),
+            xycoords=("data", "axes fraction"),
+            rotation=90,
+            fontsize=7,
+            ha="right",
+            va="bottom",
+        )
         ax.set_xlabel("minimum separation while the robot moved (m)  - safer →")
         ax.set_ylabel(f"{label}  - more productive →")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, loc="best")
-    fig.suptitle(title, fontsize=10)
+    axes[1].legend(fontsize=8, loc="lower left")
+    fig.suptitle(textwrap.fill(title, 120), fontsize=9)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120)
     plt.close(fig)

@@ -169,7 +169,7 @@ def markdown(rows: list[dict], stats: list[dict], title: str) -> str:
                             pairs.append(f"{sh[i]}-{sh[j]} ({_p(p)})")
             lines.append(
                 f"| {' / '.join(e['setting'])} | {e['metric']} | {e['H']:.1f} | {_p(e['p'])} | "
-                f"{', '.join(pairs) or 'none'} |"
+                f"{', '.join(pairs) or '-'} |"
             )
         lines.append("")
     return "\n".join(lines).rstrip("\n") + "\n"
