@@ -183,10 +183,11 @@ def validate(args: argparse.Namespace) -> list[WorkUnit]:
 
 
 def _title(args, n: int) -> str:
+    planners = [Path(q).parent.name if q.endswith(".zip") else q for q in args.planners]
     return (
         f"TrayCollab-v0 shield benchmark: {n} episodes ({args.preset} preset), "
         f"humans {', '.join(args.humans)}, {', '.join(args.interaction)} interaction, "
-        f"planners {', '.join(Path(q).stem if q.endswith('.zip') else q for q in args.planners)}, "
+        f"planners {', '.join(planners)}, "
         f"seeds {args.seed}-{args.seed + args.episodes - 1}"
     )
 
@@ -206,7 +207,11 @@ def main(argv: list[str] | None = None) -> int:
             fail(f"--ray {args.ray}: {exc}".splitlines()[0])
     todo = [u for u in units if u.key not in store.rows]
     workers = args.workers or default_workers()
-    where = f"Ray at {args.ray}" if args.ray else f"{workers} local processes"
+    where = (
+        f"Ray at {args.ray}"
+        if args.ray
+        else f"{workers} local process{'es' if workers > 1 else ''}"
+    )
     print(
         f"{len(units)} episodes, {len(units) - len(todo)} already in {store.path}, "
         f"{len(todo)} to run on {where}",

@@ -40,12 +40,16 @@ def test_rows_read_back_exactly(tmp_path_factory, xs, done):
     )
 
 
-def test_a_torn_last_line_is_dropped_and_the_file_repaired(tmp_path):
-    path = tmp_path / "episodes.csv"
+def _written(path, n: int):
     store = EpisodeStore(path)
-    for i in range(3):
+    for i in range(n):
         store.append(_row(i))
     store.close()
+    return path
+
+
+def test_a_torn_last_line_is_dropped_and_the_file_repaired(tmp_path):
+    path = _written(tmp_path / "episodes.csv", 3)
     text = path.read_text()
     path.write_text(text[: len(text) - 9])  # the process died writing the third row
     back = EpisodeStore(path).load()
@@ -59,11 +63,7 @@ def test_a_torn_last_line_is_dropped_and_the_file_repaired(tmp_path):
 
 
 def test_a_bad_line_in_the_middle_or_a_foreign_header_is_an_error(tmp_path):
-    path = tmp_path / "episodes.csv"
-    store = EpisodeStore(path)
-    for i in range(3):
-        store.append(_row(i))
-    store.close()
+    path = _written(tmp_path / "episodes.csv", 3)
     lines = path.read_text().splitlines(keepends=True)
     lines[2] = "garbage\n"
     path.write_text("".join(lines))
