@@ -32,6 +32,7 @@ a one-line error and exit code 2, before anything is written.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import platform
 import sys
@@ -72,6 +73,7 @@ PRESETS = {
         "episodes": 30,
     },
 }
+LOCK = ".bench.lock"  # held while a run writes into the folder
 FILES = ("episodes.csv", "summary.md", "stats.json", "tradeoff.png", "run.json")
 
 
@@ -174,7 +176,11 @@ def validate(args: argparse.Namespace) -> list[WorkUnit]:
     out = args.out
     if out.exists() and not out.is_dir():
         fail(f"--out must be a folder, got the file {out}")
-    if out.is_dir() and any(out.iterdir()) and not (out / "episodes.csv").is_file():
+    if (
+        out.is_dir()
+        and {p.name for p in out.iterdir()} - {LOCK}
+        and not (out / "episodes.csv").is_file()
+    ):
         fail(f"--out {out} holds other files and no episodes.csv: give an empty or a bench folder")
     seeds = range(args.seed, args.seed + args.episodes)
     return matrix(
@@ -194,31 +200,44 @@ def _title(args, n: int) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else list(argv)
     units = validate(args)
-    store = EpisodeStore(args.out / "episodes.csv")
-    try:
-        store.load()
-    except (StoreError, OSError) as exc:
-        fail(str(exc))
     if args.ray is not None:
         try:
             connect_ray(args.ray)
         except (ConnectionError, ValueError) as exc:
             fail(f"--ray {args.ray}: {exc}".splitlines()[0])
+    created = not args.out.exists()
+    args.out.mkdir(parents=True, exist_ok=True)
+    lock = open(args.out / LOCK, "a")  # noqa: SIM115 (held for the run)
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        lock.close()
+        fail(f"another ttc-gym bench is writing into --out {args.out}: wait, or give another")
+    try:
+        store = EpisodeStore(args.out / "episodes.csv")
+        try:
+            store.load()  # under the lock: it may repair a torn last line
+        except (StoreError, OSError) as exc:
+            fail(str(exc))
+        return _execute(args, units, store)
+    finally:
+        (args.out / LOCK).unlink(missing_ok=True)
+        lock.close()
+        if created and not any(args.out.iterdir()):  # interrupted before the first episode
+            args.out.rmdir()
+
+
+def _execute(args, units: list[WorkUnit], store: EpisodeStore) -> int:
     todo = [u for u in units if u.key not in store.rows]
     workers = args.workers or default_workers()
-    where = (
-        f"Ray at {args.ray}"
-        if args.ray
-        else f"{workers} local process{'es' if workers > 1 else ''}"
-    )
+    where = f"Ray at {args.ray}" if args.ray else f"{workers} local process(es)"
     print(
         f"{len(units)} episodes, {len(units) - len(todo)} already in {store.path}, "
         f"{len(todo)} to run on {where}",
         file=sys.stderr,
     )
-    created = not args.out.exists()
-    args.out.mkdir(parents=True, exist_ok=True)
     failures: list[Failure] = []
     t0 = time.perf_counter()
     from tqdm import tqdm
@@ -250,8 +269,6 @@ def main(argv: list[str] | None = None) -> int:
         store.close()
     wall = time.perf_counter() - t0
     if result.interrupted:
-        if created and not store.path.exists():
-            args.out.rmdir()
         print(
             f"interrupted: {len(store.rows)} episodes on disk in {store.path}; run the same "
             "command to go on",
@@ -285,7 +302,7 @@ def main(argv: list[str] | None = None) -> int:
         "failed": [{**asdict(f.unit), "attempts": f.attempts, "error": f.error} for f in failures],
         "backend": f"ray {args.ray}" if args.ray else f"local pool, {workers} workers",
         "wall_s": wall,
-        "argv": sys.argv[1:] if argv is None else list(argv),
+        "argv": args.argv,
         "python": platform.python_version(),
         "machine": platform.machine(),
     }

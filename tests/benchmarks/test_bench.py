@@ -252,3 +252,18 @@ def test_the_console_script_dispatches_bench_with_its_exit_code(tmp_path, capsys
     with pytest.raises(SystemExit) as exit_:
         cli.main(["bench", "--shields", "laser", "--out", str(tmp_path / "x")])
     assert exit_.value.code == 2
+
+
+def test_a_second_run_into_a_folder_being_written_is_refused(tmp_path, capsys):
+    import fcntl
+
+    out = tmp_path / "bench"
+    out.mkdir()
+    with open(out / bench.LOCK, "a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as a running bench holds it
+        with pytest.raises(SystemExit) as exit_:
+            _bench(SMALL, out)
+        assert exit_.value.code == 2
+        assert "another ttc-gym bench is writing into --out" in capsys.readouterr().err
+        assert (out / bench.LOCK).exists()  # the running one's lock is left alone
+    assert sorted(p.name for p in out.iterdir()) == [bench.LOCK]
