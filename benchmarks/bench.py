@@ -17,7 +17,7 @@ the shields are compared on the same episodes), and writes into ``--out``:
 
 Presets (options given explicitly override them): ``--quick`` (the default) is the four shields
 beside the co-worker at high interaction with the nearest and human-aware planners, 20 seeds:
-160 episodes, about 3 minutes on 2 cores. ``--full`` is the study: 4 shields x 2 humans
+160 episodes, about 2 minutes on 2 cores. ``--full`` is the study: 4 shields x 2 humans
 (co-worker, replay) x 3 interaction levels x 3 scripted planners x 30 seeds, 2160 episodes,
 about 45 minutes on 2 cores (scales with the cores or the Ray cluster).
 
@@ -119,20 +119,26 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         metavar="NAME",
         help=f"of {list(SCRIPTED_PLANNERS)} or a MaskablePPO model .zip",
     )
-    p.add_argument("--episodes", type=int, help="seeds per setting and shield")
+    p.add_argument("--episodes", type=int, metavar="N", help="seeds per setting and shield")
     p.add_argument(
-        "--seed", type=int, default=DEFAULT_SEED, help=f"first seed (default {DEFAULT_SEED})"
+        "--seed",
+        metavar="S",
+        type=int,
+        default=DEFAULT_SEED,
+        help=f"first seed (default {DEFAULT_SEED})",
     )
     p.add_argument(
         "--max-episode-s",
+        metavar="T",
         type=float,
         default=180.0,
         help="episode time limit, simulated s (default 180)",
     )
-    p.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    p.add_argument("--workers", type=int, metavar="N", help="local processes (default: all cores)")
     p.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster: auto or HOST:PORT")
     p.add_argument(
         "--out",
+        metavar="DIR",
         type=Path,
         default=Path("results/bench"),
         help="output folder (default results/bench)",
