@@ -267,3 +267,19 @@ def test_a_second_run_into_a_folder_being_written_is_refused(tmp_path, capsys):
         assert "another ttc-gym bench is writing into --out" in capsys.readouterr().err
         assert (out / bench.LOCK).exists()  # the running one's lock is left alone
     assert sorted(p.name for p in out.iterdir()) == [bench.LOCK]
+
+
+def _headline_table(markdown: str) -> list[str]:
+    lines = markdown.splitlines()
+    start = lines.index("## Per shield (all settings pooled)") + 2
+    return [line for line in lines[start:] if line.startswith("|")][: 2 + 4]
+
+
+@pytest.mark.slow
+def test_the_readme_shows_the_table_that_bench_quick_prints(tmp_path):
+    """The README's first command, run here (about 2 minutes on 2 cores)."""
+    assert _bench(["--quick"], tmp_path / "quick") == 0
+    printed = _headline_table((tmp_path / "quick" / "summary.md").read_text())
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("<!-- bench-quick -->\n")[1].split("<!-- /bench-quick -->")[0]
+    assert block.splitlines() == printed
