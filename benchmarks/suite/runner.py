@@ -19,7 +19,14 @@ from dataclasses import dataclass, field
 
 from benchmarks.suite.units import WorkUnit, run_unit
 
-__all__ = ["Failure", "RunReport", "check_ray_address", "default_workers", "run_units"]
+__all__ = [
+    "Failure",
+    "RunReport",
+    "check_ray_address",
+    "connect_ray",
+    "default_workers",
+    "run_units",
+]
 
 
 def default_workers() -> int:
