@@ -10,16 +10,20 @@ the shields are compared on the same episodes), and writes into ``--out``:
 
 - ``episodes.csv``: one row per episode (the unit and the env's metrics), appended as each
   finishes; a rerun into the same folder skips the units it holds (resume);
-- ``summary.md``: the headline per shield, mean and 95 % CI per shield and setting, and the
-  Kruskal-Wallis and Dunn-Sidak comparisons between shields (also printed);
+- ``summary.md``: the headline per shield, mean and 95 % CI per shield and setting, TTC against
+  each other shield paired on the same episodes (mean difference, CI, Wilcoxon signed-rank), and
+  the Kruskal-Wallis and Dunn-Sidak comparisons between shields per setting (also printed);
 - ``stats.json``: the same numbers; ``tradeoff.png``: productivity against safety per shield;
   ``run.json``: the settings, the wall time and any unit that failed twice.
 
 Presets (options given explicitly override them): ``--quick`` (the default) is the four shields
 beside the co-worker at high interaction with the nearest and human-aware planners, 20 seeds:
-160 episodes, about 2 minutes on 2 cores. ``--full`` is the study: 4 shields x 2 humans
-(co-worker, replay) x 3 interaction levels x 3 scripted planners x 30 seeds, 2160 episodes,
-about 45 minutes on 2 cores (scales with the cores or the Ray cluster).
+160 episodes, about 2 minutes on 2 cores. ``--full`` is the study: 4 shields x the co-worker
+x 3 interaction levels x 3 scripted planners x 30 seeds, 1080 episodes, about 20 minutes on
+2 cores (it scales with the cores or the Ray cluster). The other humans are for ``--humans``:
+``scripted:A``..``G`` repeat a taxonomy case against every robot move (a stress test), and
+``replay`` is one recording (its episodes differ by seed only through the planner); neither
+fills compartments, so below high interaction their trays cannot be filled.
 
 Execution: a local process pool of ``--workers`` processes (default: all cores), or with
 ``--ray ADDRESS`` (``auto``, ``HOST:PORT`` or ``ray://HOST:PORT``) the same units as Ray tasks
@@ -67,7 +71,7 @@ PRESETS = {
     },
     "full": {
         "shields": list(SHIELD_NAMES),
-        "humans": ["coworker", "replay"],
+        "humans": ["coworker"],
         "interaction": list(INTERACTIONS),
         "planners": list(SCRIPTED_PLANNERS),
         "episodes": 30,
@@ -297,6 +301,7 @@ def _execute(args, units: list[WorkUnit], store: EpisodeStore) -> int:
         "per_setting": [
             {"setting": list(k), "shields": v} for k, v in report.per_setting(rows).items()
         ],
+        "paired": report.paired(rows),
         "statistics": stats,
     }
     run = {

@@ -15,7 +15,7 @@ import numpy as np
 
 from agents.evaluate import mean_ci95
 
-__all__ = ["HEADLINE", "TESTED", "headline", "markdown", "per_setting", "statistics"]
+__all__ = ["HEADLINE", "TESTED", "headline", "markdown", "paired", "per_setting", "statistics"]
 
 HEADLINE = (
     ("targets_per_min", "targets / min", 1.0, "{:.2f}"),
@@ -26,6 +26,7 @@ HEADLINE = (
 )
 """(metric, label, scale, format) of the mean-and-CI columns; contacts are counted apart."""
 
+_SCALES = {m: (scale, fmt) for m, _, scale, fmt in HEADLINE}
 TESTED = (
     "targets_per_min",
     "time_moving_frac",
@@ -106,6 +107,45 @@ def statistics(rows: list[dict]) -> list[dict]:
     return out
 
 
+def paired(rows: list[dict], reference: str = "ttc") -> list[dict]:
+    """``reference`` against each other shield on the same episodes: the units that differ only
+    by the shield (same setting, same seed) are paired, over every setting of the run. Per
+    metric of :data:`TESTED`: the mean paired difference (reference minus other) with its 95 %
+    t-interval, and the Wilcoxon signed-rank p (zero differences dropped; 1 when all are zero).
+    """
+    from scipy.stats import wilcoxon
+
+    def key(r):
+        return (r["human"], r["interaction"], r["planner"], r["seed"])
+
+    by_shield = _group(rows, lambda r: r["shield"])
+    if reference not in by_shield:
+        return []
+    ref = {key(r): r for r in by_shield[reference]}
+    out = []
+    for other in _shield_order(rows):
+        if other == reference:
+            continue
+        mine = {key(r): r for r in by_shield[other]}
+        common = sorted(set(ref) & set(mine))
+        if len(common) < 2:
+            continue
+        for metric in TESTED:
+            d = np.array([ref[k][metric] - mine[k][metric] for k in common], dtype=float)
+            p = 1.0 if not np.any(d) else float(wilcoxon(d, zero_method="wilcox").pvalue)
+            out.append(
+                {
+                    "reference": reference,
+                    "other": other,
+                    "metric": metric,
+                    "pairs": len(common),
+                    "diff": mean_ci95(d),
+                    "wilcoxon_p": p,
+                }
+            )
+    return out
+
+
 def _cell(stat: dict, scale: float, fmt: str) -> str:
     if stat["mean"] is None:
         return "-"
@@ -151,6 +191,21 @@ def markdown(rows: list[dict], stats: list[dict], title: str) -> str:
         for (human, interaction, planner), per_shield in sorted(settings.items()):
             lines += [f"## human {human}, {interaction} interaction, planner {planner}", ""]
             lines += [*_table(per_shield), ""]
+    pairs = paired(rows)
+    if pairs:
+        lines += [
+            "## TTC against each shield on the same episodes (paired by setting and seed)",
+            "",
+            "| metric | TTC minus | pairs | mean difference [95 % CI] | Wilcoxon p |",
+            "|---|---|---|---|---|",
+        ]
+        for e in pairs:
+            scale, fmt = _SCALES[e["metric"]]
+            lines.append(
+                f"| {e['metric']} | {e['other']} | {e['pairs']} | "
+                f"{_cell(e['diff'], scale, fmt)} | {_p(e['wilcoxon_p'])} |"
+            )
+        lines.append("")
     if stats:
         lines += [
             "## Between shields: Kruskal-Wallis, then Dunn's test (Sidak-adjusted p)",

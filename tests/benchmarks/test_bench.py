@@ -46,9 +46,9 @@ def test_presets_and_overrides():
     assert quick.preset == "quick" and quick.shields == ["ttc", "iso", "fuzzy_iso", "none"]
     assert quick.planners == ["nearest", "human_aware"] and quick.episodes == 20
     full = bench.parse_args(["--full", "--shields", "ttc", "iso,ttc", "--episodes", "3"])
-    assert full.interaction == ["low", "medium", "high"] and full.humans == ["coworker", "replay"]
+    assert full.interaction == ["low", "medium", "high"] and full.humans == ["coworker"]
     assert full.shields == ["ttc", "iso"] and full.episodes == 3
-    assert len(bench.validate(full)) == 2 * 2 * 3 * 3 * 3
+    assert len(bench.validate(full)) == 2 * 1 * 3 * 3 * 3
 
 
 @pytest.mark.parametrize(

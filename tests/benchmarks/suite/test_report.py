@@ -80,3 +80,19 @@ def test_markdown_has_the_headline_and_every_setting():
     assert "## human coworker, low interaction, planner nearest" in text
     assert "| coworker / low / nearest | targets_per_min |" in text
     assert "iso-none (" in text
+
+
+def test_paired_differences_by_hand():
+    rows = _rows()
+    out = {(e["other"], e["metric"]): e for e in report.paired(rows)}
+    e = out[("iso", "targets_per_min")]  # ttc 15 + 0.1 s against iso 13 + 0.1 s: always +2
+    assert e["pairs"] == 6 and e["diff"]["mean"] == pytest.approx(2.0)
+    assert e["diff"]["ci95"] == pytest.approx([2.0, 2.0])
+    assert e["wilcoxon_p"] == pytest.approx(sst.wilcoxon(np.full(6, 2.0)).pvalue)
+    assert out[("iso", "time_moving_frac")]["wilcoxon_p"] == 1.0  # no difference at all
+    none = out[("none", "targets_per_min")]
+    assert none["diff"]["mean"] == pytest.approx(-1.0)
+    shuffled = list(reversed(rows))  # pairing is by setting and seed, not by row order
+    assert report.paired(shuffled) == report.paired(rows)
+    assert report.paired([r for r in rows if r["shield"] != "ttc"]) == []
+    assert "## TTC against each shield" in report.markdown(rows, [], "t")
