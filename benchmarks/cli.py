@@ -5,7 +5,9 @@
     ttc-gym paper eval2 [...]     the chapter's Evaluation II     (benchmarks.paper_eval2)
     ttc-gym render [...]          a PNG or an MP4 of an episode   (benchmarks.render_cell)
     ttc-gym contacts [...]        contacts per shield, seeded     (benchmarks.contacts_eval)
-    ttc-gym perf safety|cell|env  speed benchmarks                (benchmarks.perf_*)
+    ttc-gym perf safety           speed of the safety core        (benchmarks.perf_safety)
+    ttc-gym perf cell             the cell's tick vs raw physics  (benchmarks.perf_cell)
+    ttc-gym perf env              the env's tick vs raw physics   (benchmarks.perf_env)
     ttc-gym train [...]           train a MaskablePPO planner     (agents.train)
     ttc-gym evaluate [...]        evaluate a planner              (agents.evaluate)
 
@@ -33,7 +35,7 @@ COMMANDS = {
 
 
 def _usage() -> str:
-    rows = "\n".join(f"  ttc-gym {' '.join(k):<16} {m}" for k, m in COMMANDS.items())
+    rows = "\n".join(line for line in __doc__.splitlines() if line.strip().startswith("ttc-gym "))
     return (
         f"usage: ttc-gym COMMAND [options]\n\ncommands:\n{rows}\n\n"
         "'ttc-gym COMMAND --help' for each."
@@ -43,7 +45,7 @@ def _usage() -> str:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print(__doc__.split("\n\n")[0] + "\n\n" + _usage())
+        print(_usage())
         return 0
     for key, module in COMMANDS.items():
         if tuple(argv[: len(key)]) == key:
