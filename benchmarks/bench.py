@@ -43,9 +43,8 @@ import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import NoReturn
 
-from benchmarks._io import atomic_write_bytes, atomic_write_text, fail
+from benchmarks._io import Parser, atomic_write_bytes, atomic_write_text, fail
 from benchmarks.suite import report
 from benchmarks.suite.runner import Failure, connect_ray, default_workers, run_units
 from benchmarks.suite.store import EpisodeStore, StoreError
@@ -81,11 +80,6 @@ LOCK = ".bench.lock"  # held while a run writes into the folder
 FILES = ("episodes.csv", "summary.md", "stats.json", "tradeoff.png", "run.json")
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:  # one line, exit 2 (argparse prints usage too)
-        fail(f"{message} (see 'ttc-gym bench --help')")
-
-
 def _names(values: list[str] | None) -> list[str] | None:
     """``--shields ttc iso`` and ``--shields ttc,iso`` alike; order kept, repeats dropped."""
     if values is None:
@@ -95,7 +89,7 @@ def _names(values: list[str] | None) -> list[str] | None:
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    p = _Parser(
+    p = Parser(
         prog="ttc-gym bench",
         description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -14,12 +14,12 @@ knobs to paste into ``DEFAULT_FUZZY_ISO`` and the figures they give (about 2 min
 
 from __future__ import annotations
 
-import argparse
 import math
 
 import numpy as np
 from scipy.optimize import minimize
 
+from benchmarks._io import Parser
 from ttc_gym.humans import scenario
 from ttc_gym.safety import FuzzyISOShield, fuzzy_iso_system
 from ttc_gym.sim.two_spheres import PRESETS, draw_noise, make_method_shields, simulate
@@ -64,7 +64,7 @@ def objective_terms(fig: dict) -> float:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=400)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--maxfev", type=int, default=200, help="evaluations of the fit")

@@ -14,7 +14,6 @@ contact while moving, to replay it) into ``--out``; files are written whole or n
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -22,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks._io import atomic_write_bytes, fail
+from benchmarks._io import Parser, atomic_write_bytes, fail
 from benchmarks.suite.runner import run_units
 from benchmarks.suite.units import matrix
 
@@ -101,9 +100,7 @@ def markdown(summ: dict, episodes: int, interaction: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.contacts_eval", description=__doc__.split("\n\n")[0]
-    )
+    parser = Parser(prog="python -m benchmarks.contacts_eval", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--episodes", type=int, default=200, help="episodes per shield (default 200)"
     )

@@ -9,13 +9,12 @@ the robot far away. Columns ``t_s, x_m, y_m, z_m``; the file is written whole or
 
 from __future__ import annotations
 
-import argparse
 import io
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks._io import atomic_write_text
+from benchmarks._io import Parser, atomic_write_text
 from ttc_gym.envs.task import owners
 from ttc_gym.humans import CoWorker, TaskLayout, WorldView
 from ttc_gym.humans.replay import SAMPLE
@@ -46,7 +45,7 @@ def record(seconds: float = 20.0, seed: int = 7, dt: float = 0.01) -> np.ndarray
 
 
 def main(argv: list[str] | None = None) -> Path:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m benchmarks.make_replay_sample", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--out", type=Path, default=SAMPLE)

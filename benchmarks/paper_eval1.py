@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks._io import atomic_write_bytes, fail
+from benchmarks._io import Parser, atomic_write_bytes, fail
 from ttc_gym.humans import scenario
 from ttc_gym.safety import SPEED_MODES
 from ttc_gym.sim.two_spheres import (
@@ -229,9 +229,7 @@ def figures(results: dict[str, dict[str, RunBatch]], cfg: TwoSphereConfig) -> di
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.paper_eval1", description=__doc__.split("\n\n")[0]
-    )
+    parser = Parser(prog="python -m benchmarks.paper_eval1", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--out", type=Path, default=Path("results"), help="output folder (default results/)"
     )

@@ -35,7 +35,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from benchmarks._io import atomic_write_bytes, fail
+from benchmarks._io import Parser, atomic_write_bytes, fail
 from ttc_gym.humans import linear_hand, scenario
 from ttc_gym.sim.cell import Cell
 from ttc_gym.sim.scene import CellConfig
@@ -287,9 +287,7 @@ def figure(results: dict) -> bytes:
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.paper_eval2", description=__doc__.split("\n\n")[0]
-    )
+    parser = Parser(prog="python -m benchmarks.paper_eval2", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--out", type=Path, default=Path("results"), help="output folder (default results/)"
     )

@@ -13,12 +13,12 @@ Goal: the tick costs at most 1.3 times its raw substeps.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import mujoco
 import numpy as np
 
+from benchmarks._io import Parser
 from ttc_gym.sim.cell import Cell, SimConfig
 
 GOAL_RATIO = 1.3
@@ -79,7 +79,7 @@ def measure(shield: str, sphere_set: str, ticks: int, repeat: int) -> dict[str, 
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--ticks", type=int, default=250, help="ticks per round (default 250)")
     parser.add_argument("--repeat", type=int, default=7, help="interleaved rounds (default 7)")
     parser.add_argument(

@@ -16,7 +16,6 @@ Prints, all measured in this process:
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import gymnasium as gym
@@ -25,6 +24,7 @@ import numpy as np
 
 import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 from agents.scripted import RandomPlanner
+from benchmarks._io import Parser
 from ttc_gym.envs.tray_collab import TrayCollabEnv
 
 GOAL_RATIO = 1.3
@@ -146,9 +146,7 @@ def async_throughput(n_envs: int, steps: int) -> float:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.perf_env", description=__doc__.split("\n\n")[0]
-    )
+    parser = Parser(prog="python -m benchmarks.perf_env", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--decisions", type=int, default=40, help="decisions per timed round (default 40)"
     )

@@ -11,11 +11,11 @@ interleaved rounds, so that a burst of load elsewhere hits all contenders alike.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 
+from benchmarks._io import Parser
 from ttc_gym.safety import SHIELD_NAMES, make_shield, time_to_contact, time_to_contact_pair
 
 GOAL_BATCH_RATIO = 1.5
@@ -48,7 +48,7 @@ def best_of(rounds: dict[str, callable], repeat: int, number: int) -> dict[str, 
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--pairs", type=int, default=1_000_000, help="batch size (default 1e6)")
     parser.add_argument("--repeat", type=int, default=7, help="interleaved rounds (default 7)")
     args = parser.parse_args(argv)

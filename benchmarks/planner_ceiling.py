@@ -11,7 +11,6 @@ robot's order, so it cannot beat this rate; planner comparisons should be read a
 
 from __future__ import annotations
 
-import argparse
 import tempfile
 from pathlib import Path
 
@@ -20,6 +19,7 @@ import numpy as np
 
 import ttc_gym  # noqa: F401
 from agents.scripted import NearestPlanner, run_episode
+from benchmarks._io import Parser
 
 
 class _Wait:
@@ -55,7 +55,7 @@ def ceiling(episodes: int = 3, interaction: str = "high", shield: str = "ttc") -
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m benchmarks.planner_ceiling", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--episodes", type=int, default=3)

@@ -12,12 +12,11 @@ the means and the paired difference over the same seeds with its 95 % CI) and
 
 from __future__ import annotations
 
-import argparse
 import io
 import json
 from pathlib import Path
 
-from benchmarks._io import atomic_write_bytes, atomic_write_text, fail
+from benchmarks._io import Parser, atomic_write_bytes, atomic_write_text, fail
 
 
 def label(doc: dict) -> str:
@@ -130,7 +129,7 @@ def figure(docs: list[dict], ceiling: float | None) -> bytes:
 
 
 def main(argv: list[str] | None = None) -> str:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m benchmarks.planners_report", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("dirs", nargs="+", type=Path)

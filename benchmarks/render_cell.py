@@ -28,7 +28,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported
 
 import numpy as np
 
-from benchmarks._io import atomic_write_bytes, fail
+from benchmarks._io import Parser, atomic_write_bytes, fail
 from ttc_gym.sim.cell import Cell
 
 CAMERAS = ("overview", "top")
@@ -114,9 +114,7 @@ def episode_mp4(args: argparse.Namespace) -> str:
 
 
 def main(argv: list[str] | None = None) -> Path:
-    parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.render_cell", description=__doc__.split("\n\n")[0]
-    )
+    parser = Parser(prog="python -m benchmarks.render_cell", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--out",
         type=Path,

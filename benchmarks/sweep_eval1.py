@@ -12,11 +12,11 @@ fractions. The winner is the ``paper`` preset of ``ttc_gym.sim.two_spheres``.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import itertools
 import math
 
+from benchmarks._io import Parser
 from benchmarks.paper_eval1 import CASES, CHAPTER, relative, run_case
 from ttc_gym.safety import SPEED_MODES
 from ttc_gym.sim.two_spheres import DISTANCES, PRESETS
@@ -36,7 +36,7 @@ def gap(rel: dict) -> float:
 
 
 def main(argv: list[str] | None = None) -> list[tuple[float, dict]]:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=500)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--top", type=int, default=10)

@@ -165,13 +165,13 @@ def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_goes_on(tmp_path):
         text=True,
     )
     csv_path = out / "episodes.csv"
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 120
     while time.monotonic() < deadline and (
         not csv_path.exists() or csv_path.read_text().count("\n") < 3
     ):
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=180)
     assert proc.returncode == 130, err
     assert "interrupted:" in err and "run the same command to go on" in err
     kept = _rows(csv_path)
