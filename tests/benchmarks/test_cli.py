@@ -47,3 +47,15 @@ def test_the_console_script_is_installed():
     exe = Path(sys.executable).parent / "ttc-gym"
     proc = subprocess.run([str(exe), "perf", "nope"], capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 2 and proc.stderr.startswith("error: ")
+
+
+def test_a_bad_option_of_a_benchmark_command_is_one_line_and_exit_2(capsys):
+    for argv in (["paper", "eval1", "--runs", "abc"], ["render", "--camera", "moon"]):
+        try:
+            cli.main(argv)
+        except SystemExit as exit_:
+            assert exit_.code == 2
+        else:
+            raise AssertionError(f"{argv} did not exit")
+        err = capsys.readouterr().err
+        assert err.startswith("error: argument ") and err.count("\n") == 1, err
