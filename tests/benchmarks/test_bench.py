@@ -198,6 +198,12 @@ def ray_cluster():
     ray_bin = Path(sys.executable).with_name("ray")
     if not ray_bin.exists():
         pytest.fail("the test extra installs Ray; its 'ray' command is missing")
+    try:  # `ray stop --force` below ends every Ray process here: leave a user's cluster alone
+        running = subprocess.run(["pgrep", "-f", "gcs_server"], capture_output=True).returncode == 0
+    except FileNotFoundError:  # no pgrep: a clean CI machine
+        running = False
+    if running:
+        pytest.skip("a Ray cluster already runs on this machine, and the test would stop it")
     port = _free_port()
     temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # Ray's socket paths must stay short
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
