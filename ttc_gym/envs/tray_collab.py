@@ -371,10 +371,10 @@ class TrayCollabEnv(gym.Env):
         t = cell.tick(hs.position, hs.velocity, p, v)
         self._last_tick = t
         dt = self.dt_s
-        speed = t.tcp_speed_mps
+        moving = t.tcp_speed_mps > self.moving_threshold_mps
         if t.stopped:
             met.time_stopped_s += dt
-        if speed > self.moving_threshold_mps:
+        if moving:
             met.time_moving_s += dt
         if t.event == "stop_issued":
             met.n_stops += 1
@@ -383,13 +383,13 @@ class TrayCollabEnv(gym.Env):
             step["resumed"] = True
         sep = t.separation_m
         self._separation = sep
-        if speed > self.moving_threshold_mps and sep < met.min_separation_moving_m:
+        if moving and sep < met.min_separation_moving_m:
             met.min_separation_moving_m = sep
         if sep < step["min_separation_m"]:
             step["min_separation_m"] = sep
         if sep <= 0.0:
             if not met.in_contact:
-                if speed > self.moving_threshold_mps:
+                if moving:
                     met.contacts_moving += 1
                     step["contacts_moving"] += 1
                 else:
