@@ -65,22 +65,16 @@ def stage(cell: Cell) -> str:
 
 def episode_mp4(args: argparse.Namespace) -> str:
     """Record an episode into ``args.out`` (whole or not at all); returns how it ended."""
-    import gymnasium as gym
     import imageio.v2 as imageio
 
-    import ttc_gym  # noqa: F401
-    from agents.scripted import make_planner, run_episode
+    from agents.scripted import run_episode
+    from benchmarks.suite.units import WorkUnit
 
-    env = gym.make(
-        "TrayCollab-v0",
-        shield=args.shield,
-        human=args.human,
-        interaction=args.interaction,
-        max_episode_s=args.seconds,
-        render_mode="rgb_array",
-        width=args.width,
-        height=args.height,
-        camera=args.camera,
+    unit = WorkUnit(
+        args.shield, args.human, args.interaction, args.planner, args.seed, args.seconds
+    )
+    env = unit.make_env(
+        render_mode="rgb_array", width=args.width, height=args.height, camera=args.camera
     )
     every = max(1, round(1.0 / (args.fps * env.unwrapped.dt_s)))  # ticks per frame
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -97,7 +91,7 @@ def episode_mp4(args: argparse.Namespace) -> str:
 
     try:
         env.unwrapped.on_tick = record
-        info = run_episode(env, make_planner(args.planner, env, args.seed), seed=args.seed)
+        info = run_episode(env, unit.make_planner(env), seed=unit.seed)
         writer.close()
         tmp.replace(args.out)
     except BaseException:

@@ -13,6 +13,7 @@ import itertools
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from agents.scripted import PLANNERS, make_planner
 from ttc_gym.envs.task import INTERACTIONS
 from ttc_gym.safety import SHIELD_NAMES
 
@@ -29,7 +30,7 @@ __all__ = [
 HUMANS = ("coworker", "replay", *(f"scripted:{c}" for c in "ABCDEFG"))
 """Human models by name; ``replay:<csv path>`` replays a recorded hand trajectory too."""
 
-SCRIPTED_PLANNERS = ("random", "nearest", "human_aware")
+SCRIPTED_PLANNERS = tuple(PLANNERS)
 
 # (name, type) of each column of episodes.csv, in order; "float?" may be empty (None).
 COLUMNS: tuple[tuple[str, str], ...] = (
@@ -120,6 +121,27 @@ class WorkUnit:
         """What the shields are compared within: (human, interaction, planner)."""
         return (self.human, self.interaction, self.planner)
 
+    def make_env(self, **kwargs):
+        """The unit's ``TrayCollab-v0`` (``kwargs``: more env arguments, e.g. rendering)."""
+        import gymnasium as gym
+
+        import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
+
+        return gym.make(
+            "TrayCollab-v0",
+            shield=self.shield,
+            human=self.human,
+            interaction=self.interaction,
+            max_episode_s=self.max_episode_s,
+            **kwargs,
+        )
+
+    def make_planner(self, env):
+        """The unit's planner: a scripted one seeded by the unit, or the saved model."""
+        if self.planner in SCRIPTED_PLANNERS:
+            return make_planner(self.planner, env, self.seed)
+        return _model(self.planner)
+
 
 def matrix(
     shields, humans, interactions, planners, seeds, max_episode_s: float = 180.0
@@ -143,43 +165,18 @@ def _model(path: str):
 
 def run_unit(unit: WorkUnit) -> dict:
     """Run the unit's episode in a fresh env; returns its row (keys: :data:`COLUMNS`)."""
-    import gymnasium as gym
-
-    import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
     from agents.evaluate import episode_metrics
-    from agents.scripted import make_planner, run_episode
+    from agents.scripted import run_episode
 
-    env = gym.make(
-        "TrayCollab-v0",
-        shield=unit.shield,
-        human=unit.human,
-        interaction=unit.interaction,
-        max_episode_s=unit.max_episode_s,
-    )
+    env = unit.make_env()
     try:
-        if unit.planner in SCRIPTED_PLANNERS:
-            planner = make_planner(unit.planner, env, unit.seed)
-        else:
-            planner = _model(unit.planner)
-        info = run_episode(env, planner, seed=unit.seed)
+        info = run_episode(env, unit.make_planner(env), seed=unit.seed)
         sim_time = float(env.unwrapped.data.time)
     finally:
         env.close()
-    row = {"unit": unit.key, **asdict(unit), **episode_metrics(info, sim_time)}
-    for name in (
-        "min_separation_moving_m",
-        "contacts_stopped",
-        "targets_filled_robot",
-        "targets_filled_human",
-        "time_moving_s",
-        "time_stopped_s",
-        "steps",
-        "return",
-        "terminated",
-    ):
-        row[name] = info[name]
-    row["sim_time_s"] = sim_time
-    return {name: _typed(row[name], kind) for name, kind in COLUMNS}
+    values = {**info, **episode_metrics(info, sim_time), **asdict(unit)}
+    values |= {"unit": unit.key, "sim_time_s": sim_time}
+    return {name: _typed(values[name], kind) for name, kind in COLUMNS}
 
 
 def _typed(value, kind: str):
