@@ -284,20 +284,12 @@ def _execute(args, units: list[WorkUnit], store: EpisodeStore) -> int:
     if not rows:
         fail("no episode finished; nothing to summarise")
     title = _title(args, len(units))
-    stats = report.statistics(rows)
-    text = report.markdown(rows, stats, title)
+    doc = report.summarise(rows)
+    text = report.markdown(doc, title)
     if failures:
         text += "\n## Units that failed twice (not in the numbers above)\n\n" + "".join(
             f"- {f.unit.key}: {f.error}\n" for f in failures
         )
-    doc = {
-        "headline": report.headline(rows),
-        "per_setting": [
-            {"setting": list(k), "shields": v} for k, v in report.per_setting(rows).items()
-        ],
-        "paired": report.paired(rows),
-        "statistics": stats,
-    }
     run = {
         "preset": args.preset,
         "units": len(units),
@@ -316,7 +308,7 @@ def _execute(args, units: list[WorkUnit], store: EpisodeStore) -> int:
     try:
         atomic_write_text(args.out / "summary.md", text)
         atomic_write_text(args.out / "stats.json", json.dumps(doc, indent=2) + "\n")
-        atomic_write_bytes(args.out / "tradeoff.png", tradeoff_png(rows, title))
+        atomic_write_bytes(args.out / "tradeoff.png", tradeoff_png(rows, doc["headline"], title))
         atomic_write_text(args.out / "run.json", json.dumps(run, indent=2) + "\n")
     except OSError as exc:
         fail(f"cannot write into --out {args.out}: {exc}")

@@ -12,21 +12,19 @@ from __future__ import annotations
 import io
 import textwrap
 
-from benchmarks.suite.report import headline
-
 __all__ = ["tradeoff_png"]
 
 COLOURS = {"ttc": "#1b9e77", "iso": "#d95f02", "fuzzy_iso": "#7570b3", "none": "#777777"}
 LABELS = {"ttc": "TTC", "iso": "ISO", "fuzzy_iso": "Fuzzy ISO", "none": "no shield"}
 
 
-def tradeoff_png(rows: list[dict], title: str) -> bytes:
+def tradeoff_png(rows: list[dict], stats: dict[str, dict], title: str) -> bytes:
+    """The figure as PNG bytes; ``stats`` is :func:`~benchmarks.suite.report.headline`'s."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    stats = headline(rows)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharex=True, constrained_layout=True)
     panels = (
         ("targets_per_min", "targets filled / min", 1.0),

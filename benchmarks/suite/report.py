@@ -15,7 +15,16 @@ import numpy as np
 
 from agents.evaluate import mean_ci95
 
-__all__ = ["HEADLINE", "TESTED", "headline", "markdown", "paired", "per_setting", "statistics"]
+__all__ = [
+    "HEADLINE",
+    "TESTED",
+    "headline",
+    "markdown",
+    "paired",
+    "per_setting",
+    "statistics",
+    "summarise",
+]
 
 HEADLINE = (
     ("targets_per_min", "targets / min", 1.0, "{:.2f}"),
@@ -47,6 +56,10 @@ def _stats(rows: list[dict]) -> dict:
     return out
 
 
+def _setting(r: dict) -> tuple[str, str, str]:
+    return (r["human"], r["interaction"], r["planner"])
+
+
 def _group(rows, key) -> dict:
     groups: dict = defaultdict(list)
     for r in rows:
@@ -70,9 +83,7 @@ def headline(rows: list[dict]) -> dict[str, dict]:
 def per_setting(rows: list[dict]) -> dict[tuple, dict[str, dict]]:
     """Per setting (human, interaction, planner), per shield."""
     out = {}
-    for setting, group in _group(
-        rows, lambda r: (r["human"], r["interaction"], r["planner"])
-    ).items():
+    for setting, group in _group(rows, _setting).items():
         by_shield = _group(group, lambda r: r["shield"])
         out[setting] = {s: _stats(by_shield[s]) for s in _shield_order(group)}
     return out
@@ -85,9 +96,7 @@ def statistics(rows: list[dict]) -> list[dict]:
     from scipy.stats import kruskal
 
     out = []
-    for setting, group in _group(
-        rows, lambda r: (r["human"], r["interaction"], r["planner"])
-    ).items():
+    for setting, group in _group(rows, _setting).items():
         shields = _shield_order(group)
         if len(shields) < 2:
             continue
@@ -116,7 +125,7 @@ def paired(rows: list[dict], reference: str = "ttc") -> list[dict]:
     from scipy.stats import wilcoxon
 
     def key(r):
-        return (r["human"], r["interaction"], r["planner"], r["seed"])
+        return (*_setting(r), r["seed"])
 
     by_shield = _group(rows, lambda r: r["shield"])
     if reference not in by_shield:
@@ -175,8 +184,21 @@ def _p(p: float) -> str:
     return "< 1e-4" if p < 1e-4 else f"{p:.4f}"
 
 
-def markdown(rows: list[dict], stats: list[dict], title: str) -> str:
-    """``summary.md``: the headline, the table of every setting, the comparisons."""
+def summarise(rows: list[dict]) -> dict:
+    """Every number of the run, once (what ``stats.json`` holds and ``summary.md`` shows):
+    ``headline``, ``per_setting`` (a list of ``{"setting", "shields"}``), ``paired`` and
+    ``statistics``."""
+    return {
+        "headline": headline(rows),
+        "per_setting": [{"setting": list(k), "shields": v} for k, v in per_setting(rows).items()],
+        "paired": paired(rows),
+        "statistics": statistics(rows),
+    }
+
+
+def markdown(summary: dict, title: str) -> str:
+    """``summary.md`` from :func:`summarise`: the headline, the table of every setting, the
+    comparisons."""
     lines = [
         f"# {title}",
         "",
@@ -185,13 +207,14 @@ def markdown(rows: list[dict], stats: list[dict], title: str) -> str:
         "*moving*: over the ticks the robot's TCP moved.",
         "",
     ]
-    lines += ["## Per shield (all settings pooled)", "", *_table(headline(rows)), ""]
-    settings = per_setting(rows)
+    lines += ["## Per shield (all settings pooled)", "", *_table(summary["headline"]), ""]
+    settings = summary["per_setting"]
     if len(settings) > 1:
-        for (human, interaction, planner), per_shield in sorted(settings.items()):
+        for entry in sorted(settings, key=lambda e: e["setting"]):
+            human, interaction, planner = entry["setting"]
             lines += [f"## human {human}, {interaction} interaction, planner {planner}", ""]
-            lines += [*_table(per_shield), ""]
-    pairs = paired(rows)
+            lines += [*_table(entry["shields"]), ""]
+    pairs, stats = summary["paired"], summary["statistics"]
     if pairs:
         lines += [
             "## TTC against each shield on the same episodes (paired by setting and seed)",

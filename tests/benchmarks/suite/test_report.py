@@ -73,7 +73,7 @@ def test_statistics_match_scipy_and_skip_what_cannot_be_ranked():
 
 def test_markdown_has_the_headline_and_every_setting():
     rows = _rows() + [dict(r, interaction="low") for r in _rows()]
-    text = report.markdown(rows, report.statistics(rows), "title")
+    text = report.markdown(report.summarise(rows), "title")
     assert text.startswith("# title\n") and text.endswith("|\n")
     assert "| ttc | 12 | 15.25 [" in text
     assert "## human coworker, high interaction, planner nearest" in text
@@ -95,4 +95,4 @@ def test_paired_differences_by_hand():
     shuffled = list(reversed(rows))  # pairing is by setting and seed, not by row order
     assert report.paired(shuffled) == report.paired(rows)
     assert report.paired([r for r in rows if r["shield"] != "ttc"]) == []
-    assert "## TTC against each shield" in report.markdown(rows, [], "t")
+    assert "## TTC against each shield" in report.markdown(report.summarise(rows), "t")
