@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import signal
 import socket
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -69,14 +70,14 @@ def _ignore_sigint() -> None:
 
 class _Serial:
     def __init__(self, fn):
-        self.fn, self.queue = fn, []
+        self.fn, self.queue = fn, deque()
 
     def submit(self, unit):
         self.queue.append(unit)
 
-    def completed(self) -> Iterator[tuple[WorkUnit, bool, object]]:
-        unit = self.queue.pop(0)
-        yield (unit, *_guarded(self.fn, unit))
+    def completed(self) -> Iterator[tuple[WorkUnit, bool, object, bool]]:
+        unit = self.queue.popleft()
+        yield (unit, *_guarded(self.fn, unit), True)
 
     def pending(self) -> int:
         return len(self.queue)
@@ -85,34 +86,49 @@ class _Serial:
         self.queue.clear()
 
 
+def _executor(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+
+
 class _Pool:
+    """A shared pool of ``workers`` processes. When a worker dies, every unit in flight fails
+    with the pool and which one killed it is unknown: those units do not lose an attempt, and
+    each is run again alone in a pool of one, where a death is its own."""
+
     def __init__(self, fn, workers: int):
-        self.fn, self.workers, self.futures = fn, workers, {}
-        self.pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+        self.fn, self.workers = fn, workers
+        self.pool = _executor(workers)
+        self.futures: dict = {}  # future -> (unit, its executor, alone in it)
+        self.suspects: set[WorkUnit] = set()
 
     def submit(self, unit):
-        self.futures[self.pool.submit(_guarded, self.fn, unit)] = unit
+        alone = unit in self.suspects
+        ex = _executor(1) if alone else self.pool
+        self.futures[ex.submit(_guarded, self.fn, unit)] = (unit, ex, alone)
 
     def completed(self):
         done, _ = wait(self.futures, return_when=FIRST_COMPLETED)
-        out, broken = [], False
+        out = []
         for fut in done:
-            unit = self.futures.pop(fut)
+            unit, ex, alone = self.futures.pop(fut)
             try:
-                out.append((unit, *fut.result()))
+                out.append((unit, *fut.result(), True))
             except BrokenProcessPool as exc:  # a worker died (killed, out of memory, crash)
-                broken = True
-                out.append((unit, False, f"worker process died: {exc}"))
-        if broken:  # the pool's other futures fail too, and come back here; retries go to a new one
-            self.pool.shutdown(wait=False, cancel_futures=True)
-            self.pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_ignore_sigint)
+                out.append((unit, False, f"worker process died: {exc}", alone))
+                self.suspects.add(unit)
+                if ex is self.pool:  # the pool's other futures fail too and come back here
+                    self.pool.shutdown(wait=False, cancel_futures=True)
+                    self.pool = _executor(self.workers)
+            if alone:
+                ex.shutdown(wait=False)
         yield from out
 
     def pending(self) -> int:
         return len(self.futures)
 
     def close(self, cancel: bool) -> None:
-        self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
+        for ex in {ex for _, ex, _ in self.futures.values()} | {self.pool}:
+            ex.shutdown(wait=not cancel, cancel_futures=cancel)
 
 
 class _Ray:
@@ -130,9 +146,9 @@ class _Ray:
         for ref in ready:
             unit = self.refs.pop(ref)
             try:
-                yield (unit, *self.ray.get(ref))
+                yield (unit, *self.ray.get(ref), True)
             except Exception as exc:  # the task or its worker died
-                yield unit, False, f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
+                yield unit, False, f"{type(exc).__name__}: {str(exc).splitlines()[0]}", True
 
     def pending(self) -> int:
         return len(self.refs)
@@ -215,8 +231,8 @@ def run_units(
         for unit in units:
             backend.submit(unit)
         while backend.pending():
-            for unit, ok, result in backend.completed():
-                attempts[unit] += 1
+            for unit, ok, result, counts in backend.completed():
+                attempts[unit] += counts  # not when it failed with others, cause unknown
                 if ok:
                     on_row(unit, result)
                     report.done += 1

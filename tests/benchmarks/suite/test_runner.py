@@ -88,3 +88,11 @@ def test_bad_workers_and_ray_addresses():
     with pytest.raises(ConnectionError, match=r"no Ray cluster answers at 127\.0\.0\.1:1"):
         runner.check_ray_address("127.0.0.1:1")
     assert runner.default_workers() >= 1
+
+
+def test_a_unit_whose_worker_always_dies_is_reported_after_two_runs_alone(tmp_path):
+    fn = functools.partial(flaky, str(tmp_path), "always-crash")
+    rows, rep = _collect(UNITS, workers=2, fn=fn)
+    assert {f.unit for f in rep.failures} == {u for u in UNITS if u.seed == 1}
+    assert all(f.attempts == 2 and f.error.startswith("worker process died") for f in rep.failures)
+    assert set(rows) == {u.key for u in UNITS if u.seed == 0}  # the others lose nothing
