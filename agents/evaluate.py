@@ -1,6 +1,6 @@
 """Evaluate a task planner on ``TrayCollab-v0`` over seeded episodes.
 
-    python -m agents.evaluate --planner NAME_OR_MODEL_PATH [--shield ttc] [--interaction high]
+    ttc-gym evaluate --planner NAME_OR_MODEL_PATH [--shield ttc] [--interaction high]
                               [--episodes 50] [--seed 100000] [--workers 2] [--out DIR]
 
 ``--planner`` is a scripted planner's name (``random``, ``nearest``, ``human_aware``) or the path
@@ -19,12 +19,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+
+from ttc_gym.utils.stats import mean_ci95
 
 METRICS = (
     "targets_per_min",
@@ -58,7 +59,7 @@ class ModelPlanner:
 
 
 def make(planner: str, env, seed: int | None):
-    from agents.scripted import PLANNERS, make_planner
+    from ttc_gym.agents.scripted import PLANNERS, make_planner
 
     if planner in PLANNERS:
         return make_planner(planner, env, seed)
@@ -85,9 +86,9 @@ def episode_metrics(info: dict, sim_time_s: float) -> dict[str, float]:
 
 def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
     import gymnasium as gym
+    from ttc_gym.agents.scripted import run_episode
 
     import ttc_gym  # noqa: F401
-    from agents.scripted import run_episode
 
     planner_name, shield, interaction, seeds, env_kwargs = job
     env = gym.make("TrayCollab-v0", shield=shield, interaction=interaction, **env_kwargs)
@@ -100,21 +101,6 @@ def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
         rows.append({"seed": seed, **episode_metrics(info, float(env.unwrapped.data.time))})
     env.close()
     return rows
-
-
-def mean_ci95(values) -> dict[str, float | list[float]]:
-    """Mean and the 95 % Student-t interval of the mean (None and NaN dropped; all None when
-    nothing is left)."""
-    from scipy import stats
-
-    x = np.asarray([v for v in values if v is not None and not math.isnan(v)], dtype=float)
-    if x.size == 0:
-        return {"mean": None, "ci95": [None, None], "n": 0}
-    m = float(x.mean())
-    if x.size < 2 or x.std() == 0:
-        return {"mean": m, "ci95": [m, m], "n": int(x.size)}
-    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return {"mean": m, "ci95": [m - half, m + half], "n": int(x.size)}
 
 
 def evaluate(
@@ -166,10 +152,10 @@ def table(doc: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from benchmarks._io import atomic_write_text, fail
+    from ttc_gym.utils.cli import atomic_write_text, fail
 
     parser = argparse.ArgumentParser(
-        prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0]
+        prog="python -m ttc_gym.agents.evaluate", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument(
         "--planner", required=True, help="random | nearest | human_aware | path/to/model.zip"
@@ -191,7 +177,7 @@ def main(argv: list[str] | None = None) -> dict:
         )
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         fail(f"--out must be a folder, got the file {args.out}")
-    from agents.scripted import PLANNERS
+    from ttc_gym.agents.scripted import PLANNERS
 
     if args.planner not in PLANNERS and not Path(args.planner).is_file():
         fail(

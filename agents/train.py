@@ -1,6 +1,6 @@
 """Train a MaskablePPO task planner for ``TrayCollab-v0`` under a shield.
 
-    python -m agents.train --shield ttc [--interaction high] [--timesteps N] [--n-envs 2]
+    python -m ttc_gym.agents.train --shield ttc [--interaction high] [--timesteps N] [--n-envs 2]
                            [--seed 0] [--out runs/ppo_ttc_high] [--hyperparams FILE]
                            [--eval-freq 1000] [--eval-episodes 5] [--no-progress]
 
@@ -106,7 +106,7 @@ def train(
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
     from stable_baselines3.common.callbacks import CheckpointCallback
 
-    from benchmarks._io import atomic_write_bytes, atomic_write_text
+    from ttc_gym.utils.cli import atomic_write_bytes, atomic_write_text
 
     hp = load_hyperparams(hyperparams)
     n_envs = int(n_envs or hp.pop("n_envs", 1))
@@ -126,7 +126,9 @@ def train(
         "n_timesteps": timesteps,
         "seed": seed,
         "eval_seed_offset": EVAL_SEED_OFFSET,
-        "command": " ".join(["python -m agents.train", *sys.argv[1:]]) if sys.argv[1:] else None,
+        "command": " ".join(["python -m ttc_gym.agents.train", *sys.argv[1:]])
+        if sys.argv[1:]
+        else None,
     }
     venv = make_vec(env_kwargs, n_envs, seed, subproc)
     eval_env = make_vec(env_kwargs, 1, seed + EVAL_SEED_OFFSET, subproc=False)
@@ -167,10 +169,10 @@ def train(
 
 
 def main(argv: list[str] | None = None) -> Path:
-    from benchmarks._io import fail
+    from ttc_gym.utils.cli import fail
 
     parser = argparse.ArgumentParser(
-        prog="python -m agents.train", description=__doc__.split("\n\n")[0]
+        prog="python -m ttc_gym.agents.train", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
     parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")

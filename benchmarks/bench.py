@@ -44,11 +44,10 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from benchmarks._io import Parser, atomic_write_bytes, atomic_write_text, fail
-from benchmarks.suite import report
-from benchmarks.suite.runner import Failure, connect_ray, default_workers, run_units
-from benchmarks.suite.store import EpisodeStore, StoreError
-from benchmarks.suite.units import (
+from ttc_gym.benchmarks.suite import report
+from ttc_gym.benchmarks.suite.runner import Failure, connect_ray, default_workers, run_units
+from ttc_gym.benchmarks.suite.store import EpisodeStore, StoreError
+from ttc_gym.benchmarks.suite.units import (
     HUMANS,
     SCRIPTED_PLANNERS,
     WorkUnit,
@@ -56,10 +55,12 @@ from benchmarks.suite.units import (
     check_planner,
     matrix,
 )
+
 from ttc_gym.envs.task import INTERACTIONS
 from ttc_gym.safety import SHIELD_NAMES
+from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
 
-DEFAULT_SEED = 100_000  # as agents.evaluate: away from the seeds planners were trained on
+DEFAULT_SEED = 100_000  # as ttc_gym.agents.evaluate: away from the seeds planners were trained on
 PRESETS = {
     "quick": {
         "shields": list(SHIELD_NAMES),
@@ -303,7 +304,7 @@ def _execute(args, units: list[WorkUnit], store: EpisodeStore) -> int:
         "python": platform.python_version(),
         "machine": platform.machine(),
     }
-    from benchmarks.suite.figures import tradeoff_png
+    from ttc_gym.benchmarks.suite.figures import tradeoff_png
 
     try:
         atomic_write_text(args.out / "summary.md", text)

@@ -1,6 +1,7 @@
 """Calibrate the Fuzzy ISO reconstruction against the chapter's Evaluation I (section 1.5.1).
 
-    python -m benchmarks.calibrate_fuzzy [--runs 300] [--seed 0] [--maxfev 500] [--start X ...]
+    python -m ttc_gym.benchmarks.calibrate_fuzzy
+       [--runs 300] [--seed 0] [--maxfev 500] [--start X ...]
 
 The original's membership functions and rules are unpublished, so the shipped default
 (:func:`ttc_gym.safety.fuzzy.fuzzy_iso_system`) has seven knobs fitted here: the d_dot and
@@ -19,10 +20,10 @@ import math
 import numpy as np
 from scipy.optimize import minimize
 
-from benchmarks._io import Parser
 from ttc_gym.humans import scenario
 from ttc_gym.safety import FuzzyISOShield, fuzzy_iso_system
 from ttc_gym.sim.two_spheres import PRESETS, draw_noise, make_method_shields, simulate
+from ttc_gym.utils.cli import Parser
 
 # the chapter's TTC vs Fuzzy ISO: % more time moving ("t") and % shorter final distance ("d")
 TARGETS = {

@@ -1,15 +1,15 @@
 """The ``ttc-gym`` command line: one door to the project's jobs.
 
-    ttc-gym bench [...]           the shield benchmark suite      (benchmarks.bench)
-    ttc-gym paper eval1 [...]     the chapter's Evaluation I      (benchmarks.paper_eval1)
-    ttc-gym paper eval2 [...]     the chapter's Evaluation II     (benchmarks.paper_eval2)
-    ttc-gym render [...]          a PNG or an MP4 of an episode   (benchmarks.render_cell)
-    ttc-gym contacts [...]        contacts per shield, seeded     (benchmarks.contacts_eval)
-    ttc-gym perf safety           speed of the safety core        (benchmarks.perf_safety)
-    ttc-gym perf cell             the cell's tick vs raw physics  (benchmarks.perf_cell)
-    ttc-gym perf env              the env's tick vs raw physics   (benchmarks.perf_env)
-    ttc-gym train [...]           train a MaskablePPO planner     (agents.train)
-    ttc-gym evaluate [...]        evaluate a planner              (agents.evaluate)
+    ttc-gym bench [...]           the shield benchmark suite      (ttc_gym.benchmarks.bench)
+    ttc-gym paper eval1 [...]     the chapter's Evaluation I      (ttc_gym.benchmarks.paper_eval1)
+    ttc-gym paper eval2 [...]     the chapter's Evaluation II     (ttc_gym.benchmarks.paper_eval2)
+    ttc-gym render [...]          a PNG or an MP4 of an episode   (ttc_gym.benchmarks.render_cell)
+    ttc-gym contacts [...]        contacts per shield, seeded     (ttc_gym.benchmarks.contacts_eval)
+    ttc-gym perf safety           speed of the safety core        (ttc_gym.benchmarks.perf_safety)
+    ttc-gym perf cell             the cell's tick vs raw physics  (ttc_gym.benchmarks.perf_cell)
+    ttc-gym perf env              the env's tick vs raw physics   (ttc_gym.benchmarks.perf_env)
+    ttc-gym train [...]           train a MaskablePPO planner     (ttc_gym.agents.train)
+    ttc-gym evaluate [...]        evaluate a planner              (ttc_gym.agents.evaluate)
 
 Each subcommand takes the options of the module it runs (``ttc-gym paper eval2 --help``).
 It lives in ``benchmarks/`` because it composes every layer (DESIGN.md).
@@ -21,16 +21,16 @@ import importlib
 import sys
 
 COMMANDS = {
-    ("bench",): "benchmarks.bench",
-    ("paper", "eval1"): "benchmarks.paper_eval1",
-    ("paper", "eval2"): "benchmarks.paper_eval2",
-    ("render",): "benchmarks.render_cell",
-    ("contacts",): "benchmarks.contacts_eval",
-    ("perf", "safety"): "benchmarks.perf_safety",
-    ("perf", "cell"): "benchmarks.perf_cell",
-    ("perf", "env"): "benchmarks.perf_env",
-    ("train",): "agents.train",
-    ("evaluate",): "agents.evaluate",
+    ("bench",): "ttc_gym.benchmarks.bench",
+    ("paper", "eval1"): "ttc_gym.benchmarks.paper_eval1",
+    ("paper", "eval2"): "ttc_gym.benchmarks.paper_eval2",
+    ("render",): "ttc_gym.benchmarks.render_cell",
+    ("contacts",): "ttc_gym.benchmarks.contacts_eval",
+    ("perf", "safety"): "ttc_gym.benchmarks.perf_safety",
+    ("perf", "cell"): "ttc_gym.benchmarks.perf_cell",
+    ("perf", "env"): "ttc_gym.benchmarks.perf_env",
+    ("train",): "ttc_gym.agents.train",
+    ("evaluate",): "ttc_gym.agents.evaluate",
 }
 
 

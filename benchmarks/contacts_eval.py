@@ -1,6 +1,6 @@
 """Do the shields prevent contacts while the robot moves? Seeded episodes of ``TrayCollab-v0``.
 
-    python -m benchmarks.contacts_eval [--episodes 200] [--interaction high] [--workers 2]
+    python -m ttc_gym.benchmarks.contacts_eval [--episodes 200] [--interaction high] [--workers 2]
                                        [--out results/]
 
 Runs the same seeded episodes (a random planner beside the stochastic co-worker) under each
@@ -20,10 +20,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from ttc_gym.benchmarks.suite.runner import run_units
+from ttc_gym.benchmarks.suite.units import matrix
 
-from benchmarks._io import Parser, atomic_write_bytes, fail
-from benchmarks.suite.runner import run_units
-from benchmarks.suite.units import matrix
+from ttc_gym.utils.cli import Parser, atomic_write_bytes, fail
 
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
 FIELDS = (
@@ -100,7 +100,9 @@ def markdown(summ: dict, episodes: int, interaction: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = Parser(prog="python -m benchmarks.contacts_eval", description=__doc__.split("\n\n")[0])
+    parser = Parser(
+        prog="python -m ttc_gym.benchmarks.contacts_eval", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument(
         "--episodes", type=int, default=200, help="episodes per shield (default 200)"
     )

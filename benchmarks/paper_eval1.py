@@ -1,6 +1,6 @@
 """Reproduce the chapter's Evaluation I (section 1.5.1): cases A, C, E x TTC, ISO, Fuzzy ISO.
 
-    python -m benchmarks.paper_eval1 [--out results/] [--runs 1000] [--seed 0] [--preset paper]
+    ttc-gym paper eval1 [--out results/] [--runs 1000] [--seed 0] [--preset paper]
                                      [--speed-mode ...] [--noise-on ...] [--distance ...]
                                      [--final-distance ...] [--initial-distance ...]
 
@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks._io import Parser, atomic_write_bytes, fail
 from ttc_gym.humans import scenario
 from ttc_gym.safety import SPEED_MODES
 from ttc_gym.sim.two_spheres import (
@@ -38,6 +37,7 @@ from ttc_gym.sim.two_spheres import (
     simulate,
     simulate_loop,
 )
+from ttc_gym.utils.cli import Parser, atomic_write_bytes, fail
 
 CASES = ("A", "C", "E")
 PAIRS = (("ttc", "iso"), ("ttc", "fuzzy_iso"), ("iso", "fuzzy_iso"))
@@ -229,7 +229,9 @@ def figures(results: dict[str, dict[str, RunBatch]], cfg: TwoSphereConfig) -> di
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = Parser(prog="python -m benchmarks.paper_eval1", description=__doc__.split("\n\n")[0])
+    parser = Parser(
+        prog="python -m ttc_gym.benchmarks.paper_eval1", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument(
         "--out", type=Path, default=Path("results"), help="output folder (default results/)"
     )

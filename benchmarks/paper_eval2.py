@@ -1,6 +1,6 @@
 """Reproduce the chapter's Evaluation II (section 1.5.2) in the MuJoCo cell.
 
-    python -m benchmarks.paper_eval2 [--out results/] [--seed 0] [--no-figures]
+    python -m ttc_gym.benchmarks.paper_eval2 [--out results/] [--seed 0] [--no-figures]
 
 The chapter's real Gen3 moved between the grasp pose of a token and the release pose over a tray
 compartment while a simulated human's hand approached as in cases A, C and E, at four speeds from
@@ -35,11 +35,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from benchmarks._io import Parser, atomic_write_bytes, fail
 from ttc_gym.humans import linear_hand, scenario
 from ttc_gym.sim.cell import Cell
 from ttc_gym.sim.scene import CellConfig
 from ttc_gym.sim.two_spheres import METHODS, TwoSphereConfig, make_method_shields
+from ttc_gym.utils.cli import Parser, atomic_write_bytes, fail
 
 CASES = ("A", "C", "E")
 LABELS = {"ttc": "TTC", "iso": "ISO", "fuzzy_iso": "Fuzzy ISO"}
@@ -287,7 +287,9 @@ def figure(results: dict) -> bytes:
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = Parser(prog="python -m benchmarks.paper_eval2", description=__doc__.split("\n\n")[0])
+    parser = Parser(
+        prog="python -m ttc_gym.benchmarks.paper_eval2", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument(
         "--out", type=Path, default=Path("results"), help="output folder (default results/)"
     )

@@ -1,6 +1,6 @@
 """Cost of the cell's 100 Hz control tick against its raw physics, side by side in one run.
 
-    python -m benchmarks.perf_cell [--ticks 250] [--repeat 7] [--sphere-set effector]
+    python -m ttc_gym.benchmarks.perf_cell [--ticks 250] [--repeat 7] [--sphere-set effector]
 
 Prints the raw ``mj_step`` time of the compiled cell (all tokens in their feeders), the time of
 one full control tick (human arm placement, sensing, shield and Algorithm 1, differential IK,
@@ -18,8 +18,8 @@ import time
 import mujoco
 import numpy as np
 
-from benchmarks._io import Parser
 from ttc_gym.sim.cell import Cell, SimConfig
+from ttc_gym.utils.cli import Parser
 
 GOAL_RATIO = 1.3
 

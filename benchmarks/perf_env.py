@@ -1,6 +1,6 @@
 """Speed of ``TrayCollab-v0``, side by side in one run (the machine is shared and noisy).
 
-    python -m benchmarks.perf_env [--decisions 40] [--repeat 3] [--shield ttc]
+    python -m ttc_gym.benchmarks.perf_env [--decisions 40] [--repeat 3] [--shield ttc]
 
 Prints, all measured in this process:
 
@@ -21,11 +21,11 @@ import time
 import gymnasium as gym
 import mujoco
 import numpy as np
+from ttc_gym.agents.scripted import RandomPlanner
 
 import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
-from agents.scripted import RandomPlanner
-from benchmarks._io import Parser
 from ttc_gym.envs.tray_collab import TrayCollabEnv
+from ttc_gym.utils.cli import Parser
 
 GOAL_RATIO = 1.3
 
@@ -146,7 +146,9 @@ def async_throughput(n_envs: int, steps: int) -> float:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = Parser(prog="python -m benchmarks.perf_env", description=__doc__.split("\n\n")[0])
+    parser = Parser(
+        prog="python -m ttc_gym.benchmarks.perf_env", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument(
         "--decisions", type=int, default=40, help="decisions per timed round (default 40)"
     )

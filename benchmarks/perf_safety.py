@@ -1,6 +1,6 @@
 """Speed of the safety core, measured side by side in one run (the machine is shared and noisy).
 
-    python -m benchmarks.perf_safety [--pairs 1000000] [--repeat 7]
+    python -m ttc_gym.benchmarks.perf_safety [--pairs 1000000] [--repeat 7]
 
 Prints: microseconds per pair for a batch of TTC pairs through ``time_to_contact`` (validation
 included) against a bare NumPy evaluation of the same formula; the cost of one end-effector-and-
@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from benchmarks._io import Parser
 from ttc_gym.safety import SHIELD_NAMES, make_shield, time_to_contact, time_to_contact_pair
+from ttc_gym.utils.cli import Parser
 
 GOAL_BATCH_RATIO = 1.5
 GOAL_DECISION_US = 10.0

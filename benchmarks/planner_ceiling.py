@@ -1,6 +1,6 @@
 """How many targets per minute can any planner reach in ``TrayCollab-v0``? An upper bound.
 
-    python -m benchmarks.planner_ceiling [--episodes 3] [--interaction high]
+    python -m ttc_gym.benchmarks.planner_ceiling [--episodes 3] [--interaction high]
 
 Measures the robot's time per token working alone (nearest-first, a still hand far away that
 fills nothing) and the co-worker's time per token working alone (the robot only waits), and
@@ -16,10 +16,10 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from ttc_gym.agents.scripted import NearestPlanner, run_episode
 
 import ttc_gym  # noqa: F401
-from agents.scripted import NearestPlanner, run_episode
-from benchmarks._io import Parser
+from ttc_gym.utils.cli import Parser
 
 
 class _Wait:
@@ -56,7 +56,7 @@ def ceiling(episodes: int = 3, interaction: str = "high", shield: str = "ttc") -
 
 def main(argv: list[str] | None = None) -> dict[str, float]:
     parser = Parser(
-        prog="python -m benchmarks.planner_ceiling", description=__doc__.split("\n\n")[0]
+        prog="python -m ttc_gym.benchmarks.planner_ceiling", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--episodes", type=int, default=3)
     parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")

@@ -1,13 +1,14 @@
-"""Compare task planners from ``agents.evaluate`` outputs: a table with 95 % CIs and a figure.
+"""Compare task planners (``ttc-gym evaluate`` outputs): a table with 95 % CIs and a figure.
 
-    python -m benchmarks.planners_report EVAL_DIR [EVAL_DIR ...] [--out results/] [--ceiling X]
+    python -m ttc_gym.benchmarks.planners_report
+       EVAL_DIR [EVAL_DIR ...] [--out results/] [--ceiling X]
 
 Each ``EVAL_DIR`` holds an ``evaluation.json``. Writes ``planners.md`` (per shield: each planner's
 targets per minute, robot targets per minute, time moving, stops, minimum separation and contacts
 while moving, mean [95 % CI], and each planner against ``nearest``: the relative difference of
 the means and the paired difference over the same seeds with its 95 % CI) and
 ``planners.png`` (targets per minute with the CIs, per shield and planner; the ceiling of
-:mod:`benchmarks.planner_ceiling` as a line when given).
+:mod:`ttc_gym.benchmarks.planner_ceiling` as a line when given).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import io
 import json
 from pathlib import Path
 
-from benchmarks._io import Parser, atomic_write_bytes, atomic_write_text, fail
+from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
 
 
 def label(doc: dict) -> str:
@@ -38,7 +39,7 @@ def load(dirs: list[Path]) -> list[dict]:
 def paired_difference(doc: dict, ref: dict) -> dict | None:
     """Targets per minute of ``doc`` minus ``ref`` on the episodes of the same seeds: the mean
     and its 95 % t interval (the planners saw the same humans), or None without common seeds."""
-    from agents.evaluate import mean_ci95
+    from ttc_gym.utils.stats import mean_ci95
 
     base = {r["seed"]: r["targets_per_min"] for r in ref.get("per_episode", [])}
     diffs = [
@@ -130,7 +131,7 @@ def figure(docs: list[dict], ceiling: float | None) -> bytes:
 
 def main(argv: list[str] | None = None) -> str:
     parser = Parser(
-        prog="python -m benchmarks.planners_report", description=__doc__.split("\n\n")[0]
+        prog="python -m ttc_gym.benchmarks.planners_report", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("dirs", nargs="+", type=Path)
     parser.add_argument("--out", type=Path, default=Path("results"))

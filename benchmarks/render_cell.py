@@ -28,8 +28,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported
 
 import numpy as np
 
-from benchmarks._io import Parser, atomic_write_bytes, fail
 from ttc_gym.sim.cell import Cell
+from ttc_gym.utils.cli import Parser, atomic_write_bytes, fail
 
 CAMERAS = ("overview", "top")
 
@@ -66,9 +66,8 @@ def stage(cell: Cell) -> str:
 def episode_mp4(args: argparse.Namespace) -> str:
     """Record an episode into ``args.out`` (whole or not at all); returns how it ended."""
     import imageio.v2 as imageio
-
-    from agents.scripted import run_episode
-    from benchmarks.suite.units import WorkUnit
+    from ttc_gym.agents.scripted import run_episode
+    from ttc_gym.benchmarks.suite.units import WorkUnit
 
     unit = WorkUnit(
         args.shield, args.human, args.interaction, args.planner, args.seed, args.seconds
@@ -108,7 +107,9 @@ def episode_mp4(args: argparse.Namespace) -> str:
 
 
 def main(argv: list[str] | None = None) -> Path:
-    parser = Parser(prog="python -m benchmarks.render_cell", description=__doc__.split("\n\n")[0])
+    parser = Parser(
+        prog="python -m ttc_gym.benchmarks.render_cell", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument(
         "--out",
         type=Path,

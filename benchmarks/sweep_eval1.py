@@ -1,6 +1,6 @@
 """Rank the open readings of Evaluation I against the chapter's TTC-vs-ISO figures.
 
-    python -m benchmarks.sweep_eval1 [--runs 500] [--seed 0] [--top 10]
+    python -m ttc_gym.benchmarks.sweep_eval1 [--runs 500] [--seed 0] [--top 10]
 
 The chapter leaves open which speeds enter Eq. 1.7, which velocities carry the noise, and
 whether its distances (ISO's, the reported final one, the initial one) are between centres or
@@ -16,10 +16,11 @@ import dataclasses
 import itertools
 import math
 
-from benchmarks._io import Parser
-from benchmarks.paper_eval1 import CASES, CHAPTER, relative, run_case
+from ttc_gym.benchmarks.paper_eval1 import CASES, CHAPTER, relative, run_case
+
 from ttc_gym.safety import SPEED_MODES
 from ttc_gym.sim.two_spheres import DISTANCES, PRESETS
+from ttc_gym.utils.cli import Parser
 
 NOISE = ("both", "human", "none")
 

@@ -1,5 +1,27 @@
-"""Test-wide setup: headless OpenGL for the rendering tests (before anything imports mujoco)."""
+"""Test-wide setup, before anything imports MuJoCo, Matplotlib or Ray.
 
+- Headless OpenGL for the rendering tests (``MUJOCO_GL=egl``).
+- A home folder of the run's own: the tests read nothing from the user's ``~`` (a Ray token, a
+  Matplotlib or torch cache) and write nothing there, so a run on a developer's machine proves
+  what a fresh machine would. Ray's variables of the user's shell are dropped too.
+"""
+
+import atexit
 import os
+import shutil
+import tempfile
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+_HOME = tempfile.mkdtemp(prefix="ttc-gym-tests-home-")
+atexit.register(shutil.rmtree, _HOME, ignore_errors=True)
+os.environ["HOME"] = _HOME
+for _name, _sub in (
+    ("XDG_CACHE_HOME", ".cache"),
+    ("XDG_CONFIG_HOME", ".config"),
+    ("XDG_DATA_HOME", ".local/share"),
+    ("MPLCONFIGDIR", ".config/matplotlib"),
+):
+    os.environ[_name] = os.path.join(_HOME, _sub)
+for _name in [k for k in os.environ if k.startswith("RAY_")]:
+    del os.environ[_name]

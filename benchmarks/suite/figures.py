@@ -19,7 +19,7 @@ LABELS = {"ttc": "TTC", "iso": "ISO", "fuzzy_iso": "Fuzzy ISO", "none": "no shie
 
 
 def tradeoff_png(rows: list[dict], stats: dict[str, dict], title: str) -> bytes:
-    """The figure as PNG bytes; ``stats`` is :func:`~benchmarks.suite.report.headline`'s."""
+    """The figure as PNG bytes; ``stats`` is :func:`~ttc_gym.benchmarks.suite.report.headline`'s."""
     import matplotlib
 
     matplotlib.use("Agg")

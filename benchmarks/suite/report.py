@@ -13,7 +13,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from agents.evaluate import mean_ci95
+from ttc_gym.utils.stats import mean_ci95
 
 __all__ = [
     "HEADLINE",

@@ -18,7 +18,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 
-from benchmarks.suite.units import WorkUnit, run_unit
+from ttc_gym.benchmarks.suite.units import WorkUnit, run_unit
 
 __all__ = [
     "Failure",
@@ -208,7 +208,7 @@ def run_units(
             which schedules one CPU per unit.
         ray: send the units to the Ray cluster this process is connected to
             (:func:`connect_ray`).
-        fn: the function that runs a unit (default :func:`~benchmarks.suite.units.run_unit`;
+        fn: the function that runs a unit (default :func:`~ttc_gym.benchmarks.suite.units.run_unit`;
             tests pass one that fails on purpose).
         on_failure: receives each unit that failed ``retries + 1`` times.
         retries: how often a failed unit is run again.

@@ -16,8 +16,9 @@ import math
 import os
 from pathlib import Path
 
-from benchmarks._io import atomic_write_text
-from benchmarks.suite.units import COLUMNS
+from ttc_gym.benchmarks.suite.units import COLUMNS
+
+from ttc_gym.utils.cli import atomic_write_text
 
 __all__ = ["EpisodeStore", "StoreError"]
 

@@ -13,7 +13,8 @@ import itertools
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from agents.scripted import PLANNERS, make_planner
+from ttc_gym.agents.scripted import PLANNERS, make_planner
+
 from ttc_gym.envs.task import INTERACTIONS
 from ttc_gym.safety import SHIELD_NAMES
 
@@ -158,15 +159,15 @@ def matrix(
 
 @functools.lru_cache(maxsize=8)
 def _model(path: str):
-    from agents.evaluate import ModelPlanner  # needs the rl extra (sb3-contrib, torch)
+    from ttc_gym.agents.evaluate import ModelPlanner  # needs the rl extra (sb3-contrib, torch)
 
     return ModelPlanner(path)
 
 
 def run_unit(unit: WorkUnit) -> dict:
     """Run the unit's episode in a fresh env; returns its row (keys: :data:`COLUMNS`)."""
-    from agents.evaluate import episode_metrics
-    from agents.scripted import run_episode
+    from ttc_gym.agents.evaluate import episode_metrics
+    from ttc_gym.agents.scripted import run_episode
 
     env = unit.make_env()
     try:

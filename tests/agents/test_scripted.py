@@ -5,9 +5,15 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from ttc_gym.agents.scripted import (
+    PLANNERS,
+    HumanAwarePlanner,
+    NearestPlanner,
+    RandomPlanner,
+    make_planner,
+)
 
 import ttc_gym  # noqa: F401
-from agents.scripted import PLANNERS, HumanAwarePlanner, NearestPlanner, RandomPlanner, make_planner
 
 
 @pytest.fixture(scope="module")

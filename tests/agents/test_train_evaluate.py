@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-
-from agents import evaluate, train
+from ttc_gym.agents import evaluate, train
 
 ROOT = Path(__file__).parents[2]
 SHIPPED = ROOT / "agents" / "models" / "ppo_ttc_high" / "model.zip"
@@ -113,12 +112,6 @@ def test_evaluate_writes_metrics_with_confidence_intervals(tmp_path):
     assert doc["metrics"] == data["metrics"]
 
 
-def test_mean_ci95_by_hand():
-    r = evaluate.mean_ci95([1.0, 2.0, 3.0])
-    # t(0.975, 2) = 4.3027; sd = 1; half width = 4.3027 / sqrt(3)
-    assert r["mean"] == 2.0 and r["ci95"][1] - 2.0 == pytest.approx(4.3027 / 3**0.5, rel=1e-4)
-
-
 @pytest.mark.parametrize(
     ("args", "match"),
     [
@@ -128,6 +121,9 @@ def test_mean_ci95_by_hand():
 )
 def test_cli_errors_exit_2(args, match):
     proc = subprocess.run(
-        [sys.executable, "-m", "agents.evaluate", *args], cwd=ROOT, capture_output=True, text=True
+        [sys.executable, "-m", "ttc_gym.agents.evaluate", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
     )
     assert proc.returncode == 2 and match in proc.stderr

@@ -1,9 +1,11 @@
 """``ttc-gym bench``: presets, one-line errors before anything is written, a run and its files,
 resume, a failed unit, Ctrl-C, and the same rows from a local Ray cluster as from the pool."""
 
+import contextlib
 import csv
 import json
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -14,10 +16,9 @@ import time
 from pathlib import Path
 
 import pytest
-
-from benchmarks import bench, cli
-from benchmarks.suite import runner
-from benchmarks.suite.units import COLUMNS
+from ttc_gym.benchmarks import bench, cli
+from ttc_gym.benchmarks.suite import runner
+from ttc_gym.benchmarks.suite.units import COLUMNS
 
 ROOT = Path(__file__).parents[2]
 SMALL = [
@@ -152,7 +153,7 @@ def test_a_unit_that_fails_twice_is_reported_and_the_exit_code_is_1(tmp_path, ca
 
 
 def _cmd(*args):
-    return [sys.executable, "-m", "benchmarks.bench", *args, "--no-progress"]
+    return [sys.executable, "-m", "ttc_gym.benchmarks.bench", *args, "--no-progress"]
 
 
 def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_goes_on(tmp_path):
@@ -192,40 +193,72 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _ray_env(home: Path, token: Path | None) -> dict[str, str]:
+    """The environment of a throw-away Ray cluster and its clients: token authentication on
+    (Ray 2.61's default, set explicitly), the token in a file of the test's own, and a home
+    folder of the test's own, so that nothing is read from or written to the user's ``~``."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_")}
+    env |= {"HOME": str(home), "RAY_AUTH_MODE": "token", "RAY_USAGE_STATS_ENABLED": "0"}
+    if token is not None:
+        env["RAY_AUTH_TOKEN_PATH"] = str(token)
+    return env
+
+
 @pytest.fixture(scope="module")
-def ray_cluster():
-    """A local Ray head node with two CPUs (``ray start``), stopped afterwards."""
+def ray_cluster(tmp_path_factory):
+    """A local Ray head node with two CPUs under token authentication, and the environment its
+    clients need. ``ray start --block`` runs in a process group of its own, which is ended at
+    the end: no other Ray cluster on the machine is touched (no ``ray stop``)."""
     ray_bin = Path(sys.executable).with_name("ray")
     if not ray_bin.exists():
         pytest.fail("the test extra installs Ray; its 'ray' command is missing")
-    try:  # `ray stop --force` below ends every Ray process here: leave a user's cluster alone
-        running = subprocess.run(["pgrep", "-f", "gcs_server"], capture_output=True).returncode == 0
-    except FileNotFoundError:  # no pgrep: a clean CI machine
-        running = False
-    if running:
-        pytest.skip("a Ray cluster already runs on this machine, and the test would stop it")
+    base = tmp_path_factory.mktemp("ray")
+    (base / "home").mkdir()
+    token = base / "auth_token"
+    token.write_text(secrets.token_hex(32))  # what `ray get-auth-token --generate` makes
+    token.chmod(0o600)
+    env = _ray_env(base / "home", token)
     port = _free_port()
     temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # Ray's socket paths must stay short
-    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
     start = [
         str(ray_bin),
         "start",
         "--head",
+        "--block",
         "--num-cpus=2",
         f"--port={port}",
         "--include-dashboard=false",
         "--disable-usage-stats",
         f"--temp-dir={temp}",
     ]
-    subprocess.run(start, check=True, capture_output=True, env=env, timeout=120)
+    log = open(base / "ray_start.log", "w")  # noqa: SIM115 (closed below)
+    head = subprocess.Popen(start, env=env, stdout=log, stderr=log, start_new_session=True)
+    address = f"127.0.0.1:{port}"
     try:
-        yield f"127.0.0.1:{port}"
+        status = [str(ray_bin), "status", f"--address={address}"]
+        deadline = time.monotonic() + 120
+        while subprocess.run(status, env=env, capture_output=True).returncode != 0:
+            if head.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"ray start failed: {(base / 'ray_start.log').read_text()[-2000:]}")
+            time.sleep(0.5)
+        yield address, env, base
     finally:
-        subprocess.run([str(ray_bin), "stop", "--force"], capture_output=True, timeout=120)
+        for sig, wait_s in ((signal.SIGTERM, 20), (signal.SIGKILL, 20)):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(head.pid, sig)
+            try:
+                head.wait(timeout=wait_s)
+                break
+            except subprocess.TimeoutExpired:
+                continue
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(head.pid, signal.SIGKILL)  # the raylet's workers, if any lingered
+        log.close()
         shutil.rmtree(temp, ignore_errors=True)
 
 
 def test_ray_and_the_local_pool_give_identical_rows(tmp_path, ray_cluster):
+    address, env, _ = ray_cluster
     common = [*SMALL, "--humans", "coworker", "replay"]
     local = subprocess.run(
         _cmd(*common, "--workers", "2", "--out", str(tmp_path / "local")),
@@ -235,11 +268,12 @@ def test_ray_and_the_local_pool_give_identical_rows(tmp_path, ray_cluster):
     )
     assert local.returncode == 0, local.stderr
     on_ray = subprocess.run(
-        _cmd(*common, "--ray", ray_cluster, "--out", str(tmp_path / "ray")),
+        _cmd(*common, "--ray", address, "--out", str(tmp_path / "ray")),
         cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=300,
+        env=env,
     )
     assert on_ray.returncode == 0, on_ray.stderr
     assert json.loads((tmp_path / "ray" / "run.json").read_text())["backend"].startswith("ray ")
@@ -249,6 +283,25 @@ def test_ray_and_the_local_pool_give_identical_rows(tmp_path, ray_cluster):
     assert (tmp_path / "local" / "summary.md").read_text() == (
         tmp_path / "ray" / "summary.md"
     ).read_text()
+
+
+def test_ray_without_the_token_is_one_line_and_writes_nothing(tmp_path, ray_cluster):
+    address, _, base = ray_cluster
+    home = tmp_path / "home"
+    home.mkdir()
+    proc = subprocess.run(
+        _cmd(*SMALL, "--ray", address, "--out", str(tmp_path / "out")),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=_ray_env(home, None),
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: --ray {address}: cannot connect")
+    assert "token" in lines[0] and "RAY_AUTH_TOKEN_PATH" in lines[0]
+    assert not (tmp_path / "out").exists() and not any(home.iterdir())
 
 
 def test_the_console_script_dispatches_bench_with_its_exit_code(tmp_path, capsys):

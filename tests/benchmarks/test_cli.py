@@ -4,7 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from benchmarks import cli
+from ttc_gym.benchmarks import cli
 
 ROOT = Path(__file__).parents[2]
 

@@ -4,8 +4,7 @@ runs; the 200-episode contact goal is the slow test at the bottom)."""
 import json
 
 import pytest
-
-from benchmarks import contacts_eval, perf_env
+from ttc_gym.benchmarks import contacts_eval, perf_env
 
 
 def test_perf_env_reports_rates_and_ratios(capsys):

@@ -1,4 +1,4 @@
-"""benchmarks.paper_eval1 end to end on a few runs: schema, files, determinism, bad arguments."""
+"""paper_eval1 end to end on a few runs: schema, files, determinism, bad arguments."""
 
 import json
 import subprocess
@@ -7,8 +7,7 @@ from pathlib import Path
 
 import jsonschema
 import pytest
-
-from benchmarks import paper_eval1
+from ttc_gym.benchmarks import paper_eval1
 
 SCHEMA = json.loads((Path(__file__).parents[2] / "benchmarks/schemas/paper_eval1.json").read_text())
 
@@ -73,7 +72,7 @@ def test_ttc_moves_longer_than_iso_in_c_and_e(smoke):
 def test_bad_arguments_exit_2_without_output(tmp_path, args, message):
     out = tmp_path / "never"
     proc = subprocess.run(
-        [sys.executable, "-m", "benchmarks.paper_eval1", "--out", str(out), *args],
+        [sys.executable, "-m", "ttc_gym.benchmarks.paper_eval1", "--out", str(out), *args],
         capture_output=True,
         text=True,
     )

@@ -1,4 +1,4 @@
-"""benchmarks.paper_eval2 end to end: schema, files, the chapter's ordering, determinism, errors."""
+"""paper_eval2 end to end: schema, files, the chapter's ordering, determinism, errors."""
 
 import json
 import subprocess
@@ -8,8 +8,8 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+from ttc_gym.benchmarks import paper_eval2
 
-from benchmarks import paper_eval2
 from ttc_gym.humans import linear_hand
 from ttc_gym.sim.cell import Cell
 from ttc_gym.sim.scene import CellConfig
@@ -84,7 +84,14 @@ def test_cli_refuses_a_file_as_output_folder_and_writes_nothing(tmp_path):
     target = tmp_path / "taken"
     target.write_text("not a folder")
     proc = subprocess.run(
-        [sys.executable, "-m", "benchmarks.paper_eval2", "--out", str(target), "--no-figures"],
+        [
+            sys.executable,
+            "-m",
+            "ttc_gym.benchmarks.paper_eval2",
+            "--out",
+            str(target),
+            "--no-figures",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,

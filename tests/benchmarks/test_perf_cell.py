@@ -1,7 +1,7 @@
-"""benchmarks.perf_cell runs and reports a ratio for each shield (the speed itself is not asserted
+"""perf_cell runs and reports a ratio for each shield (the speed itself is not asserted
 here: timings belong to the benchmark's own run, not to CI)."""
 
-from benchmarks import perf_cell
+from ttc_gym.benchmarks import perf_cell
 
 
 def test_reports_step_tick_and_ratio(capsys):

@@ -3,15 +3,16 @@
 import json
 
 import pytest
-
-from benchmarks import planner_ceiling, planners_report
+from ttc_gym.benchmarks import planner_ceiling, planners_report
 
 
 def fake(tmp_path, planner, rates):
     d = tmp_path / planner.replace("/", "_")
     d.mkdir()
     rows = [{"seed": s, "targets_per_min": r} for s, r in enumerate(rates)]
-    from agents.evaluate import METRICS, mean_ci95
+    from ttc_gym.agents.evaluate import METRICS
+
+    from ttc_gym.utils.stats import mean_ci95
 
     metrics = {k: mean_ci95([r["targets_per_min"] for r in rows]) for k in METRICS}
     doc = {

@@ -1,12 +1,11 @@
-"""benchmarks.render_cell writes a non-blank PNG of the staged cell, or exits 2 without a file."""
+"""render_cell writes a non-blank PNG of the staged cell, or exits 2 without a file."""
 
 import subprocess
 import sys
 from pathlib import Path
 
 import matplotlib.image
-
-from benchmarks import render_cell
+from ttc_gym.benchmarks import render_cell
 
 ROOT = Path(__file__).parents[2]
 
@@ -23,7 +22,7 @@ def test_refuses_a_size_beyond_the_offscreen_buffer(tmp_path):
         [
             sys.executable,
             "-m",
-            "benchmarks.render_cell",
+            "ttc_gym.benchmarks.render_cell",
             "--out",
             str(tmp_path / "x.png"),
             "--width",
@@ -59,7 +58,7 @@ def test_refuses_an_unknown_format_or_an_odd_mp4_size(tmp_path):
         (["--out", str(tmp_path / "x.mp4"), "--human", "robot"], "human must be"),
     ):
         proc = subprocess.run(
-            [sys.executable, "-m", "benchmarks.render_cell", *extra, "--seconds", "1"],
+            [sys.executable, "-m", "ttc_gym.benchmarks.render_cell", *extra, "--seconds", "1"],
             cwd=ROOT,
             capture_output=True,
             text=True,

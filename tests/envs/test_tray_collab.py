@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from ttc_gym.agents.scripted import RandomPlanner, run_episode
 
 import ttc_gym  # noqa: F401
-from agents.scripted import RandomPlanner, run_episode
 from ttc_gym.envs import TrayCollabEnv
 from ttc_gym.humans import HumanModel, HumanStep
 

@@ -18,11 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ttc_gym.humans.base import HumanModel, HumanStep, ResumePolicy, WorldView
+from ttc_gym.utils.resources import data_path
 
 __all__ = ["Replay", "load_hand_csv"]
 
 COLUMNS = ("t_s", "x_m", "y_m", "z_m")
-SAMPLE = Path(__file__).resolve().parents[2] / "assets" / "hand_replay_sample.csv"
+SAMPLE = data_path("ttc_gym.assets", "hand_replay_sample.csv")
 """A 20 s recording of the co-worker at 100 Hz, shipped as an example."""
 
 

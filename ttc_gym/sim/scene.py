@@ -13,16 +13,16 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from ttc_gym.safety import _checks
 from ttc_gym.sim.sensing import add_robot_spheres
+from ttc_gym.utils.resources import data_path
 
-ASSETS = Path(__file__).resolve().parents[2] / "assets"
-CELL_XML = ASSETS / "cell.xml"
+CELL_XML = data_path("ttc_gym.assets", "cell.xml")
+"""The cell's MJCF (it includes ``gen3.xml`` beside it)."""
 
 ARM_JOINTS = tuple(f"joint_{i}" for i in range(1, 8))
 HOME = (0.0, 0.26179939, 3.14159265, -2.26892803, 0.0, 0.95993109, 1.57079633)

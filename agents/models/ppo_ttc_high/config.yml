@@ -21,6 +21,6 @@ n_envs: 2
 n_timesteps: 12000
 seed: 0
 eval_seed_offset: 10000
-command: python -m agents.train --shield ttc --interaction high --seed 0 --out runs/ppo_ttc_high
+command: python -m ttc_gym.agents.train --shield ttc --interaction high --seed 0 --out runs/ppo_ttc_high
   --eval-freq 2000 --eval-episodes 5 --no-progress
 wall_s: 1652.109064918

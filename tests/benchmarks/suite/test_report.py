@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 from scipy import stats as sst
-
-from benchmarks.suite import report
+from ttc_gym.benchmarks.suite import report
 
 
 def _rows():

@@ -6,9 +6,8 @@ import os
 from pathlib import Path
 
 import pytest
-
-from benchmarks.suite import runner
-from benchmarks.suite.units import WorkUnit, run_unit
+from ttc_gym.benchmarks.suite import runner
+from ttc_gym.benchmarks.suite.units import WorkUnit, run_unit
 
 UNITS = [
     WorkUnit(s, "coworker", "high", "nearest", seed, 6.0)

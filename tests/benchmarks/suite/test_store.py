@@ -5,9 +5,8 @@ import math
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from benchmarks.suite.store import NAMES, EpisodeStore, StoreError
-from benchmarks.suite.units import COLUMNS
+from ttc_gym.benchmarks.suite.store import NAMES, EpisodeStore, StoreError
+from ttc_gym.benchmarks.suite.units import COLUMNS
 
 
 def _row(i: int, x: float = 0.1, done: float | None = 42.5) -> dict:

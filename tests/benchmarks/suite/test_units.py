@@ -3,8 +3,7 @@
 import math
 
 import pytest
-
-from benchmarks.suite.units import COLUMNS, WorkUnit, matrix, run_unit
+from ttc_gym.benchmarks.suite.units import COLUMNS, WorkUnit, matrix, run_unit
 
 SHORT = 12.0  # simulated seconds: a few decisions, enough for the rows to differ by seed
 
