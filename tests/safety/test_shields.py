@@ -123,7 +123,7 @@ def test_decide_validates_shapes():
     shield = make_shield("ttc")
     with pytest.raises(ValueError, match=r"v_h must have shape \(3,\) for a single pair"):
         shield.decide(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((2, 3)))
-    with pytest.raises(ValueError, match="p_r must have 3 components"):
+    with pytest.raises(ValueError, match=r"p_r must be 3 numbers \(x, y, z\), got \(0, 0\)"):
         shield.decide((0, 0), (0, 0, 0), (0, 0, 0), (0, 0, 0))
     with pytest.raises(ValueError, match="do not broadcast"):
         shield.decide_batch(np.zeros((2, 3)), np.zeros((3, 3)), np.zeros(3), np.zeros(3))
@@ -176,3 +176,46 @@ def test_sphere_set_with_one_bad_sphere_stops():
     human = SphereSet(np.array([[2.0, 0, 0], [2.0, np.nan, 0]]), np.zeros((2, 3)), 0.05)
     d = make_shield("ttc").decide_sets(robot, human).at()
     assert d.stop and d.reason == "invalid_input" and d.human_index == 1
+
+
+# -- finite input the criteria cannot compute (issue: overflow turned into "clear") -----------
+
+
+def test_overflowing_protective_distance_stops_for_invalid_input():
+    """Once, by hand: |v_r| = 2e300 makes S overflow to NaN; it used to be turned into the
+    contact floor, and the robot was told "clear"."""
+    args = ([0, 0, 0], [2e300, 0, 0], [1e10, 0, 0], [1e300, 0, 0])
+    for name in ("ttc", "iso", "fuzzy_iso"):
+        shield = make_shield(name)
+        single, batch = shield.decide(*args), shield.decide_batch(*args).at()
+        assert single.stop and single.reason == "invalid_input", (name, single)
+        assert batch.stop and batch.reason == "invalid_input", (name, batch)
+        assert math.isnan(single.margin) and math.isnan(batch.margin)
+    # far apart, huge but finite distance: ISO's distance itself overflows (|p|^2 = inf)
+    assert make_shield("iso").decide([0, 0, 0], [0, 0, 0], [1e200, 0, 0], [0, 0, 0]).reason == (
+        "invalid_input"
+    )
+
+
+extreme = st.floats(allow_nan=False, allow_infinity=False)  # the whole finite range, 1e308 too
+vector = st.tuples(extreme, extreme, extreme)
+
+
+@settings(max_examples=400, deadline=None)
+@given(vector, vector, vector, vector, st.sampled_from(["ttc", "iso", "fuzzy_iso"]))
+def test_a_shield_never_clears_on_anything_it_could_not_compute(p_r, v_r, p_h, v_h, name):
+    """Over the whole finite range, on both paths: "clear" only with a real margin > 0 (and for
+    the distance criteria a finite distance and protective distance); any NaN among value,
+    threshold and margin is a stop for ``invalid_input``; the paths agree on when that is."""
+    shield = make_shield(name)
+    single = shield.decide(p_r, v_r, p_h, v_h)
+    batch = shield.decide_batch(p_r, v_r, p_h, v_h).at()
+    for d in (single, batch):
+        numbers = (d.value, d.threshold, d.margin)
+        if not d.stop:
+            assert d.reason == "clear" and d.margin > 0.0 and not any(map(math.isnan, numbers))
+            if name != "ttc":
+                assert math.isfinite(d.value) and math.isfinite(d.threshold)
+        if any(map(math.isnan, numbers)):
+            assert d.stop and d.reason == "invalid_input"
+    assert (single.reason == "invalid_input") == (batch.reason == "invalid_input"), (single, batch)

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ttc_gym.safety import _checks
+
 __all__ = [
     "DEFAULT_FUZZY_ISO",
     "FuzzyRule",
@@ -48,6 +50,8 @@ class Trapezoid:
     d: float
 
     def __post_init__(self) -> None:
+        for name in "abcd":
+            _checks.real(name, getattr(self, name), "a number (+-inf for a shoulder)")
         a, b, c, d = self.a, self.b, self.c, self.d
         if any(math.isnan(x) for x in (a, b, c, d)) or not (a <= b <= c <= d):
             raise ValueError(f"Trapezoid needs a <= b <= c <= d (no NaN), got {(a, b, c, d)}")
@@ -164,6 +168,11 @@ class MamdaniSystem:
                     f"rules[{k}] concludes {rule.then!r}; output {self.output.name!r} has "
                     f"{', '.join(map(repr, out_terms))}"
                 )
+        self._build_tables()
+
+    def _build_tables(self) -> None:
+        lo, hi = self.universe
+        out_terms = list(self.output.terms)
         y = np.linspace(lo, hi, int(self.resolution))
         mu_out = np.stack([self.output.terms[t](y) for t in out_terms])  # (n_out, M)
         # The centroid of the linear interpolant of mu on the grid is num / den, with both linear
@@ -188,6 +197,15 @@ class MamdaniSystem:
         weights = np.stack([w_den, w_num], axis=1)  # (M, 2): den and num in one product
         fast = (_compile_strengths(self.inputs, self.rules, out_terms), mu_out.T, weights)
         object.__setattr__(self, "_tables", (mu_out, w_num, w_den, groups, compiled, fast))
+
+    # Pickling (a process pool, Ray, a saved env): the tables hold a function compiled with exec,
+    # which pickle cannot name; they are derived data, so they are dropped and rebuilt.
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_tables"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._build_tables()
 
     def evaluate(self, *x: ArrayLike) -> NDArray[np.float64] | float:
         """The crisp output for inputs broadcasting together; a float for scalar inputs."""
@@ -324,8 +342,7 @@ def fuzzy_iso_system(
         ("v_dot_scale_m2ps2", v_dot_scale_m2ps2),
         ("spread", spread),
     ):
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        _checks.positive(name, value)
     if not (0.0 < alpha_low < alpha_medium < alpha_high <= 1.0):
         raise ValueError(
             "need 0 < alpha_low < alpha_medium < alpha_high <= 1, got "
@@ -378,10 +395,10 @@ def fuzzy_iso_system(
 
 
 DEFAULT_FUZZY_ISO = fuzzy_iso_system(
-    # fitted to the chapter's Evaluation I by `python -m benchmarks.calibrate_fuzzy --runs 300
-    # --maxfev 500 --start 0.0103 0.1174 0.2554 0.8962 0.99 0.0495 0.9` (README). The fit makes
-    # a head-on approach relax ISO a little more than crossing paths: the chapter's case A
-    # figures (Fuzzy ISO stopping slightly closer than TTC) need it.
+    # fitted to the chapter's Evaluation I by `python -m ttc_gym.benchmarks.calibrate_fuzzy
+    # --runs 300 --maxfev 500 --start 0.0103 0.1174 0.2554 0.8962 0.99 0.0495 0.9` (README).
+    # The fit makes a head-on approach relax ISO a little more than crossing paths: the
+    # chapter's case A figures (Fuzzy ISO stopping slightly closer than TTC) need it.
     d_dot_scale_mps=0.0106,
     v_dot_scale_m2ps2=0.1251,
     alpha_low=0.2602,

@@ -192,7 +192,11 @@ def protective_distance(
         sensor_uncertainty_m=sensor_uncertainty_m,
     )
     v_h, v_r = np.asarray(v_h, dtype=np.float64), np.asarray(v_r, dtype=np.float64)
-    v_s = v_r if stopping_speed_mps is None else np.asarray(stopping_speed_mps, dtype=np.float64)
+    v_s = (
+        v_r
+        if stopping_speed_mps is None
+        else _checks.non_negative_array("stopping_speed_mps", stopping_speed_mps)
+    )
     s = (
         v_h * params.brake_time_s
         + v_r * params.reaction_time_s

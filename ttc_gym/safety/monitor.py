@@ -132,9 +132,7 @@ class BatchSafetyMonitor:
         **shield_params,
     ):
         self.shield = _shield(shield, shield_params)
-        if int(n) != n or n < 1:
-            raise ValueError(f"n must be an integer >= 1, got {n!r}")
-        self.n = int(n)
+        self.n = _checks.integer("n", n, 1)
         self.nominal_speed_mps = _checks.positive("nominal_speed_mps", nominal_speed_mps)
         self.reset()
 
@@ -146,8 +144,35 @@ class BatchSafetyMonitor:
     def request_resume(self, which: ArrayLike | None = None) -> None:
         """Resume commands for the runs selected by a boolean mask or indices (all if None)."""
         mask = np.zeros(self.n, dtype=bool)
-        mask[slice(None) if which is None else which] = True
+        if which is None:
+            mask[:] = True
+        else:
+            which = np.asarray(which)
+            if which.dtype == bool:
+                if which.shape != (self.n,):
+                    raise ValueError(
+                        f"which as a mask must have shape ({self.n},), got {which.shape}"
+                    )
+                mask = which.copy()
+            else:
+                mask[self._indices("which", which)] = True
         self._resume_pending |= mask & self.stopped
+
+    def _indices(self, name: str, value: ArrayLike) -> NDArray[np.intp]:
+        """Distinct run indices in [0, n) as a 1-D integer array (no negative indices from the
+        end, no repeats: each run advances at most once a tick)."""
+        idx = np.asarray(value)
+        if idx.ndim != 1 or (idx.size and idx.dtype.kind not in "iu"):
+            raise ValueError(
+                f"{name} must be a 1-D sequence of run indices (integers in [0, {self.n})), "
+                f"got {_checks._short(idx)}"
+            )
+        idx = idx.astype(np.intp)
+        if idx.size and (idx.min() < 0 or idx.max() >= self.n):
+            raise ValueError(f"{name} holds indices outside [0, {self.n}): {_checks._short(idx)}")
+        if np.unique(idx).size != idx.size:
+            raise ValueError(f"{name} repeats a run index: {_checks._short(idx)}")
+        return idx
 
     def step(
         self,
@@ -170,7 +195,7 @@ class BatchSafetyMonitor:
         return self._advance(self.shield.decide_sets(robot, human), active)
 
     def _advance(self, decision: BatchDecision, active: ArrayLike | None) -> BatchOutput:
-        idx = slice(None) if active is None else np.asarray(active, dtype=np.intp)
+        idx = slice(None) if active is None else self._indices("active", active)
         expected = (self.n,) if active is None else idx.shape
         if decision.stop.shape != expected:
             raise ValueError(f"expected a batch of shape {expected}, got {decision.stop.shape}")

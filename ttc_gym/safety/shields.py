@@ -13,12 +13,17 @@ Three entry points, the same rule:
   to the pair with the smallest margin.
 
 Non-finite sensor data (NaN or inf in any position or velocity) makes every shield but ``"none"``
-stop, with ``reason == "invalid_input"``: a shield never passes data it cannot read.
+stop, with ``reason == "invalid_input"``: a shield never passes data it cannot read. So does
+finite data the criterion cannot compute (a distance or protective distance that overflows, a
+TTC whose discriminant overflows): each criterion reports such a value or threshold as NaN, and
+a NaN value, threshold or margin stops with ``"invalid_input"`` on the single and the batch path
+alike. (TTC's +inf, "no contact ahead", is a result, not a failure.)
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
@@ -98,19 +103,38 @@ class BatchDecision(NamedTuple):
 
 def _as3(name: str, x) -> list[float] | tuple[float, ...]:
     """A 3-vector as a Python sequence (plain floats are several times faster than numpy's
-    scalars in the single-pair path)."""
+    scalars in the single-pair path). Its elements are checked by :func:`_finite12`."""
     if type(x) is np.ndarray:
         if x.shape != (3,):
             raise ValueError(f"{name} must have shape (3,) for a single pair, got {x.shape}")
         return x.tolist()
-    if len(x) != 3:
-        raise ValueError(f"{name} must have 3 components (x, y, z), got {len(x)}")
+    try:
+        n = len(x)
+    except TypeError:
+        n = None
+    if n != 3 or isinstance(x, (str, bytes)):
+        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {_checks._short(x)}")
     return x
 
 
+def _numbers12(p_r, v_r, p_h, v_h) -> bool:
+    """:func:`_finite12`, or a ValueError naming the first vector that holds something other
+    than numbers (a string, None)."""
+    try:
+        return _finite12(p_r, v_r, p_h, v_h)
+    except TypeError:
+        for name, vec in (("p_r", p_r), ("v_r", v_r), ("p_h", p_h), ("v_h", v_h)):
+            if not all(isinstance(x, numbers.Real) and not isinstance(x, bool) for x in vec):
+                raise ValueError(
+                    f"{name} must be 3 numbers (x, y, z), got {_checks._short(vec)}"
+                ) from None
+        raise
+
+
 def _finite12(p_r, v_r, p_h, v_h) -> bool:
-    # One sum: any NaN or inf among the twelve numbers makes it non-finite.
-    return math.isfinite(
+    # One sum: any NaN or inf among the twelve numbers makes it non-finite. A sum of huge finite
+    # numbers can overflow too, so a non-finite sum is checked number by number before it counts.
+    total = (
         p_r[0]
         + p_r[1]
         + p_r[2]
@@ -124,6 +148,9 @@ def _finite12(p_r, v_r, p_h, v_h) -> bool:
         + v_h[1]
         + v_h[2]
     )
+    if math.isfinite(total):
+        return True
+    return all(math.isfinite(x) for vec in (p_r, v_r, p_h, v_h) for x in vec)
 
 
 def _dot(a, b):
@@ -151,15 +178,15 @@ class Shield(ABC):
         human sphere (p_h, v_h), with this shield's radii."""
         p_r, v_r = _as3("p_r", p_r), _as3("v_r", v_r)
         p_h, v_h = _as3("p_h", p_h), _as3("v_h", v_h)
-        if not _finite12(p_r, v_r, p_h, v_h):
+        if not _numbers12(p_r, v_r, p_h, v_h):
             return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID)
         value, threshold = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
         margin = value - threshold
         if margin > 0.0:
             return ShieldDecision(False, value, threshold, margin, CLEAR)
-        return ShieldDecision(
-            True, value, threshold, margin, THRESHOLD if margin <= 0.0 else INVALID
-        )
+        if margin <= 0.0:
+            return ShieldDecision(True, value, threshold, margin, THRESHOLD)
+        return ShieldDecision(True, value, threshold, math.nan, INVALID)
 
     # -- arrays of pairs ---------------------------------------------------------------------
     def decide_batch(
@@ -186,16 +213,20 @@ class Shield(ABC):
                 f"radii of shape {radius.shape} do not broadcast with the batch shape {shape}"
             ) from None
         full = (*shape, 3)  # every operand at the full batch shape (views, no copies)
-        p = np.broadcast_to(p_r - p_h, full)
-        v = np.broadcast_to(v_r - v_h, full)
-        v_r, v_h = np.broadcast_to(v_r, full), np.broadcast_to(v_h, full)
-        radius = np.broadcast_to(radius, shape)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            p = np.broadcast_to(p_r - p_h, full)  # an overflow here is caught as invalid below
+            v = np.broadcast_to(v_r - v_h, full)
+            v_r, v_h = np.broadcast_to(v_r, full), np.broadcast_to(v_h, full)
+            radius = np.broadcast_to(radius, shape)
             valid = np.isfinite(p.sum(-1) + v.sum(-1) + v_r.sum(-1) + v_h.sum(-1))
+            if not valid.all():  # a sum of huge finite numbers overflows too: look closer
+                valid = np.isfinite(np.concatenate([p, v, v_r, v_h], axis=-1)).all(axis=-1)
             value, threshold = self._batch(p, v, v_r, v_h, radius)
         value = np.broadcast_to(value, shape)
         threshold = np.broadcast_to(threshold, shape)
-        margin = value - threshold
+        with np.errstate(invalid="ignore"):  # inf - inf is NaN, which is flagged just below
+            margin = value - threshold
+        valid = valid & ~np.isnan(margin)  # the criterion could not be computed: stop
         stop = ~(margin > 0.0) | ~valid
         margin = np.where(valid, margin, np.nan)
         return BatchDecision(stop, value, threshold, margin, valid)
@@ -303,7 +334,7 @@ class ISOShield(Shield):
             raise ValueError(
                 f"{exc}; allowed: {', '.join(ISOParams.__dataclass_fields__)}"
             ) from None
-        self.surface_distance = bool(surface_distance)
+        self.surface_distance = _checks.boolean("surface_distance", surface_distance)
 
     def _scale(self, dx, dy, dz, centre, v_r, v_h) -> float:
         """The factor on S's speed part for one pair; (dx, dy, dz) = p_r - p_h, centre = |p|."""
@@ -321,6 +352,8 @@ class ISOShield(Shield):
             self._scale(dx, dy, dz, centre, v_r, v_h) * self.params.speed_part(vh, vr)
             + self.params.constant_m
         )
+        if not (math.isfinite(value) and math.isfinite(s)):
+            return math.nan, math.nan  # overflow: a stop for invalid input, never the floor
         return value, (s if s > floor else floor)
 
     def _batch(self, p, v, v_r, v_h, radius):
@@ -338,7 +371,8 @@ class ISOShield(Shield):
             self._scale_batch(p, v, v_r, v_h) * self.params.speed_part(vh, vr)
             + self.params.constant_m
         )
-        return value, np.maximum(s, floor)
+        bad = ~(np.isfinite(value) & np.isfinite(s))  # overflow: invalid, never the floor
+        return np.where(bad, np.nan, value), np.where(bad, np.nan, np.maximum(s, floor))
 
     def _params(self):
         return (
@@ -382,7 +416,8 @@ class FuzzyISOShield(ISOShield):
             else 0.0
         )
         v_dot = vr0 * vh0 + vr1 * vh1 + vr2 * vh2
-        return self.fuzzy._evaluate_finite((d_dot, v_dot))  # decide() checked finiteness
+        # finite inputs can still overflow d_dot or v_dot: then alpha, and so S, is NaN (a stop)
+        return self.fuzzy.evaluate_one(d_dot, v_dot)
 
     def _scale_batch(self, p, v, v_r, v_h):
         norm = np.sqrt(_dot(p, p))
@@ -405,6 +440,7 @@ class NoShield(Shield):
     def decide(self, p_r, v_r, p_h, v_h) -> ShieldDecision:
         p_r, v_r = _as3("p_r", p_r), _as3("v_r", v_r)
         p_h, v_h = _as3("p_h", p_h), _as3("v_h", v_h)
+        _numbers12(p_r, v_r, p_h, v_h)  # names a vector of non-numbers; NaN is reported as is
         value, _ = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
         return ShieldDecision(False, value, -math.inf, math.inf, DISABLED)
 

@@ -11,7 +11,9 @@ quadratic a t^2 + 2 beta t + c = 0 with a = v.v, beta = p.v, c = p.p - R^2. Case
   cancel (-beta > 0 and the square root are added, never subtracted).
 
 Non-finite input (a sensor's NaN or inf) gives NaN, never a finite or infinite "all clear": the
-shields in :mod:`ttc_gym.safety.shields` turn NaN into a stop.
+shields in :mod:`ttc_gym.safety.shields` turn NaN into a stop. So does finite input whose
+products overflow (|p| or |v| beyond about 1e154 m or m/s): the discriminant is then not a
+number the case analysis can trust.
 """
 
 from __future__ import annotations
@@ -88,7 +90,9 @@ def ttc_relative(
         root = np.sqrt(disc)
         root -= beta
         ttc = np.divide(c, root)
-    ttc[~((beta < 0.0) & (disc >= 0.0))] = np.inf
+    closing = beta < 0.0
+    ttc[~(closing & (disc >= 0.0))] = np.inf
+    ttc[closing & ~np.isfinite(disc)] = np.nan  # beta^2 or a c overflowed: cannot tell
     ttc[c <= 0.0] = 0.0
     # Any non-finite component of p or v makes c or a non-finite (inf or NaN): flag it as NaN.
     ttc[~(np.isfinite(a) & np.isfinite(c))] = np.nan
@@ -120,7 +124,11 @@ def time_to_contact_pair(
         return math.nan
     if c <= 0.0:
         return 0.0
+    if beta >= 0.0:
+        return math.inf
     disc = beta * beta - a * c
-    if beta >= 0.0 or disc < 0.0:
+    if not math.isfinite(disc):
+        return math.nan  # beta^2 or a c overflowed: cannot tell
+    if disc < 0.0:
         return math.inf
     return c / (math.sqrt(disc) - beta)
