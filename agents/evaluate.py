@@ -17,7 +17,6 @@ when the tray was not filled in time).
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -25,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ttc_gym.utils.resources import data_path
 from ttc_gym.utils.stats import mean_ci95
 
 METRICS = (
@@ -43,12 +43,25 @@ class ModelPlanner:
     """A saved MaskablePPO policy as a planner (deterministic, masked)."""
 
     def __init__(self, path: str | Path):
+        import torch
         from sb3_contrib import MaskablePPO
+
+        # One thread: the policy is a small MLP (more threads only cost), and a process that
+        # forks a pool after a forward pass must hold no OpenMP worker threads (the children
+        # would deadlock in them: seen with `ttc-gym evaluate` once the parent tried the model).
+        torch.set_num_threads(1)
 
         self.path = Path(path)
         if not self.path.is_file():
             raise ValueError(f"planner model {self.path} does not exist")
-        self.model = MaskablePPO.load(self.path, device="cpu")
+        try:
+            self.model = MaskablePPO.load(self.path, device="cpu")
+        except Exception as exc:  # a corrupt zip, a CSV, a model of another library
+            first = (str(exc).strip().splitlines() or [""])[0]
+            raise ValueError(
+                f"planner model {self.path} cannot be loaded as a MaskablePPO model "
+                f"({type(exc).__name__}: {first})"
+            ) from None
 
     def reset(self, seed=None) -> None:
         pass
@@ -58,16 +71,34 @@ class ModelPlanner:
         return int(action)
 
 
+def shipped_models() -> dict[str, Path]:
+    """The planner models that ship with the package, by name (their folder under
+    ``agents/models/``): usable as ``--planner NAME`` from a checkout or an installed wheel."""
+    root = data_path("ttc_gym.agents", "models")
+    return {path.parent.name: path for path in sorted(root.glob("*/model.zip"))}
+
+
+def resolve_planner(planner: str) -> str:
+    """A scripted planner's or shipped model's name as given, or an existing model file's path;
+    ``ValueError`` naming what is allowed otherwise."""
+    from ttc_gym.agents.scripted import PLANNERS
+
+    if planner in PLANNERS or planner in shipped_models() or Path(planner).is_file():
+        return planner
+    raise ValueError(
+        f"planner must be one of {sorted(PLANNERS)}, a shipped model "
+        f"{sorted(shipped_models())} or an existing MaskablePPO model .zip, got {planner!r}"
+    )
+
+
 def make(planner: str, env, seed: int | None):
+    """The planner ``planner`` (:func:`resolve_planner`) for ``env``, seeded."""
     from ttc_gym.agents.scripted import PLANNERS, make_planner
 
+    resolve_planner(planner)
     if planner in PLANNERS:
         return make_planner(planner, env, seed)
-    if planner.endswith(".zip") or Path(planner).is_file():
-        return ModelPlanner(planner)
-    raise ValueError(
-        f"planner must be one of {sorted(PLANNERS)} or a model .zip path, got {planner!r}"
-    )
+    return ModelPlanner(shipped_models().get(planner, planner))
 
 
 def episode_metrics(info: dict, sim_time_s: float) -> dict[str, float]:
@@ -84,14 +115,19 @@ def episode_metrics(info: dict, sim_time_s: float) -> dict[str, float]:
     }
 
 
-def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
+def _env(shield: str, interaction: str, env_kwargs: dict):
     import gymnasium as gym
+
+    import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
+
+    return gym.make("TrayCollab-v0", shield=shield, interaction=interaction, **env_kwargs)
+
+
+def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
     from ttc_gym.agents.scripted import run_episode
 
-    import ttc_gym  # noqa: F401
-
     planner_name, shield, interaction, seeds, env_kwargs = job
-    env = gym.make("TrayCollab-v0", shield=shield, interaction=interaction, **env_kwargs)
+    env = _env(shield, interaction, env_kwargs)
     planner = make(planner_name, env, None)
     rows = []
     for seed in seeds:
@@ -152,13 +188,13 @@ def table(doc: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from ttc_gym.utils.cli import atomic_write_text, fail
+    from ttc_gym.utils.cli import Parser, atomic_write_text, fail
 
-    parser = argparse.ArgumentParser(
-        prog="python -m ttc_gym.agents.evaluate", description=__doc__.split("\n\n")[0]
-    )
+    parser = Parser(prog="ttc-gym evaluate", description=__doc__.split("\n\n")[0])
     parser.add_argument(
-        "--planner", required=True, help="random | nearest | human_aware | path/to/model.zip"
+        "--planner",
+        required=True,
+        help="random | nearest | human_aware | a shipped model (ppo_ttc_high) | path/to/model.zip",
     )
     parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
     parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")
@@ -177,13 +213,15 @@ def main(argv: list[str] | None = None) -> dict:
         )
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         fail(f"--out must be a folder, got the file {args.out}")
-    from ttc_gym.agents.scripted import PLANNERS
-
-    if args.planner not in PLANNERS and not Path(args.planner).is_file():
-        fail(
-            f"--planner must be one of {sorted(PLANNERS)} or an existing model .zip, "
-            f"got {args.planner!r}"
-        )
+    try:  # everything an episode needs, once here: a bad model ends in one line, not N workers
+        env = _env(args.shield, args.interaction, {"max_episode_s": args.max_episode_s})
+        try:
+            obs, _ = env.reset(seed=args.seed)
+            make(args.planner, env, args.seed).act(obs, env.unwrapped.action_masks())
+        finally:
+            env.close()
+    except ValueError as exc:
+        fail(f"--planner {args.planner}: {exc}")
     doc = evaluate(
         args.planner,
         args.shield,

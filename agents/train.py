@@ -15,7 +15,6 @@ needed to rebuild the env and retrain), ``OUT/learning_curve.png`` and the evalu
 
 from __future__ import annotations
 
-import argparse
 import copy
 import io
 import sys
@@ -169,11 +168,9 @@ def train(
 
 
 def main(argv: list[str] | None = None) -> Path:
-    from ttc_gym.utils.cli import fail
+    from ttc_gym.utils.cli import Parser, fail
 
-    parser = argparse.ArgumentParser(
-        prog="python -m ttc_gym.agents.train", description=__doc__.split("\n\n")[0]
-    )
+    parser = Parser(prog="ttc-gym train", description=__doc__.split("\n\n")[0])
     parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
     parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")
     parser.add_argument("--timesteps", type=int, help="decisions to train (default: hyperparams)")
@@ -205,7 +202,7 @@ def main(argv: list[str] | None = None) -> Path:
             args.eval_episodes,
             not args.no_progress,
         )
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:  # bad settings, or --out cannot be written
         fail(str(exc))
     print(f"saved {path} and {path.parent / 'config.yml'}")
     return path

@@ -45,7 +45,13 @@ from dataclasses import asdict
 from pathlib import Path
 
 from ttc_gym.benchmarks.suite import report
-from ttc_gym.benchmarks.suite.runner import Failure, connect_ray, default_workers, run_units
+from ttc_gym.benchmarks.suite.runner import (
+    Failure,
+    connect_ray,
+    default_workers,
+    interrupts_ignored,
+    run_units,
+)
 from ttc_gym.benchmarks.suite.store import EpisodeStore, StoreError
 from ttc_gym.benchmarks.suite.units import (
     HUMANS,
@@ -56,7 +62,7 @@ from ttc_gym.benchmarks.suite.units import (
     matrix,
 )
 
-from ttc_gym.envs.task import INTERACTIONS
+from ttc_gym.envs.task import INTERACTIONS, check_max_episode_s
 from ttc_gym.safety import SHIELD_NAMES
 from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
 
@@ -155,6 +161,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def validate(args: argparse.Namespace) -> list[WorkUnit]:
     """The run's units, or a one-line error (exit 2) before anything is written."""
+    for key in ("shields", "humans", "interaction", "planners"):
+        if not getattr(args, key):
+            fail(f"--{key} needs at least one name, got none")
     for name in args.shields:
         if name not in SHIELD_NAMES:
             fail(f"unknown shield {name!r}: --shields takes {list(SHIELD_NAMES)}")
@@ -172,8 +181,10 @@ def validate(args: argparse.Namespace) -> list[WorkUnit]:
         fail(f"--episodes must be >= 1, got {args.episodes}")
     if args.seed < 0:
         fail(f"--seed must be >= 0, got {args.seed}")
-    if not args.max_episode_s > 0:
-        fail(f"--max-episode-s must be > 0, got {args.max_episode_s}")
+    try:
+        check_max_episode_s(args.max_episode_s, "--max-episode-s")
+    except ValueError as exc:
+        fail(str(exc))
     if args.workers is not None and args.ray is not None:
         fail("--workers and --ray exclude each other (Ray schedules one CPU per episode)")
     if args.workers is not None and args.workers < 1:
@@ -193,6 +204,35 @@ def validate(args: argparse.Namespace) -> list[WorkUnit]:
     )
 
 
+def preflight(units: list[WorkUnit]) -> None:
+    """Try what the units need before the run writes anything: every human model's env and
+    every planner, one reset and one decision each. A replay file that does not parse, a model
+    file that does not load or does not fit the observation ends here in one line (exit 2),
+    instead of failing in every unit."""
+    humans: set[str] = set()
+    planners: set[str] = set()
+    for unit in units:
+        if unit.human in humans and unit.planner in planners:
+            continue
+        humans.add(unit.human)
+        planners.add(unit.planner)
+        try:
+            env = unit.make_env()
+            try:
+                obs, _ = env.reset(seed=unit.seed)
+                planner = unit.make_planner(env)
+                planner.reset(unit.seed)
+                env.step(planner.act(obs, env.unwrapped.action_masks()))
+            finally:
+                env.close()
+        except Exception as exc:
+            first = (str(exc).strip().splitlines() or [""])[0]
+            fail(
+                f"human {unit.human!r} with planner {unit.planner!r} cannot run an episode: "
+                f"{type(exc).__name__}: {first}"
+            )
+
+
 def _title(args, n: int) -> str:
     planners = [Path(q).parent.name if q.endswith(".zip") else q for q in args.planners]
     return (
@@ -204,6 +244,33 @@ def _title(args, n: int) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; its exit code (0, 1: units failed, 2: bad arguments, 130: interrupted)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # before the run, or between its parts: nothing half-written
+        with interrupts_ignored():
+            print("interrupted: every finished episode is on disk", file=sys.stderr)
+        return 130
+
+
+def _open_out(out: Path):
+    """Make ``--out`` and take its lock, or a one-line error (a read-only place, a path
+    through a file, another run writing there)."""
+    created = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        lock = open(out / LOCK, "a")  # noqa: SIM115 (held for the run)
+    except OSError as exc:
+        fail(f"cannot write into --out {out}: {exc.strerror or exc}")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        lock.close()
+        fail(f"another ttc-gym bench is writing into --out {out}: wait, or give another")
+    return lock, created
+
+
+def _main(argv: list[str] | None) -> int:
     args = parse_args(argv)
     args.argv = sys.argv[1:] if argv is None else list(argv)
     units = validate(args)
@@ -212,14 +279,8 @@ def main(argv: list[str] | None = None) -> int:
             connect_ray(args.ray)
         except (ConnectionError, ValueError) as exc:
             fail(f"--ray {args.ray}: {exc}".splitlines()[0])
-    created = not args.out.exists()
-    args.out.mkdir(parents=True, exist_ok=True)
-    lock = open(args.out / LOCK, "a")  # noqa: SIM115 (held for the run)
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        lock.close()
-        fail(f"another ttc-gym bench is writing into --out {args.out}: wait, or give another")
+    preflight(units)
+    lock, created = _open_out(args.out)
     try:
         store = EpisodeStore(args.out / "episodes.csv")
         try:
@@ -323,4 +384,6 @@ def _execute(args, units: list[WorkUnit], store: EpisodeStore) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ttc_gym.benchmarks.cli import exit_with
+
+    exit_with(main())

@@ -18,6 +18,7 @@ It lives in ``benchmarks/`` because it composes every layer (DESIGN.md).
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 
 COMMANDS = {
@@ -62,9 +63,17 @@ def main(argv: list[str] | None = None) -> int:
     return 2
 
 
+def exit_with(code: int) -> None:
+    """End the process with ``code``. After an interrupt (130) further Ctrl-Cs are ignored:
+    the run has already ended, and the interpreter's exit must not be broken into."""
+    if code == 130:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
+
+
 def entry() -> None:
     """The console script."""
-    sys.exit(main())
+    exit_with(main())
 
 
 if __name__ == "__main__":

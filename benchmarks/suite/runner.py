@@ -9,9 +9,11 @@ given to ``on_row`` (the suite appends it to disk there).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
+import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -26,6 +28,7 @@ __all__ = [
     "check_ray_address",
     "connect_ray",
     "default_workers",
+    "interrupts_ignored",
     "run_units",
 ]
 
@@ -62,6 +65,20 @@ def _guarded(fn: Callable[[WorkUnit], dict], unit: WorkUnit) -> tuple[bool, obje
     except Exception as exc:
         first = (str(exc).strip().splitlines() or [""])[0]
         return False, f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+
+
+@contextlib.contextmanager
+def interrupts_ignored():
+    """Ignore Ctrl-C in this process while the block runs (the cleanup after the first one:
+    more of them must not break it), then restore the handler that was there."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _ignore_sigint() -> None:
@@ -127,8 +144,28 @@ class _Pool:
         return len(self.futures)
 
     def close(self, cancel: bool) -> None:
-        for ex in {ex for _, ex, _ in self.futures.values()} | {self.pool}:
-            ex.shutdown(wait=not cancel, cancel_futures=cancel)
+        executors = {ex for _, ex, _ in self.futures.values()} | {self.pool}
+        if not cancel:
+            for ex in executors:
+                ex.shutdown(wait=True)
+            return
+        # Interrupted: the workers ignore SIGINT and would finish the unit in hand, and the
+        # interpreter's exit would wait for them. End them now, and wait until they are gone,
+        # so that no process outlives the run (the caller ignores further Ctrl-Cs meanwhile).
+        processes = [
+            p for ex in executors for p in (getattr(ex, "_processes", None) or {}).values()
+        ]
+        for ex in executors:
+            ex.shutdown(wait=False, cancel_futures=True)
+        for proc in processes:
+            proc.terminate()
+        for proc in processes:
+            proc.join(timeout=10)
+            if proc.is_alive():
+                proc.kill()
+                proc.join(timeout=10)
+        for ex in executors:
+            ex.shutdown(wait=True)
 
 
 class _Ray:
@@ -246,7 +283,8 @@ def run_units(
                         on_failure(failure)
     except KeyboardInterrupt:
         report.interrupted = True
-        backend.close(cancel=True)
+        with interrupts_ignored():  # a second Ctrl-C must not break the cleanup
+            backend.close(cancel=True)
         return report
     backend.close(cancel=False)
     return report

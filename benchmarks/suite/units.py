@@ -15,7 +15,8 @@ from pathlib import Path
 
 from ttc_gym.agents.scripted import PLANNERS, make_planner
 
-from ttc_gym.envs.task import INTERACTIONS
+from ttc_gym.envs.task import INTERACTIONS, check_max_episode_s
+from ttc_gym.humans.replay import load_hand_csv
 from ttc_gym.safety import SHIELD_NAMES
 
 __all__ = [
@@ -70,20 +71,17 @@ def check_human(human: str) -> str:
         path = Path(human.split(":", 1)[1])
         if not path.is_file():
             raise ValueError(f"human {human!r}: the replay file {path} does not exist")
+        load_hand_csv(path)  # a malformed file is refused here, not in every unit
         return human
     raise ValueError(f"human must be one of {list(HUMANS)} or 'replay:<csv path>', got {human!r}")
 
 
 def check_planner(planner: str) -> str:
-    """``planner`` if it is a scripted planner's name or an existing model ``.zip``."""
-    if planner in SCRIPTED_PLANNERS:
-        return planner
-    if planner.endswith(".zip") and Path(planner).is_file():
-        return planner
-    raise ValueError(
-        f"planner must be one of {list(SCRIPTED_PLANNERS)} or an existing MaskablePPO model "
-        f".zip, got {planner!r}"
-    )
+    """``planner`` if it is a scripted planner's name, a shipped model's name
+    (``ppo_ttc_high``) or an existing model ``.zip``."""
+    from ttc_gym.agents.evaluate import resolve_planner
+
+    return resolve_planner(planner)  # whether a file loads is tried by the bench's preflight
 
 
 @dataclass(frozen=True)
@@ -109,8 +107,7 @@ class WorkUnit:
         check_planner(self.planner)
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
-        if not self.max_episode_s > 0:
-            raise ValueError(f"max_episode_s must be > 0, got {self.max_episode_s!r}")
+        check_max_episode_s(self.max_episode_s)
 
     @property
     def key(self) -> str:
@@ -141,7 +138,9 @@ class WorkUnit:
         """The unit's planner: a scripted one seeded by the unit, or the saved model."""
         if self.planner in SCRIPTED_PLANNERS:
             return make_planner(self.planner, env, self.seed)
-        return _model(self.planner)
+        from ttc_gym.agents.evaluate import shipped_models
+
+        return _model(str(shipped_models().get(self.planner, self.planner)))
 
 
 def matrix(

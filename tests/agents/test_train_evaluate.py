@@ -113,17 +113,43 @@ def test_evaluate_writes_metrics_with_confidence_intervals(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("args", "match"),
+    ("command", "args", "match"),
     [
-        (["--planner", "greedy"], "--planner"),
-        (["--planner", "nearest", "--episodes", "0"], "--episodes"),
+        ("evaluate", ["--planner", "greedy"], "--planner greedy: planner must be one of"),
+        ("evaluate", ["--planner", "nearest", "--episodes", "0"], "--episodes"),
+        ("evaluate", ["--shield", "laser", "--planner", "nearest"], "argument --shield"),
+        ("evaluate", ["--planner", "{zip}"], "cannot be loaded as a MaskablePPO model"),
+        ("evaluate", ["--planner", "{csv}"], "cannot be loaded as a MaskablePPO model"),
+        ("train", ["--shield", "laser"], "argument --shield: invalid choice: 'laser'"),
+        ("train", ["--timesteps", "0"], "--timesteps must be >= 1, got 0"),
     ],
 )
-def test_cli_errors_exit_2(args, match):
+def test_cli_errors_are_one_line_and_exit_2(tmp_path, command, args, match):
+    (tmp_path / "bad.zip").write_bytes(b"PK\x03\x04 not a zip")
+    (tmp_path / "hand.csv").write_text("t_s,x_m,y_m,z_m\n0,0,0,0\n")
+    args = [a.format(zip=tmp_path / "bad.zip", csv=tmp_path / "hand.csv") for a in args]
     proc = subprocess.run(
-        [sys.executable, "-m", "ttc_gym.agents.evaluate", *args],
+        [sys.executable, "-m", f"ttc_gym.agents.{command}", *args],
         cwd=ROOT,
         capture_output=True,
         text=True,
+        timeout=300,
     )
-    assert proc.returncode == 2 and match in proc.stderr
+    assert proc.returncode == 2 and match in proc.stderr, proc.stderr
+    assert proc.stderr.startswith("error: ") and proc.stderr.count("\n") == 1, proc.stderr
+
+
+def test_the_shipped_model_by_name_in_a_pool_of_two(tmp_path):
+    """Trying the model in the parent first must not deadlock the forked workers (it did:
+    torch's threads of the parent's forward pass)."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "ttc_gym.agents.evaluate", "--planner", "ppo_ttc_high"]
+        + ["--episodes", "2", "--workers", "2", "--max-episode-s", "2", "--out", str(tmp_path)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "evaluation.json").read_text())
+    assert doc["planner"] == "ppo_ttc_high" and len(doc["per_episode"]) == 2

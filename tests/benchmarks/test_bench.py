@@ -66,6 +66,11 @@ def test_presets_and_overrides():
         (["--quick", "--full"], "not allowed with argument"),
         (["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster answers at 127.0.0.1:1"),
         (["--ray", "nowhere"], "--ray must be 'auto' or HOST:PORT, got 'nowhere'"),
+        (["--shields", ""], "--shields needs at least one name, got none"),
+        (["--planners", ","], "--planners needs at least one name, got none"),
+        (["--max-episode-s", "inf"], "--max-episode-s must be a number of seconds in [0.01"),
+        (["--max-episode-s", "1e-9"], "--max-episode-s must be a number of seconds in [0.01"),
+        (["--max-episode-s", "nan"], "--max-episode-s must be a number of seconds in [0.01"),
     ],
 )
 def test_bad_arguments_end_with_one_line_and_exit_2_writing_nothing(tmp_path, capsys, args, needle):
@@ -76,6 +81,63 @@ def test_bad_arguments_end_with_one_line_and_exit_2_writing_nothing(tmp_path, ca
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1 and needle in err, err
     assert not out.exists()
+
+
+def _bad_files(tmp_path: Path) -> dict[str, Path]:
+    files = {
+        "replay.csv": b"t_s,x_m,y_m,z_m\n0,0,0,0\n1,zero,0,0\n",
+        "utf16.csv": "t_s,x_m,y_m,z_m\n0,0,0,0\n1,0,0,0\n".encode("utf-16"),
+        "corrupt.zip": b"PK\x03\x04 not really a zip",
+        "hand.csv": b"t_s,x_m,y_m,z_m\n0,0,0,0\n1,0,0,0\n",
+    }
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    return {name: tmp_path / name for name in files}
+
+
+@pytest.mark.parametrize(
+    ("option", "file", "needle"),
+    [
+        ("--humans", "replay.csv", "line 3: ['1', 'zero', '0', '0'] are not all numbers"),
+        ("--humans", "utf16.csv", "it is not UTF-8 text"),
+        ("--planners", "corrupt.zip", "cannot be loaded as a MaskablePPO model"),
+        ("--planners", "hand.csv", "cannot be loaded as a MaskablePPO model"),
+    ],
+)
+def test_files_that_doom_every_unit_are_refused_before_anything_is_written(
+    tmp_path, capsys, option, file, needle
+):
+    path = _bad_files(tmp_path)[file]
+    value = f"replay:{path}" if option == "--humans" else str(path)
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exit_:
+        _bench([*SMALL, option, value], out)
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.count("\n") == 1 and needle in err, err
+    assert not out.exists()
+
+
+def test_an_out_that_cannot_be_written_is_one_line(tmp_path, capsys, monkeypatch):
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(SystemExit) as exit_:
+        _bench(SMALL, tmp_path / "f" / "sub")  # a path through a file
+    err = capsys.readouterr().err
+    assert (
+        exit_.value.code == 2
+        and err == f"error: cannot write into --out {tmp_path / 'f' / 'sub'}: Not a directory\n"
+    )
+
+    def read_only(self, *args, **kwargs):  # as on a read-only filesystem (root ignores modes)
+        raise OSError(30, "Read-only file system")
+
+    monkeypatch.setattr(Path, "mkdir", read_only)
+    with pytest.raises(SystemExit) as exit_:
+        _bench(SMALL, tmp_path / "ro")
+    err = capsys.readouterr().err
+    assert (
+        exit_.value.code == 2 and err.endswith(": Read-only file system\n") and err.count("\n") == 1
+    )
+    assert not (tmp_path / "ro").exists()
 
 
 def test_an_out_that_is_a_file_or_a_foreign_folder_is_refused(tmp_path, capsys):
@@ -187,6 +249,58 @@ def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_goes_on(tmp_path):
     assert len(final) == 40 and all(final[r["unit"]] == r for r in kept)  # kept, unchanged
 
 
+def _children(pid: int) -> set[int]:
+    """The live (not zombie) processes whose parent is ``pid``, from /proc."""
+    out = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.add(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.parametrize("interrupts", [2, 3])
+def test_any_number_of_ctrl_c_end_with_130_and_leave_no_process(tmp_path, interrupts):
+    """Two or three SIGINTs 50 ms apart: exit 130, the finished rows kept, every worker gone
+    (the second one used to hang the parent in the pool's shutdown, a third orphaned them)."""
+    out = tmp_path / "bench"
+    args = ["--shields", "ttc", "--planners", "nearest", "--episodes", "40", "--max-episode-s", "5"]
+    proc = subprocess.Popen(
+        _cmd(*args, "--workers", "2", "--out", str(out)),
+        cwd=ROOT,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    csv_path = out / "episodes.csv"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (
+        not csv_path.exists() or csv_path.read_text().count("\n") < 3
+    ):
+        time.sleep(0.05)
+    workers = _children(proc.pid)
+    assert len(workers) >= 2, "the pool's workers should be running"
+    for _ in range(interrupts):
+        proc.send_signal(signal.SIGINT)
+        time.sleep(0.05)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert 2 <= len(_rows(csv_path)) < 40
+    time.sleep(0.5)  # orphans would be re-parented and still running by now
+    assert not [pid for pid in workers if _alive(pid)]
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -243,7 +357,7 @@ def ray_cluster(tmp_path_factory):
             time.sleep(0.5)
         yield address, env, base
     finally:
-        for sig, wait_s in ((signal.SIGTERM, 20), (signal.SIGKILL, 20)):
+        for sig, wait_s in ((signal.SIGTERM, 5), (signal.SIGKILL, 20)):
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(head.pid, sig)
             try:

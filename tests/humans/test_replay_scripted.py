@@ -46,9 +46,9 @@ def test_sample_loads_and_replays_with_linear_interpolation(tmp_path):
     ("text", "match"),
     [
         ("t_s,x_m,y_m\n0,0,0\n1,0,0\n", r"missing column\(s\) \['z_m'\]"),
-        ("t_s,x_m,y_m,z_m\n0,0,0,0\n1,0,0,0\n0.5,0,0,0\n", "row 4: time must increase"),
-        ("t_s,x_m,y_m,z_m\n0,0,0,0\n1,nan,0,0\n", "row 3: values must be finite"),
-        ("t_s,x_m,y_m,z_m\n0,0,0,0\n1,zero,0,0\n", "row 3: .* not all numbers"),
+        ("t_s,x_m,y_m,z_m\n0,0,0,0\n1,0,0,0\n0.5,0,0,0\n", "line 4: time must increase"),
+        ("t_s,x_m,y_m,z_m\n0,0,0,0\n1,nan,0,0\n", "line 3: values must be finite"),
+        ("t_s,x_m,y_m,z_m\n0,0,0,0\n1,zero,0,0\n", "line 3: .* not all numbers"),
         ("t_s,x_m,y_m,z_m\n0,0,0,0\n", "at least 2 samples"),
     ],
 )
@@ -57,6 +57,45 @@ def test_malformed_files_name_the_row(tmp_path, text, match):
     f.write_text(text)
     with pytest.raises(ValueError, match=match):
         load_hand_csv(f)
+
+
+def test_a_utf8_byte_order_mark_is_read_not_taken_for_a_column(tmp_path):
+    f = tmp_path / "bom.csv"
+    f.write_bytes(b"\xef\xbb\xbft_s,x_m,y_m,z_m\r\n0,0,0,0\r\n1,1,0,0\r\n")
+    t, p = load_hand_csv(f)
+    assert t.tolist() == [0.0, 1.0] and p[1].tolist() == [1.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize(
+    ("data", "byte"),
+    [
+        ("t_s,x_m,y_m,z_m\n0,0,0,0\n1,0,0,0\n".encode("utf-16"), 0),  # UTF-16 with its BOM
+        ("t_s,x_m,y_m,z_m # Messpunkt ä\n0,0,0,0\n".encode("latin-1"), 28),  # latin-1 umlaut
+    ],
+)
+def test_text_that_is_not_utf8_is_a_value_error_naming_file_and_encoding(tmp_path, data, byte):
+    f = tmp_path / "other.csv"
+    f.write_bytes(data)
+    with pytest.raises(ValueError, match=rf"{f}: it is not UTF-8 text \(byte {byte}: .*UTF-8"):
+        load_hand_csv(f)
+
+
+def test_errors_give_the_files_line_with_blank_lines_counted(tmp_path):
+    f = tmp_path / "gaps.csv"
+    f.write_text("t_s,x_m,y_m,z_m\n\n0,0,0,0\n\n\n1,0,0,0\n\n0.5,0,0,0\n")
+    with pytest.raises(ValueError, match="line 8: time must increase"):
+        load_hand_csv(f)
+
+
+def test_a_bad_replay_file_fails_at_gym_make_with_a_value_error(tmp_path):
+    import gymnasium as gym
+
+    import ttc_gym  # noqa: F401
+
+    f = tmp_path / "u16.csv"
+    f.write_bytes("t_s,x_m,y_m,z_m\n0,0,0,0\n".encode("utf-16"))
+    with pytest.raises(ValueError, match="not UTF-8 text"):
+        gym.make("TrayCollab-v0", human=f"replay:{f}")
 
 
 def test_missing_file_is_a_clear_error(tmp_path):

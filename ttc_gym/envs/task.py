@@ -22,9 +22,38 @@ from numpy.typing import NDArray
 
 from ttc_gym.humans.base import OWNER_EITHER, OWNER_HUMAN, OWNER_ROBOT
 
-__all__ = ["INTERACTIONS", "STEAL_PROBABILITY", "EpisodeMetrics", "RewardWeights", "owners"]
+__all__ = [
+    "INTERACTIONS",
+    "MAX_EPISODE_S",
+    "MIN_EPISODE_S",
+    "STEAL_PROBABILITY",
+    "EpisodeMetrics",
+    "RewardWeights",
+    "check_max_episode_s",
+    "owners",
+]
 
 INTERACTIONS = ("low", "medium", "high")
+MIN_EPISODE_S = 0.01
+"""The shortest episode, s: one 100 Hz control tick."""
+MAX_EPISODE_S = 86_400.0
+"""The longest episode, s: a day of simulated time."""
+
+
+def check_max_episode_s(value: float, name: str = "max_episode_s") -> float:
+    """An episode's time limit in [:data:`MIN_EPISODE_S`, :data:`MAX_EPISODE_S`] s."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not (MIN_EPISODE_S <= value <= MAX_EPISODE_S)
+    ):
+        raise ValueError(
+            f"{name} must be a number of seconds in [{MIN_EPISODE_S}, {MAX_EPISODE_S}] (one "
+            f"control tick to a day), got {value!r}"
+        )
+    return float(value)
+
+
 STEAL_PROBABILITY = {"low": 0.0, "medium": 0.0, "high": 0.3}
 """The co-worker's chance of going for the robot's target, per interaction level."""
 

@@ -16,6 +16,7 @@ from ttc_gym.envs.task import (
     STEAL_PROBABILITY,
     EpisodeMetrics,
     RewardWeights,
+    check_max_episode_s,
     owners,
 )
 from ttc_gym.humans import CoWorker, CoWorkerConfig, HumanModel, Replay, ResumePolicy, ScriptedCase
@@ -24,6 +25,7 @@ from ttc_gym.safety import SHIELD_NAMES, _checks, make_shield
 from ttc_gym.sim.cell import HAND_REST, Cell, SimConfig
 from ttc_gym.sim.controller import ControllerConfig
 from ttc_gym.sim.scene import CellConfig
+from ttc_gym.sim.viewer import open_viewer
 
 __all__ = ["TrayCollabEnv"]
 
@@ -80,6 +82,10 @@ def _visit(point: NDArray, low_z: float, act: tuple) -> list[tuple]:
     gripper, back up."""
     above, low = point + (0, 0, ABOVE_Z), point + (0, 0, low_z)
     return [("move", above), ("move", low), act, ("dwell", DWELL_S), ("move", above.copy())]
+
+
+MAX_SENSOR_LATENCY_S = 1.0
+"""The largest ``sensor_latency_s``, s: hand trackers lag 10-300 ms; a second is a broken one."""
 
 
 class TrayCollabEnv(gym.Env):
@@ -148,7 +154,11 @@ class TrayCollabEnv(gym.Env):
 
     ## Episode End
     Terminated when every compartment is filled (``info["completion_time_s"]`` then gives the
-    simulated time); truncated at ``max_episode_s`` of simulated time.
+    simulated time); truncated at ``max_episode_s`` of simulated time. A ``step()`` after either
+    raises ``gymnasium.error.ResetNeeded`` (it would pay and count the end again): ``reset()``.
+    A hand reading that is not finite stops the robot (``invalid_input``); the observation then
+    holds the last finite reading, a criterion of 0 and a margin of -1 (stopped), and stays
+    inside ``observation_space``.
 
     ## Arguments
     ``gym.make("TrayCollab-v0", **kwargs)`` with: ``shield`` ("ttc", "iso", "fuzzy_iso", "none";
@@ -158,7 +168,8 @@ class TrayCollabEnv(gym.Env):
     e.g. ``{"peak_speed_range_mps": (0.3, 0.6), "reaction_time_s": 1.0}``), ``interaction``
     ("low", "medium", "high"), ``tray_rows``, ``tray_cols``, ``nominal_speed_mps``,
     ``stopping_time_s``, ``sphere_set`` ("effector", "whole_body"), ``sensor_noise_std_m``,
-    ``sensor_latency_s``, ``reward_weights`` (dict or RewardWeights), ``max_episode_s``,
+    ``sensor_latency_s`` (whole 0.01 s ticks, at most :data:`MAX_SENSOR_LATENCY_S`),
+    ``reward_weights`` (dict or RewardWeights), ``max_episode_s`` (0.01 s to a day),
     ``wait_s``, ``moving_threshold_mps``, ``render_mode`` ("rgb_array", "human"), ``width``,
     ``height``, ``camera``. A bad value raises ``ValueError`` naming it. The attribute
     ``on_tick`` (default None) takes a callable run with the env after every 100 Hz tick, for
@@ -199,7 +210,7 @@ class TrayCollabEnv(gym.Env):
             _checks.choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         _checks.choice("camera", camera, ("overview", "top"))
         for name, value in (("tray_rows", tray_rows), ("tray_cols", tray_cols)):
-            if not isinstance(value, int | np.integer) or not 1 <= value <= 8:
+            if _checks.integer(name, value, 1) > 8:
                 raise ValueError(f"{name} must be an integer from 1 to 8, got {value!r}")
         for name, value in (
             ("nominal_speed_mps", nominal_speed_mps),
@@ -214,10 +225,20 @@ class TrayCollabEnv(gym.Env):
             ("moving_threshold_mps", moving_threshold_mps),
         ):
             _checks.non_negative(name, value)
+        check_max_episode_s(max_episode_s)
+        tick_s = 1.0 / SimConfig().control_hz
+        ticks = sensor_latency_s / tick_s
+        if sensor_latency_s > MAX_SENSOR_LATENCY_S or abs(ticks - round(ticks)) > 1e-6:
+            raise ValueError(
+                f"sensor_latency_s must be a whole number of {tick_s} s control ticks from 0 to "
+                f"{MAX_SENSOR_LATENCY_S} s, got {sensor_latency_s!r}"
+            )
         if not (
-            isinstance(width, int)
+            isinstance(width, int | np.integer)
+            and not isinstance(width, bool)
             and 16 <= width <= 1280
-            and isinstance(height, int)
+            and isinstance(height, int | np.integer)
+            and not isinstance(height, bool)
             and 16 <= height <= 960
         ):
             raise ValueError(
@@ -333,6 +354,8 @@ class TrayCollabEnv(gym.Env):
         self._last_tick = None
         self._separation = math.inf
         self._completion_time = None
+        self._ended = None  # "terminated" or "been truncated" once the episode is over
+        self._last_finite_reading = (hand.copy(), np.zeros(3))
         obs = self._obs()
         return obs, {"action_mask": self.action_masks()}
 
@@ -416,6 +439,11 @@ class TrayCollabEnv(gym.Env):
 
     # ------------------------------------------------------------------ the step
     def step(self, action):
+        if self._ended is not None:
+            raise gym.error.ResetNeeded(
+                f"the episode has {self._ended}: call reset() before step() (Gymnasium's "
+                "contract; another step would count the episode's end twice)"
+            )
         if not self.action_space.contains(action):
             raise ValueError(
                 f"action must be an integer in [0, {self.n}] (Discrete({self.n + 1})), "
@@ -444,6 +472,8 @@ class TrayCollabEnv(gym.Env):
             self._completion_time = float(self.data.time)
         terminated = full
         truncated = not full and float(self.data.time) >= self.max_episode_s - 1e-9
+        if terminated or truncated:
+            self._ended = "terminated" if terminated else "been truncated"
         cost = float(step["contacts_moving"])
         met.episode_cost += cost
         if step["min_separation_m"] < met.episode_min_separation_m:
@@ -551,7 +581,7 @@ class TrayCollabEnv(gym.Env):
         obs[0:3], obs[3:6] = tcp, tcp_v
         obs[6] = self.data.ctrl[self.cell.controller.gripper_act] / 0.0425
         obs[7] = float(bool(self.cell.holding))
-        obs[8:11], obs[11:14] = self._sensed
+        obs[8:11], obs[11:14] = self._finite_reading()
         obs[14 : 14 + n] = self.occupancy
         obs[14 + n : 14 + 2 * n] = self.owner != OWNER_HUMAN
         obs[14 + 2 * n : 14 + 4 * n] = 0.0
@@ -561,13 +591,24 @@ class TrayCollabEnv(gym.Env):
             obs[14 + 3 * n + self.human_target] = 1.0
         obs[14 + 4 * n] = float(self.cell.monitor.stopped)
         dec = self._last_tick.decision if self._last_tick is not None else None
-        value = dec.value if dec is not None and math.isfinite(dec.value) else self._unit
-        margin = dec.margin if dec is not None and math.isfinite(dec.margin) else self._unit
+        value, margin = (self._unit, self._unit) if dec is None else (dec.value, dec.margin)
+        if math.isnan(value) or math.isnan(margin):  # invalid input: the shield stopped
+            value, margin = 0.0, -self._unit
         obs[15 + 4 * n] = min(max(value, 0.0), self._unit) / self._unit
         obs[16 + 4 * n] = min(max(margin, -self._unit), self._unit) / self._unit
         obs[17 + 4 * n] = max(0.0, 1.0 - float(self.data.time) / self.max_episode_s)
         low, high = self.observation_space.low, self.observation_space.high
         return np.clip(obs, low, high).astype(np.float32)
+
+    def _finite_reading(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The tracked hand for the observation: a reading that is not finite (which stops the
+        robot) is shown as the last finite one, so the observation stays inside its space."""
+        p, v = self._sensed
+        if np.isfinite(p).all() and np.isfinite(v).all():
+            self._last_finite_reading = (p, v)
+            return p, v
+        last_p, last_v = self._last_finite_reading
+        return np.where(np.isfinite(p), p, last_p), np.where(np.isfinite(v), v, last_v)
 
     # ------------------------------------------------------------------ pictures
     def render(self):
@@ -575,12 +616,7 @@ class TrayCollabEnv(gym.Env):
             return self.cell.render(self.camera, self.width, self.height)
         if self.render_mode == "human":
             if self._viewer is None:
-                import mujoco.viewer
-
-                try:
-                    self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
-                except Exception as exc:
-                    raise RuntimeError(f"render_mode='human' needs a display: {exc}") from None
+                self._viewer = open_viewer(self.model, self.data)
             self._viewer.sync()
         return None
 

@@ -31,37 +31,49 @@ def load_hand_csv(path: str | Path) -> tuple[NDArray[np.float64], NDArray[np.flo
     """Times (n,) in s and positions (n, 3) in m from a hand CSV (module docstring)."""
     path = Path(path)
     try:
-        with path.open(newline="") as f:
-            reader = csv.DictReader(f)
-            header = reader.fieldnames or []
-            missing = [c for c in COLUMNS if c not in header]
-            if missing:
-                raise ValueError(
-                    f"{path}: missing column(s) {missing}; the header must have "
-                    f"{list(COLUMNS)}, got {header}"
-                )
-            rows = []
-            for i, row in enumerate(reader, start=2):  # row 1 is the header
-                try:
-                    values = [float(row[c]) for c in COLUMNS]
-                except (TypeError, ValueError):
-                    raise ValueError(
-                        f"{path}: row {i}: {[row.get(c) for c in COLUMNS]} are not all numbers"
-                    ) from None
-                if not all(math.isfinite(v) for v in values):
-                    raise ValueError(f"{path}: row {i}: values must be finite, got {values}")
-                if rows and values[0] <= rows[-1][0]:
-                    raise ValueError(
-                        f"{path}: row {i}: time must increase strictly, "
-                        f"got {values[0]} after {rows[-1][0]}"
-                    )
-                rows.append(values)
+        # utf-8-sig: a byte-order mark (as spreadsheet programs write) is read, not a column name
+        with path.open(newline="", encoding="utf-8-sig") as f:
+            rows = _read_rows(path, csv.DictReader(f))
+    except UnicodeDecodeError as exc:
+        raise ValueError(
+            f"cannot read hand CSV {path}: it is not UTF-8 text (byte {exc.start}: "
+            f"{exc.object[exc.start : exc.start + 4]!r}); save it as UTF-8 (or ASCII)"
+        ) from None
     except OSError as exc:
         raise ValueError(f"cannot read hand CSV {path}: {exc}") from None
     if len(rows) < 2:
         raise ValueError(f"{path}: needs at least 2 samples, got {len(rows)}")
     data = np.array(rows)
     return data[:, 0], data[:, 1:]
+
+
+def _read_rows(path: Path, reader: csv.DictReader) -> list[list[float]]:
+    """The rows as [t, x, y, z]; errors name the file's line (blank lines counted)."""
+    header = reader.fieldnames or []
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise ValueError(
+            f"{path}: missing column(s) {missing}; the header must have "
+            f"{list(COLUMNS)}, got {header}"
+        )
+    rows: list[list[float]] = []
+    for row in reader:
+        line = reader.line_num  # the file's line, blank lines included (DictReader skips them)
+        try:
+            values = [float(row[c]) for c in COLUMNS]
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{path}: line {line}: {[row.get(c) for c in COLUMNS]} are not all numbers"
+            ) from None
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"{path}: line {line}: values must be finite, got {values}")
+        if rows and values[0] <= rows[-1][0]:
+            raise ValueError(
+                f"{path}: line {line}: time must increase strictly, "
+                f"got {values[0]} after {rows[-1][0]}"
+            )
+        rows.append(values)
+    return rows
 
 
 class Replay(HumanModel):

@@ -3,6 +3,7 @@ dead worker, stop on Ctrl-C with what finished already handed over."""
 
 import functools
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -75,8 +76,11 @@ def test_ctrl_c_stops_with_the_finished_rows_handed_over(workers):
         if len(rows) == 2:
             raise KeyboardInterrupt
 
+    before = signal.getsignal(signal.SIGINT)
     rep = runner.run_units(UNITS * 3, on_row, workers=workers, fn=fake)
     assert rep.interrupted and rep.done == 1 and len(rows) == 2
+    # the cleanup ignored further Ctrl-Cs, and gave the process its handler back afterwards
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 def test_bad_workers_and_ray_addresses():

@@ -18,7 +18,7 @@ SHORT = 12.0  # simulated seconds: a few decisions, enough for the rows to diffe
         ("planner", "greedy", "planner must be one of"),
         ("planner", "/no/model.zip", "planner must be one of"),
         ("seed", -1, "seed must be an integer >= 0"),
-        ("max_episode_s", 0.0, "max_episode_s must be > 0"),
+        ("max_episode_s", 0.0, r"max_episode_s must be a number of seconds in \[0.01, 86400"),
     ],
 )
 def test_bad_fields_name_the_field_and_the_value(field, value, needle):
