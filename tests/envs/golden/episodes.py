@@ -1,0 +1,124 @@
+"""Golden episodes of ``TrayCollab-v0``: every step's observation, reward, flags and info for a
+fixed set of seeded episodes that together cover every shield, every human model, both sphere
+sets, each interaction level, sensor noise and latency, and a tray that fills.
+
+The file ``tray_collab_v0.json.gz`` beside this module was written by the code before the env
+was reorganised; ``tests/envs/test_golden.py`` checks that today's code reproduces it bit for
+bit. Where the physics changes on purpose, rewrite it once, in a commit of its own, with
+
+    python -m tests.envs.golden.episodes --write
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import gzip
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from ttc_gym.agents.scripted import make_planner
+
+import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
+
+FILE = Path(__file__).with_name("tray_collab_v0.json.gz")
+
+# (shield, human, sphere_set, interaction, planner, seed, extra env kwargs)
+EPISODES = (
+    ("ttc", "coworker", "effector", "high", "nearest", 0, {}),
+    ("iso", "coworker", "whole_body", "medium", "random", 1, {}),
+    ("fuzzy_iso", "coworker", "effector", "low", "human_aware", 2, {}),
+    ("none", "coworker", "whole_body", "high", "random", 3, {}),
+    ("ttc", "scripted:A", "whole_body", "high", "nearest", 4, {}),
+    ("iso", "scripted:B", "effector", "high", "random", 5, {}),
+    ("fuzzy_iso", "scripted:C", "whole_body", "medium", "nearest", 6, {}),
+    ("ttc", "scripted:D", "effector", "low", "random", 7, {}),
+    ("none", "scripted:E", "effector", "medium", "nearest", 8, {}),
+    ("iso", "scripted:F", "whole_body", "low", "random", 9, {}),
+    ("fuzzy_iso", "scripted:G", "effector", "high", "human_aware", 10, {}),
+    ("ttc", "replay", "whole_body", "medium", "random", 11, {}),
+    (
+        "ttc",
+        "coworker",
+        "effector",
+        "high",
+        "random",
+        12,
+        {"sensor_noise_std_m": 0.01, "sensor_latency_s": 0.05},
+    ),
+    ("iso", "coworker", "effector", "high", "nearest", 13, {"tray_rows": 1, "tray_cols": 2}),
+)
+MAX_EPISODE_S = 20.0
+
+
+def _plain(value):
+    """A JSON-ready copy of an info value (arrays as lists, NumPy scalars as Python's)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def record(spec) -> list[dict]:
+    """One episode's steps: observation (float32 bytes, base64), reward, flags, info."""
+    shield, human, sphere_set, interaction, planner_name, seed, extra = spec
+    env = gym.make(
+        "TrayCollab-v0",
+        shield=shield,
+        human=human,
+        sphere_set=sphere_set,
+        interaction=interaction,
+        max_episode_s=MAX_EPISODE_S if "tray_rows" not in extra else 30.0,
+        **extra,
+    )
+    planner = make_planner(planner_name, env, seed)
+    obs, info = env.reset(seed=seed)
+    planner.reset(seed)
+    steps = [{"obs": _b64(obs), "info": _plain(info)}]
+    done = False
+    while not done:
+        action = planner.act(obs, env.unwrapped.action_masks())
+        obs, reward, terminated, truncated, info = env.step(action)
+        steps.append(
+            {
+                "action": int(action),
+                "obs": _b64(obs),
+                "reward": float(reward),
+                "terminated": bool(terminated),
+                "truncated": bool(truncated),
+                "info": _plain(info),
+            }
+        )
+        done = terminated or truncated
+    env.close()
+    return steps
+
+
+def _b64(obs: np.ndarray) -> str:
+    return base64.b64encode(np.asarray(obs, dtype=np.float32).tobytes()).decode()
+
+
+def dumps(episodes: list[list[dict]]) -> str:
+    """The canonical text (floats by repr, which reads back exactly; NaN and inf allowed)."""
+    return json.dumps(episodes, sort_keys=True, separators=(",", ":"))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--write", action="store_true", help=f"rewrite {FILE.name}")
+    args = parser.parse_args(argv)
+    text = dumps([record(spec) for spec in EPISODES])
+    if args.write:
+        FILE.write_bytes(gzip.compress(text.encode(), mtime=0))
+        print(f"wrote {FILE} ({len(EPISODES)} episodes)")
+    else:
+        print("matches" if gzip.decompress(FILE.read_bytes()).decode() == text else "differs")
+
+
+if __name__ == "__main__":
+    main()
