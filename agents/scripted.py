@@ -19,7 +19,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ttc_gym.envs.tray_collab import ABOVE_Z
+from ttc_gym.envs.plan import ABOVE_Z
 
 __all__ = [
     "PLANNERS",
@@ -61,15 +61,16 @@ class _Geometric:
         if env is None:
             raise ValueError(f"{type(self).__name__} needs the env (its tray geometry)")
         u = env.unwrapped
-        self.n = u.n
+        self.n, self.layout = u.n, u.obs_layout
         self.centres = u.compartments + (0.0, 0.0, ABOVE_Z)
-        self.feeder = u.model.site("robot_feeder").pos + (0.0, 0.0, ABOVE_Z)
+        self.feeder = u.robot_feeder + (0.0, 0.0, ABOVE_Z)
 
     def reset(self, seed: int | None = None) -> None:
         pass
 
     def path_lengths(self, obs) -> NDArray[np.float64]:
-        tcp, holding = obs[0:3].astype(np.float64), obs[7] > 0.5
+        tcp = obs[self.layout.tcp].astype(np.float64)
+        holding = obs[self.layout.holding] > 0.5
         if holding:
             return np.linalg.norm(self.centres - tcp, axis=1)
         return np.linalg.norm(self.feeder - tcp) + np.linalg.norm(
@@ -100,8 +101,8 @@ class HumanAwarePlanner(_Geometric):
     def act(self, obs, mask) -> int:
         n = self.n
         allowed = mask[:n].copy()
-        human_target = obs[14 + 3 * n : 14 + 4 * n] > 0.5
-        hand = obs[8:11].astype(np.float64)
+        human_target = obs[self.layout.human_target] > 0.5
+        hand = obs[self.layout.hand].astype(np.float64)
         dist = np.linalg.norm(self.centres[:, :2] - hand[:2], axis=1)
         safe = allowed & ~human_target & (dist > self.keep_out_m)
         if not safe.any():

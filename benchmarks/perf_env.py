@@ -38,7 +38,7 @@ class _Recording(TrayCollabEnv):
     def _tick(self, step):
         d = self.data
         before = self.next_human_token
-        super()._tick(step)
+        tick = super()._tick(step)
         if self.record:
             teleport = (d.qpos.copy(), d.qvel.copy()) if self.next_human_token != before else None
             self.tape.append(
@@ -50,6 +50,7 @@ class _Recording(TrayCollabEnv):
                     teleport,
                 )
             )
+        return tick
 
 
 def _decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]:

@@ -11,12 +11,11 @@ from __future__ import annotations
 import functools
 import itertools
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 from ttc_gym.agents.scripted import PLANNERS, make_planner
 
 from ttc_gym.envs.task import INTERACTIONS, check_max_episode_s
-from ttc_gym.humans.replay import load_hand_csv
+from ttc_gym.humans.factory import HUMAN_NAMES, check_human
 from ttc_gym.safety import SHIELD_NAMES
 
 __all__ = [
@@ -29,7 +28,7 @@ __all__ = [
     "run_unit",
 ]
 
-HUMANS = ("coworker", "replay", *(f"scripted:{c}" for c in "ABCDEFG"))
+HUMANS = HUMAN_NAMES
 """Human models by name; ``replay:<csv path>`` replays a recorded hand trajectory too."""
 
 SCRIPTED_PLANNERS = tuple(PLANNERS)
@@ -61,19 +60,6 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("return", "float"),
     ("terminated", "bool"),
 )
-
-
-def check_human(human: str) -> str:
-    """``human`` if the suite knows it, else ``ValueError`` naming what is allowed."""
-    if human in HUMANS:
-        return human
-    if human.startswith("replay:"):
-        path = Path(human.split(":", 1)[1])
-        if not path.is_file():
-            raise ValueError(f"human {human!r}: the replay file {path} does not exist")
-        load_hand_csv(path)  # a malformed file is refused here, not in every unit
-        return human
-    raise ValueError(f"human must be one of {list(HUMANS)} or 'replay:<csv path>', got {human!r}")
 
 
 def check_planner(planner: str) -> str:

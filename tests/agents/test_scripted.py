@@ -36,10 +36,11 @@ def test_scripted_planners_never_pick_a_masked_action(
     env, mask, tcp, hand, holding, human_target, name
 ):
     full_mask = np.array([*mask, True])
+    L = env.unwrapped.obs_layout
     obs = np.zeros(env.observation_space.shape, dtype=np.float32)
-    obs[0:3], obs[7], obs[8:11] = tcp, float(holding), hand
+    obs[L.tcp], obs[L.holding], obs[L.hand] = tcp, float(holding), hand
     if human_target >= 0:
-        obs[14 + 3 * 12 + human_target] = 1.0
+        obs[L.human_target.start + human_target] = 1.0
     planner = make_planner(name, env, seed=1)
     a = planner.act(obs, full_mask)
     assert 0 <= a <= 12 and full_mask[a]
@@ -64,14 +65,15 @@ def test_nearest_takes_the_shortest_path_and_human_aware_keeps_away(env):
     lengths = nearest.path_lengths(obs)
     assert lengths[k] == lengths.min()
     # the hand over compartment k and the human heading for the next nearest one
+    L = u.obs_layout
     obs = obs.copy()
-    obs[8:11] = u.compartments[k] + (0, 0, 0.07)
+    obs[L.hand] = u.compartments[k] + (0, 0, 0.07)
     second = int(np.argsort(lengths)[1])
-    obs[14 + 3 * 12 + second] = 1.0
+    obs[L.human_target.start + second] = 1.0
     aware = HumanAwarePlanner(env=env)
     choice = aware.act(obs, mask)
     assert choice not in (k, second)
-    assert np.linalg.norm(u.compartments[choice, :2] - obs[8:10]) > 0.15
+    assert np.linalg.norm(u.compartments[choice, :2] - obs[L.hand][:2]) > 0.15
     # everything allowed near the hand: wait
     only = np.zeros(13, dtype=bool)
     only[[k, 12]] = True

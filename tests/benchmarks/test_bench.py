@@ -289,6 +289,7 @@ def test_any_number_of_ctrl_c_end_with_130_and_leave_no_process(tmp_path, interr
     ):
         time.sleep(0.05)
     workers = _children(proc.pid)
+    assert proc.poll() is None, f"the bench ended before the interrupt: {proc.stderr.read()}"
     assert len(workers) >= 2, "the pool's workers should be running"
     for _ in range(interrupts):
         proc.send_signal(signal.SIGINT)

@@ -48,9 +48,13 @@ def test_model_and_data_are_mujoco_objects_and_obs_names_fit():
     assert obs.shape == (18 + 4 * 12,) == (len(u.obs_names),)
     assert env.action_space == gym.spaces.Discrete(13)
     tcp = u.data.site_xpos[u.model.site("tcp").id]
-    np.testing.assert_allclose(obs[0:3], tcp, atol=1e-5)  # starts at the safe pose
-    np.testing.assert_allclose(obs[0:3], (0.32, -0.22, 0.22), atol=2e-3)
+    L = u.obs_layout
+    np.testing.assert_allclose(obs[L.tcp], tcp, atol=1e-5)  # starts at the safe pose
+    np.testing.assert_allclose(obs[L.tcp], (0.32, -0.22, 0.22), atol=2e-3)
     assert u.obs_names[14] == "filled_0" and u.obs_names[-1] == "time_left"
+    # the layout is the one source of indices: its blocks tile the observation, in order
+    assert (L.hand, L.human_target, L.stopped, L.time_left) == (slice(8, 11), slice(50, 62), 62, 65)
+    assert u.obs_names[L.filled][0] == "filled_0" and u.obs_names[L.margin] == "margin"
     # medium: the robot may fill its own and the shared compartments (all free), and wait
     np.testing.assert_array_equal(info["action_mask"], np.append(u.owner != 1, True))
     assert (u.owner == 1).sum() == 3 and (u.owner == 0).sum() == 3
@@ -92,7 +96,7 @@ def test_a_random_planner_completes_an_episode():
     u = env.unwrapped
     for _ in range(50):
         u.cell.tick(u.layout.rest, np.zeros(3))
-    placed = [u.data.xpos[b] for b in u._robot_tokens[: u.next_token]]
+    placed = [u.cell.token_position(t) for t in u._robot_tokens[: u.plan.next_token]]
     for p in placed:
         d = np.linalg.norm(u.compartments[:, :2] - p[:2], axis=1)
         assert d.min() < u.cell_cfg.pitch_m / 2 and p[2] < 0.03

@@ -1,4 +1,4 @@
-"""The tray-filling task: who fills which compartment, the reward's weights, the metrics.
+"""The tray-filling task: who fills which compartment, the tray's state, the reward.
 
 Interaction levels (the chapter's Fig. 1.5, from nearly no crossing paths to many), on a tray
 whose rows run away from the robot and whose columns run from the robot's feeder side (-y) to
@@ -27,10 +27,11 @@ __all__ = [
     "MAX_EPISODE_S",
     "MIN_EPISODE_S",
     "STEAL_PROBABILITY",
-    "EpisodeMetrics",
     "RewardWeights",
+    "Tray",
     "check_max_episode_s",
     "owners",
+    "reward_terms",
 ]
 
 INTERACTIONS = ("low", "medium", "high")
@@ -119,32 +120,55 @@ class RewardWeights:
         raise ValueError(f"reward_weights must be a RewardWeights, a dict or None, got {value!r}")
 
 
-class EpisodeMetrics:
-    """Running totals of an episode (all simulated time; nothing from the wall clock)."""
+class Tray:
+    """Which compartments are filled, and by whom the others may be (the task's state).
 
-    def __init__(self) -> None:
-        self.time_moving_s = 0.0
-        self.time_stopped_s = 0.0
-        self.n_stops = 0
-        self.targets_filled_robot = 0
-        self.targets_filled_human = 0
-        self.episode_min_separation_m = math.inf
-        self.min_separation_moving_m = math.inf  # over the ticks the TCP moved
-        self.contacts_moving = 0
-        self.contacts_stopped = 0
-        self.episode_cost = 0.0
-        self.in_contact = False
+    Args:
+        owner: the owner of each compartment (:func:`owners`), row by row.
+        centres: each compartment's centre on the table, (n, 3) m.
+    """
 
-    def as_info(self) -> dict[str, float | int]:
-        return {
-            "time_moving_s": self.time_moving_s,
-            "time_stopped_s": self.time_stopped_s,
-            "n_stops": self.n_stops,
-            "targets_filled_robot": self.targets_filled_robot,
-            "targets_filled_human": self.targets_filled_human,
-            "episode_min_separation_m": self.episode_min_separation_m,
-            "min_separation_moving_m": self.min_separation_moving_m,
-            "contacts_moving": self.contacts_moving,
-            "contacts_stopped": self.contacts_stopped,
-            "episode_cost": self.episode_cost,
-        }
+    def __init__(self, owner: NDArray[np.int64], centres: NDArray[np.float64]):
+        self.owner, self.centres = owner, centres
+        self.n = len(owner)
+        self.robot_may_fill = owner != OWNER_HUMAN
+        self.reset()
+
+    def reset(self) -> None:
+        self.occupancy = np.zeros(self.n, dtype=bool)
+        self._filled = 0  # the count of occupancy, checked every tick
+
+    def fill(self, k: int) -> None:
+        """Compartment ``k`` receives a token."""
+        self.occupancy[k] = True
+        self._filled += 1
+
+    @property
+    def full(self) -> bool:
+        return self._filled == self.n
+
+    def allowed(self) -> NDArray[np.bool_]:
+        """The robot's allowed actions: free compartments it may fill, then the wait (True)."""
+        mask = np.ones(self.n + 1, dtype=bool)
+        mask[: self.n] = ~self.occupancy & self.robot_may_fill
+        return mask
+
+
+def reward_terms(
+    w: RewardWeights,
+    placed: int,
+    full: bool,
+    sim_time_s: float,
+    stops: int,
+    masked: bool,
+    contacts_moving: int,
+) -> dict[str, float]:
+    """The step's reward, term by term (its sum is the reward; the order is the summation's)."""
+    return {
+        "robot_fill": w.robot_fill * placed,
+        "completion": w.completion * float(full),
+        "time": w.time_per_s * sim_time_s,
+        "safety_stop": w.safety_stop * stops,
+        "masked_action": w.masked_action * float(masked),
+        "contact": w.contact * contacts_moving,
+    }

@@ -1,9 +1,18 @@
-"""``TrayCollab-v0``: a Kinova Gen3 and a simulated human fill a tray together, safety-stopped."""
+"""``TrayCollab-v0``: a Kinova Gen3 and a simulated human fill a tray together, safety-stopped.
+
+The env composes its parts (:mod:`~ttc_gym.envs.config` builds them from the arguments): the
+cell (:class:`~ttc_gym.sim.cell.Cell`: physics, controller, sensing, the shield's Algorithm 1),
+the human model, the tracker between them (:class:`~ttc_gym.sim.tracker.Tracker`), the tray
+(:class:`~ttc_gym.envs.task.Tray`), the robot's plan (:class:`~ttc_gym.envs.plan.PlanExecutor`),
+the metrics (:mod:`~ttc_gym.envs.metrics`) and the observation's layout
+(:class:`~ttc_gym.envs.layout.ObsLayout`). One ``step`` hands the decision to the plan, which
+runs :meth:`TrayCollabEnv._tick` until the decision's outcome; one tick steps the human, reads
+the tracker, ticks the cell and records the metrics.
+"""
 
 from __future__ import annotations
 
 import math
-from collections import deque
 from typing import Any
 
 import gymnasium as gym
@@ -11,81 +20,27 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from ttc_gym.envs.task import (
-    INTERACTIONS,
-    STEAL_PROBABILITY,
-    EpisodeMetrics,
-    RewardWeights,
-    check_max_episode_s,
-    owners,
-)
-from ttc_gym.humans import CoWorker, CoWorkerConfig, HumanModel, Replay, ResumePolicy, ScriptedCase
-from ttc_gym.humans.base import OWNER_HUMAN, TaskLayout, WorldView
-from ttc_gym.safety import SHIELD_NAMES, _checks, make_shield
-from ttc_gym.sim.cell import HAND_REST, Cell, SimConfig
-from ttc_gym.sim.controller import ControllerConfig
+from ttc_gym.envs import config
+from ttc_gym.envs.layout import ObsLayout
+from ttc_gym.envs.metrics import EpisodeMetrics, StepTotals
+from ttc_gym.envs.observation import Observer
+from ttc_gym.envs.plan import READY, PlanExecutor
+from ttc_gym.envs.task import Tray, owners, reward_terms
+from ttc_gym.humans.base import TaskLayout, WorldView
+from ttc_gym.sim.cell import HAND_REST, Cell, Tick
 from ttc_gym.sim.scene import CellConfig
 from ttc_gym.sim.viewer import open_viewer
 
 __all__ = ["TrayCollabEnv"]
 
-ABOVE_Z = 0.12  # TCP height for travelling above the tray and the feeder, m
-RELEASE_Z = 0.045  # TCP height at which a token is let go over a compartment, m
-GRASP_DZ = 0.004  # TCP above a token's centre when the gripper closes on it, m
-READY = (0.32, -0.22, 0.22)  # the safe pose: beside the robot's feeder, clear of the tray, m
-SETTLE_TOL_M = 0.003  # a move is done when the TCP is this close to its goal, at rest
-DWELL_S = 0.2  # time for the gripper to close or open, s
 _READY_Q: dict[CellConfig, NDArray[np.float64]] = {}
 
 
 def _ready_pose(cell_cfg: CellConfig) -> NDArray[np.float64]:
     """Joint angles with the TCP at READY, gripper down (solved once per tray)."""
     if cell_cfg not in _READY_Q:
-        cell = Cell("none", cell=cell_cfg)
-        _READY_Q[cell_cfg] = cell.settle_at(READY)
+        _READY_Q[cell_cfg] = Cell("none", cell=cell_cfg).settle_at(READY)
     return _READY_Q[cell_cfg]
-
-
-def _make_human(human: str | HumanModel, params: dict, interaction: str) -> HumanModel:
-    if isinstance(human, HumanModel):
-        if params:
-            raise ValueError(f"human_params {sorted(params)} given with a built human model")
-        return human
-    params = dict(params)
-    resume_keys = {"withdraw_m", "reaction_time_s"}
-    resume = ResumePolicy(**{k: params.pop(k) for k in list(params) if k in resume_keys})
-    try:
-        if human == "coworker":
-            params.setdefault("steal_probability", STEAL_PROBABILITY[interaction])
-            if "peak_speed_range_mps" in params:
-                params["peak_speed_range_mps"] = tuple(params["peak_speed_range_mps"])
-            return CoWorker(CoWorkerConfig(**params), resume)
-        if isinstance(human, str) and human.startswith("scripted:"):
-            return ScriptedCase(human.split(":", 1)[1], resume=resume, **params)
-        if human == "replay" or (isinstance(human, str) and human.startswith("replay:")):
-            path = human.split(":", 1)[1] if ":" in human else params.pop("path", None)
-            return (
-                Replay(path, resume=resume, **params) if path else Replay(resume=resume, **params)
-            )
-    except TypeError as exc:
-        raise ValueError(
-            f"human_params {sorted(params)} do not fit human={human!r}: {exc}"
-        ) from None
-    raise ValueError(
-        "human must be 'coworker', 'scripted:<A-G>', 'replay' or 'replay:<csv path>', "
-        f"or a HumanModel, got {human!r}"
-    )
-
-
-def _visit(point: NDArray, low_z: float, act: tuple) -> list[tuple]:
-    """Above ``point``, down to ``low_z`` over it, ``act`` (grasp or release), wait for the
-    gripper, back up."""
-    above, low = point + (0, 0, ABOVE_Z), point + (0, 0, low_z)
-    return [("move", above), ("move", low), act, ("dwell", DWELL_S), ("move", above.copy())]
-
-
-MAX_SENSOR_LATENCY_S = 1.0
-"""The largest ``sensor_latency_s``, s: hand trackers lag 10-300 ms; a second is a broken one."""
 
 
 class TrayCollabEnv(gym.Env):
@@ -106,7 +61,8 @@ class TrayCollabEnv(gym.Env):
     the token is placed (``info["outcome"] == "placed"``); the human filled the robot's target
     first (``"taken"``: the move is abandoned, the robot keeps the token); a safety stop issued
     during the step was resolved by the human's resume command (``"resumed"``); a wait ended
-    (``"waited"``); the tray is full (``"tray_full"``); the time limit (``"time_limit"``).
+    (``"waited"``); the tray is full (``"tray_full"``); the time limit (``"time_limit"``); the
+    token was not under the gripper (``"grasp_failed"``: the next decision takes the next one).
     ``info["sim_time_s"]`` is the simulated time the step took; rewards and costs are per step.
 
     ## Action Space
@@ -118,7 +74,8 @@ class TrayCollabEnv(gym.Env):
 
     ## Observation Space
     ``Box(float32)`` of ``18 + 4 n`` elements (all positions in m in the cell's frame, velocities
-    in m/s; see :attr:`obs_names`):
+    in m/s; names in :attr:`obs_names`; the blocks by name in :attr:`obs_layout`, an
+    :class:`~ttc_gym.envs.layout.ObsLayout`: ``obs[env.obs_layout.hand]``):
 
     | index | element |
     |---|---|
@@ -179,13 +136,13 @@ class TrayCollabEnv(gym.Env):
     * v0: initial version.
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}  # noqa: RUF012
+    metadata: dict[str, Any] = {"render_modes": list(config.RENDER_MODES), "render_fps": 10}  # noqa: RUF012
 
     def __init__(
         self,
         shield: Any = "ttc",
         shield_params: dict | None = None,
-        human: str | HumanModel = "coworker",
+        human: Any = "coworker",
         human_params: dict | None = None,
         interaction: str = "medium",
         tray_rows: int = 3,
@@ -195,7 +152,7 @@ class TrayCollabEnv(gym.Env):
         sphere_set: str = "effector",
         sensor_noise_std_m: float = 0.0,
         sensor_latency_s: float = 0.0,
-        reward_weights: RewardWeights | dict | None = None,
+        reward_weights: Any = None,
         max_episode_s: float = 180.0,
         wait_s: float = 1.0,
         moving_threshold_mps: float = 0.01,
@@ -204,293 +161,163 @@ class TrayCollabEnv(gym.Env):
         height: int = 480,
         camera: str = "overview",
     ):
-        _checks.choice("interaction", interaction, INTERACTIONS)
-        _checks.choice("sphere_set", sphere_set, ("effector", "whole_body"))
-        if render_mode is not None:
-            _checks.choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
-        _checks.choice("camera", camera, ("overview", "top"))
-        for name, value in (("tray_rows", tray_rows), ("tray_cols", tray_cols)):
-            if _checks.integer(name, value, 1) > 8:
-                raise ValueError(f"{name} must be an integer from 1 to 8, got {value!r}")
-        for name, value in (
-            ("nominal_speed_mps", nominal_speed_mps),
-            ("stopping_time_s", stopping_time_s),
-            ("max_episode_s", max_episode_s),
-            ("wait_s", wait_s),
-        ):
-            _checks.positive(name, value)
-        for name, value in (
-            ("sensor_noise_std_m", sensor_noise_std_m),
-            ("sensor_latency_s", sensor_latency_s),
-            ("moving_threshold_mps", moving_threshold_mps),
-        ):
-            _checks.non_negative(name, value)
-        check_max_episode_s(max_episode_s)
-        tick_s = 1.0 / SimConfig().control_hz
-        ticks = sensor_latency_s / tick_s
-        if sensor_latency_s > MAX_SENSOR_LATENCY_S or abs(ticks - round(ticks)) > 1e-6:
-            raise ValueError(
-                f"sensor_latency_s must be a whole number of {tick_s} s control ticks from 0 to "
-                f"{MAX_SENSOR_LATENCY_S} s, got {sensor_latency_s!r}"
-            )
-        if not (
-            isinstance(width, int | np.integer)
-            and not isinstance(width, bool)
-            and 16 <= width <= 1280
-            and isinstance(height, int | np.integer)
-            and not isinstance(height, bool)
-            and 16 <= height <= 960
-        ):
-            raise ValueError(
-                "width and height must be integers, 16..1280 and 16..960, "
-                f"got {width!r}, {height!r}"
-            )
-        if isinstance(shield, str) and shield not in SHIELD_NAMES:
-            raise ValueError(f"shield must be one of {SHIELD_NAMES} or a Shield, got {shield!r}")
-        try:
-            shield_obj = (
-                make_shield(shield, **(shield_params or {})) if isinstance(shield, str) else shield
-            )
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"shield_params {shield_params!r} do not fit shield={shield!r}: {exc}"
-            ) from None
-        self.reward_weights = RewardWeights.from_any(reward_weights)
-        self.interaction = interaction
-        self.human_model = _make_human(human, human_params or {}, interaction)
-        n = tray_rows * tray_cols
-        self.cell_cfg = CellConfig(tray_rows=tray_rows, tray_cols=tray_cols, tokens_per_feeder=n)
-        self.cell = Cell(
-            shield_obj,
-            cell=self.cell_cfg,
-            controller=ControllerConfig(
-                nominal_speed_mps=nominal_speed_mps, stopping_time_s=stopping_time_s
-            ),
-            sim=SimConfig(sphere_set=sphere_set),
-        )
+        config.check_rendering(render_mode, width, height, camera)
+        parts = config.build(
+            shield, shield_params, human, human_params, interaction, tray_rows, tray_cols,
+            nominal_speed_mps, stopping_time_s, sphere_set, sensor_noise_std_m,
+            sensor_latency_s, reward_weights, max_episode_s, wait_s, moving_threshold_mps,
+        )  # fmt: skip
+        self.parts = parts
+        self.cell_cfg = parts.cell
+        self.cell = Cell(parts.shield, cell=parts.cell, controller=parts.controller, sim=parts.sim)
         self.model, self.data = self.cell.model, self.cell.data
-        self.dt_s = self.cell.sim_cfg.dt_s
-        self.n = n
+        self.dt_s = parts.sim.dt_s
+        self.human_model, self.tracker = parts.human, parts.tracker
+        self.interaction, self.reward_weights = interaction, parts.reward_weights
+        self.max_episode_s, self.wait_s = parts.max_episode_s, parts.wait_s
+        self.moving_threshold_mps = parts.moving_threshold_mps
+        self.n = n = parts.cell.n_compartments
         self.owner = owners(tray_rows, tray_cols, interaction)
-        self.compartments = self.cell_cfg.compartment_centers()
-        m = self.model
+        self.compartments = parts.cell.compartment_centers()
+        self.tray = Tray(self.owner, self.compartments)
         self.layout = TaskLayout(
             compartments=self.compartments,
             owner=self.owner,
-            feeder=m.site("human_feeder").pos.copy(),
+            feeder=self.cell.feeder_position("human"),
             rest=np.array(HAND_REST),
         )
-        self.sensor_noise_std_m = float(sensor_noise_std_m)
-        self.latency_ticks = round(sensor_latency_s / self.dt_s)
-        self.max_episode_s, self.wait_s = float(max_episode_s), float(wait_s)
-        self.moving_threshold_mps = float(moving_threshold_mps)
+        """What the human model knows of the task (:class:`~ttc_gym.humans.base.TaskLayout`)."""
+        self.robot_feeder = self.cell.feeder_position("robot")
+        """The centre of the robot's feeder, m (planners reason on it)."""
+        self._robot_tokens = [f"token_robot_{k}" for k in range(n)]
+        self._human_tokens = [f"token_human_{k}" for k in range(n)]
+        self.plan = PlanExecutor(
+            self.cell, self.tray, self._robot_tokens, self.max_episode_s, self.wait_s
+        )
         self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera
         self._viewer = None
         self.on_tick = None
         """A callable run with the env after every 100 Hz tick (videos, logging), or None."""
-        self._robot_tokens = [m.body(f"token_robot_{k}").id for k in range(n)]
-        self._human_tokens = [m.body(f"token_human_{k}").id for k in range(n)]
         self._ready_q = _ready_pose(self.cell_cfg)
         self.action_space = spaces.Discrete(n + 1)
         self.wait_action = n
-        low, high = self._bounds()
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.obs_names = self._names()
-        self._unit = 10.0 if self.cell.shield.name == "ttc" else 2.0
-
-    # ------------------------------------------------------------------ spaces
-    def _bounds(self):
-        n = self.n
-        low = np.concatenate(
-            (
-                [-2, -2, -2],
-                [-5, -5, -5],
-                [0, 0],
-                [-2, -2, -2],
-                [-5, -5, -5],
-                np.zeros(4 * n),
-                [0, 0, -1, 0],
-            )
-        ).astype(np.float32)
-        high = np.concatenate(
-            ([2, 2, 2], [5, 5, 5], [1, 1], [2, 2, 2], [5, 5, 5], np.ones(4 * n), [1, 1, 1, 1])
-        ).astype(np.float32)
-        return low, high
-
-    def _names(self) -> tuple[str, ...]:
-        xyz = ("x", "y", "z")
-        names = (
-            [f"tcp_{a}" for a in xyz] + [f"tcp_v{a}" for a in xyz] + ["gripper_opening", "holding"]
+        self.obs_layout = ObsLayout(n)
+        self.observation_space = spaces.Box(
+            self.obs_layout.low, self.obs_layout.high, dtype=np.float32
         )
-        names += [f"hand_{a}" for a in xyz] + [f"hand_v{a}" for a in xyz]
-        for group in ("filled", "robot_may_fill", "robot_target", "human_target"):
-            names += [f"{group}_{k}" for k in range(self.n)]
-        return (*names, "stopped", "criterion", "margin", "time_left")
+        self.obs_names = self.obs_layout.names
+        unit = 10.0 if self.cell.shield.unit == "s" else 2.0  # the criterion's full scale
+        self.observer = Observer(self.obs_layout, unit, self.max_episode_s)
+
+    @property
+    def latency_ticks(self) -> int:
+        return self.tracker.latency_ticks
+
+    @property
+    def occupancy(self) -> NDArray[np.bool_]:
+        """Which compartments are filled (the tray's state)."""
+        return self.tray.occupancy
+
+    @property
+    def robot_target(self) -> int:
+        """The compartment of the robot's decision in progress, or -1."""
+        return self.plan.target
 
     def action_masks(self) -> NDArray[np.bool_]:
         """Allowed actions (True): free compartments the robot may fill, and the wait."""
-        mask = np.ones(self.n + 1, dtype=bool)
-        mask[: self.n] = ~self.occupancy & (self.owner != OWNER_HUMAN)
-        return mask
+        return self.tray.allowed()
 
     # ------------------------------------------------------------------ reset
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         hand = self.human_model.reset(self.np_random, self.layout, self.dt_s)
         self.cell.reset(arm_q=self._ready_q, hand=hand)
-        self.occupancy = np.zeros(self.n, dtype=bool)
-        self.n_filled = 0  # = occupancy.sum(), kept as a count for the per-tick checks
+        self.tray.reset()
+        self.plan.reset()
         self.metrics = EpisodeMetrics()
-        self.robot_target = -1
         self.human_target = -1
-        self.next_token = 0
         self.next_human_token = 0
-        self.segment_index = 0
-        self._hand = (hand.copy(), np.zeros(3))
-        self._history: deque = deque(
-            [self._hand] * (self.latency_ticks + 1), maxlen=self.latency_ticks + 1
-        )
-        self._sensed = self._hand
-        self._last_tick = None
+        self.observer.reset(self.tracker.reset(hand, self.np_random))
+        self._last_tick: Tick | None = None
         self._separation = math.inf
-        self._completion_time = None
-        self._ended = None  # "terminated" or "been truncated" once the episode is over
-        self._last_finite_reading = (hand.copy(), np.zeros(3))
-        obs = self._obs()
-        return obs, {"action_mask": self.action_masks()}
+        self._completion_time: float | None = None
+        self._ended: str | None = None  # "terminated" or "been truncated" once it is over
+        return self._obs(), {"action_mask": self.action_masks()}
 
     # ------------------------------------------------------------------ the tick
-    def _tick(self, step: dict) -> None:
-        cell, met = self.cell, self.metrics
-        tcp = self._last_tick.tcp_m if self._last_tick else cell.tcp()[0]
-        ctl = cell.controller
-        world = WorldView(
-            float(self.data.time),
-            tcp,
-            cell.monitor.stopped,
-            self._separation,
-            self.occupancy,
-            self.robot_target,
-            self.segment_index,
-            ctl._dir,
-            ctl.length,
-        )
-        hs = self.human_model.step(world)
+    def _tick(self, step: StepTotals) -> Tick:
+        """One 100 Hz control period: the human moves (and may fill a compartment or give the
+        resume command), the tracker reads the hand, the cell ticks, the metrics record it."""
+        cell = self.cell
+        hs = self.human_model.step(self._world())
         self.human_target = hs.target
-        if hs.filled >= 0 and not self.occupancy[hs.filled]:
+        if hs.filled >= 0 and not self.tray.occupancy[hs.filled]:
             self._human_fill(hs.filled)
-            step["filled_human"] += 1
         if hs.resume:
             cell.request_resume()
-        self._hand = (hs.position, hs.velocity)
-        if self.latency_ticks:
-            self._history.append(self._hand)
-            p, v = self._history[0]
-        else:
-            p, v = self._hand
-        if self.sensor_noise_std_m:
-            p = p + self.np_random.normal(0.0, self.sensor_noise_std_m, 3)
-        self._sensed = (p, v)
+        p, v = self.tracker.read(hs.position, hs.velocity)
         t = cell.tick(hs.position, hs.velocity, p, v)
         self._last_tick = t
-        dt = self.dt_s
-        moving = t.tcp_speed_mps > self.moving_threshold_mps
-        if t.stopped:
-            met.time_stopped_s += dt
-        if moving:
-            met.time_moving_s += dt
-        if t.event == "stop_issued":
-            met.n_stops += 1
-            step["stops"] += 1
-        elif t.event == "resumed":
-            step["resumed"] = True
-        sep = t.separation_m
-        self._separation = sep
-        if moving and sep < met.min_separation_moving_m:
-            met.min_separation_moving_m = sep
-        if sep < step["min_separation_m"]:
-            step["min_separation_m"] = sep
-        if sep <= 0.0:
-            if not met.in_contact:
-                if moving:
-                    met.contacts_moving += 1
-                    step["contacts_moving"] += 1
-                else:
-                    met.contacts_stopped += 1
-            met.in_contact = True
-        else:
-            met.in_contact = False
+        self._separation = t.separation_m
+        self.metrics.record(t, t.tcp_speed_mps > self.moving_threshold_mps, self.dt_s, step)
         if self.on_tick is not None:
             self.on_tick(self)
+        return t
+
+    def _world(self) -> WorldView:
+        """What the human model perceives this tick."""
+        tick, ctl = self._last_tick, self.cell.controller
+        return WorldView(
+            time_s=float(self.data.time),
+            tcp_m=tick.tcp_m if tick else self.cell.tcp()[0],
+            robot_stopped=self.cell.monitor.stopped,
+            separation_m=self._separation,
+            occupancy=self.tray.occupancy,
+            robot_target=self.plan.target,
+            segment_index=self.plan.segment_index,
+            segment_direction=ctl.direction,
+            segment_length_m=ctl.length,
+        )
 
     def _human_fill(self, k: int) -> None:
         """The human placed a token in compartment k: it appears there."""
-        self.occupancy[k] = True
-        self.n_filled += 1
+        self.tray.fill(k)
         self.metrics.targets_filled_human += 1
         if self.next_human_token < self.n:
-            body = self._human_tokens[self.next_human_token]
+            token = self._human_tokens[self.next_human_token]
             self.next_human_token += 1
-            jnt = self.model.body_jntadr[body]
-            qa, da = self.model.jnt_qposadr[jnt], self.model.jnt_dofadr[jnt]
-            self.data.qpos[qa : qa + 3] = self.compartments[k] + (0.0, 0.0, 0.012)
-            self.data.qpos[qa + 3 : qa + 7] = (1.0, 0.0, 0.0, 0.0)
-            self.data.qvel[da : da + 6] = 0.0
+            self.cell.place_token(token, self.compartments[k] + (0.0, 0.0, 0.012))
 
     # ------------------------------------------------------------------ the step
     def step(self, action):
-        if self._ended is not None:
-            raise gym.error.ResetNeeded(
-                f"the episode has {self._ended}: call reset() before step() (Gymnasium's "
-                "contract; another step would count the episode's end twice)"
-            )
-        if not self.action_space.contains(action):
-            raise ValueError(
-                f"action must be an integer in [0, {self.n}] (Discrete({self.n + 1})), "
-                f"got {action!r}"
-            )
+        self._check_action(action)
         a = int(action)
         masked = not self.action_masks()[a]
         if masked:
             a = self.wait_action
-        met = self.metrics
-        t0 = float(self.data.time)
-        before = (met.targets_filled_robot, met.episode_cost)
-        step = {
-            "stops": 0,
-            "resumed": False,
-            "filled_human": 0,
-            "min_separation_m": math.inf,
-            "contacts_moving": 0,
-        }
-        self.robot_target = a if a < self.n else -1
-        outcome = self._execute(a, step, t0)
-        self.robot_target = -1 if outcome in ("placed", "taken") else self.robot_target
+        met, t0 = self.metrics, float(self.data.time)
+        step = StepTotals()
+        outcome = self.plan.run(a, t0, lambda: self._tick(step), step)
+        if outcome in ("placed", "taken"):
+            self.plan.target = -1
+        met.targets_filled_robot += self.plan.placed
         sim_time = float(self.data.time) - t0
-        full = bool(self.occupancy.all())
+        full = self.tray.full
         if full and self._completion_time is None:
             self._completion_time = float(self.data.time)
         terminated = full
         truncated = not full and float(self.data.time) >= self.max_episode_s - 1e-9
         if terminated or truncated:
             self._ended = "terminated" if terminated else "been truncated"
-        cost = float(step["contacts_moving"])
-        met.episode_cost += cost
-        if step["min_separation_m"] < met.episode_min_separation_m:
-            met.episode_min_separation_m = step["min_separation_m"]
-        w = self.reward_weights
-        terms = {
-            "robot_fill": w.robot_fill * (met.targets_filled_robot - before[0]),
-            "completion": w.completion * float(full),
-            "time": w.time_per_s * sim_time,
-            "safety_stop": w.safety_stop * step["stops"],
-            "masked_action": w.masked_action * float(masked),
-            "contact": w.contact * step["contacts_moving"],
-        }
+        cost = met.end_step(step)
+        terms = reward_terms(
+            self.reward_weights, self.plan.placed, full, sim_time, step.stops, masked,
+            step.contacts_moving,
+        )  # fmt: skip
         info = {
             "sim_time_s": sim_time,
             **met.as_info(),
-            "min_separation_m": step["min_separation_m"],
+            "min_separation_m": step.min_separation_m,
             "cost": cost,
             "outcome": outcome,
             "masked_action": masked,
@@ -504,111 +331,28 @@ class TrayCollabEnv(gym.Env):
             self.render()
         return self._obs(), float(sum(terms.values())), terminated, truncated, info
 
-    def _execute(self, a: int, step: dict, t0: float) -> str:
-        """Run the decision's plan tick by tick; returns the outcome (class docstring)."""
-        if a == self.wait_action:
-            self.cell.move_to(READY)  # toward the safe pose, for wait_s
-            self.segment_index += 1
-            plan = [("until", t0 + self.wait_s)]
-        else:
-            plan = []
-            if not self.cell.holding:
-                token = self.data.xpos[self._robot_tokens[min(self.next_token, self.n - 1)]]
-                plan += _visit(token, GRASP_DZ, ("grasp", None))
-            plan += _visit(self.compartments[a], RELEASE_Z, ("release", a))
-        placed = False
-        for kind, arg in plan:
-            if kind == "move":
-                self.cell.move_to(arg)
-                self.segment_index += 1
-            elif kind == "grasp":
-                ok = self.cell.grasp(f"token_robot_{min(self.next_token, self.n - 1)}")
-                self.next_token += 1  # a token that could not be grasped is skipped next time
-                if not ok:
-                    return "grasp_failed"
-                continue
-            elif kind == "release":
-                if self.occupancy[arg]:
-                    return "taken"
-                self.cell.release()
-                self.occupancy[arg] = True
-                self.n_filled += 1
-                self.metrics.targets_filled_robot += 1
-                self.robot_target = -1
-                placed = True
-                continue
-            end = (
-                float(self.data.time) + arg
-                if kind == "dwell"
-                else (arg if kind == "until" else math.inf)
+    def _check_action(self, action) -> None:
+        if self._ended is not None:
+            raise gym.error.ResetNeeded(
+                f"the episode has {self._ended}: call reset() before step() (Gymnasium's "
+                "contract; another step would count the episode's end twice)"
             )
-            moved_since = 0.0
-            while True:
-                if self.n_filled == self.n:
-                    return "tray_full"
-                if self.data.time >= self.max_episode_s - 1e-9:
-                    return "time_limit"
-                if a < self.n and not placed and self.occupancy[a]:
-                    self.cell.move_to(self.cell.controller.point())  # hold where it is
-                    return "taken"
-                self._tick(step)
-                if step["resumed"]:
-                    return "resumed"
-                if self.cell.monitor.stopped:
-                    continue
-                now = float(self.data.time)
-                if kind == "move":
-                    ctl = self.cell.controller
-                    if ctl.arrived:
-                        moved_since += self.dt_s
-                        err = self._last_tick.tcp_m - arg
-                        if float(err @ err) < SETTLE_TOL_M**2 or moved_since > 0.5:
-                            break
-                elif now >= end - 1e-9:
-                    break
-        if a == self.wait_action:
-            return "waited"
-        return "placed" if placed else "taken"
+        if not self.action_space.contains(action):
+            raise ValueError(
+                f"action must be an integer in [0, {self.n}] (Discrete({self.n + 1})), "
+                f"got {action!r}"
+            )
 
     # ------------------------------------------------------------------ observation
     def _obs(self) -> NDArray[np.float32]:
-        n = self.n
-        obs = np.empty(18 + 4 * n, dtype=np.float64)
-        if self._last_tick is None:
-            tcp, tcp_v = self.cell.tcp()
-        else:
-            tcp, tcp_v = self._last_tick.tcp_m, self._last_tick.tcp_velocity_mps
-        obs[0:3], obs[3:6] = tcp, tcp_v
-        obs[6] = self.data.ctrl[self.cell.controller.gripper_act] / 0.0425
-        obs[7] = float(bool(self.cell.holding))
-        obs[8:11], obs[11:14] = self._finite_reading()
-        obs[14 : 14 + n] = self.occupancy
-        obs[14 + n : 14 + 2 * n] = self.owner != OWNER_HUMAN
-        obs[14 + 2 * n : 14 + 4 * n] = 0.0
-        if self.robot_target >= 0:
-            obs[14 + 2 * n + self.robot_target] = 1.0
-        if self.human_target >= 0:
-            obs[14 + 3 * n + self.human_target] = 1.0
-        obs[14 + 4 * n] = float(self.cell.monitor.stopped)
-        dec = self._last_tick.decision if self._last_tick is not None else None
-        value, margin = (self._unit, self._unit) if dec is None else (dec.value, dec.margin)
-        if math.isnan(value) or math.isnan(margin):  # invalid input: the shield stopped
-            value, margin = 0.0, -self._unit
-        obs[15 + 4 * n] = min(max(value, 0.0), self._unit) / self._unit
-        obs[16 + 4 * n] = min(max(margin, -self._unit), self._unit) / self._unit
-        obs[17 + 4 * n] = max(0.0, 1.0 - float(self.data.time) / self.max_episode_s)
-        low, high = self.observation_space.low, self.observation_space.high
-        return np.clip(obs, low, high).astype(np.float32)
-
-    def _finite_reading(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The tracked hand for the observation: a reading that is not finite (which stops the
-        robot) is shown as the last finite one, so the observation stays inside its space."""
-        p, v = self._sensed
-        if np.isfinite(p).all() and np.isfinite(v).all():
-            self._last_finite_reading = (p, v)
-            return p, v
-        last_p, last_v = self._last_finite_reading
-        return np.where(np.isfinite(p), p, last_p), np.where(np.isfinite(v), v, last_v)
+        return self.observer.observe(
+            self.cell,
+            self.tray,
+            self._last_tick,
+            self.tracker.reading,
+            self.plan.target,
+            self.human_target,
+        )
 
     # ------------------------------------------------------------------ pictures
     def render(self):

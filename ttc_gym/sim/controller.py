@@ -30,6 +30,10 @@ from ttc_gym.sim.scene import ARM_JOINTS
 
 # Joint speed limits of the Gen3 (reference: 80 deg/s large, 70 deg/s small actuators)
 JOINT_SPEED_LIMITS = np.array([1.3963] * 4 + [1.2218] * 3)
+GRIPPER_OPEN_M = 0.0425
+"""The 2F-85's finger opening per side when open, m (85 mm stroke)."""
+GRIPPER_ON_TOKEN_M = 0.006
+"""The opening at which the pads close onto a token's sides, m."""
 
 
 @dataclass(frozen=True)
@@ -167,14 +171,25 @@ class Gen3Controller:
     def arrived(self) -> bool:
         return self.remaining_m <= 1e-9 and self.path_speed == 0.0
 
+    @property
+    def direction(self) -> NDArray[np.float64]:
+        """The current segment's unit direction (zeros while there is none), world frame."""
+        return self._dir
+
     def set_gripper(self, opening_m: float) -> None:
-        """Command the finger opening per side, m (0: closed, 0.0425: open)."""
-        self.data.ctrl[self.gripper_act] = min(max(float(opening_m), 0.0), 0.0425)
+        """Command the finger opening per side, m (0: closed, :data:`GRIPPER_OPEN_M`: open)."""
+        self.data.ctrl[self.gripper_act] = min(max(float(opening_m), 0.0), GRIPPER_OPEN_M)
+
+    @property
+    def gripper_opening(self) -> float:
+        """The commanded opening as a fraction: 0 closed .. 1 open."""
+        return float(self.data.ctrl[self.gripper_act]) / GRIPPER_OPEN_M
 
     def tick(self, speed_limit_mps: float) -> None:
         """One control period: advance the path at up to ``speed_limit_mps`` (the speed Algorithm
-        1 published) and write the actuators' commands. Uses the kinematics in ``data`` (the
-        cell calls it between ``mj_step1`` and ``mj_step2``, when they are current).
+        1 published) and write the actuators' commands. Uses the kinematics in ``data``, which
+        the cell brings to the current state at the end of every tick (``mj_kinematics``,
+        ``mj_comPos``, ``mj_comVel`` after the physics substeps).
 
         This runs every tick, so it keeps to few NumPy calls on preallocated arrays."""
         cfg, dt = self.cfg, self.dt_s

@@ -49,10 +49,11 @@ class CellConfig:
     """Tokens laid out in each feeder (robot's and human's), >= 0."""
 
     def __post_init__(self) -> None:
-        for name in ("tray_rows", "tray_cols"):
-            v = getattr(self, name)
-            if int(v) != v or not 1 <= v <= 8:
-                raise ValueError(f"{name} must be an integer from 1 to 8, got {v!r}")
+        for name in ("tray_rows", "tray_cols"):  # the one check of the tray's size
+            if _checks.integer(name, getattr(self, name), 1) > 8:
+                raise ValueError(
+                    f"{name} must be an integer from 1 to 8, got {getattr(self, name)!r}"
+                )
         if (
             int(self.tokens_per_feeder) != self.tokens_per_feeder
             or not 0 <= self.tokens_per_feeder <= 64

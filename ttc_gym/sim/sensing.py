@@ -16,11 +16,14 @@ Two sets are offered (``SPHERE_SETS``): ``"effector"`` (the chapter's one pair) 
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from ttc_gym.safety import SphereSet
+from ttc_gym.safety import SafetyMonitor, SphereSet, _checks
+from ttc_gym.sim.human_body import HumanBody, elbow_position
 
 SPHERE_SETS = ("effector", "whole_body")
 
@@ -67,31 +70,34 @@ def add_robot_spheres(spec: mujoco.MjSpec) -> None:
 
 
 class Sensing:
-    """Reads the sphere sets of a cell's model and data.
+    """What a shield sees of the cell, for one sphere set: a strategy chosen once, at
+    construction (:func:`make_sensing`), so the tick never asks which set it runs.
 
     Args:
         model, data: the cell (with the sites of :func:`add_robot_spheres`).
-        sphere_set: ``"effector"`` or ``"whole_body"``.
+        n_robot: how many of :data:`ROBOT_SPHERES` (the effector first) the set watches.
+        n_human: how many of :data:`HUMAN_SPHERE_NAMES` (the hand first).
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, sphere_set: str = "effector"):
-        if sphere_set not in SPHERE_SETS:
-            raise ValueError(f"sphere_set must be one of {SPHERE_SETS}, got {sphere_set!r}")
-        self.model, self.data, self.sphere_set = model, data, sphere_set
-        n = 1 if sphere_set == "effector" else len(ROBOT_SPHERES)
-        self.site_ids = np.array([model.site(f"rsphere_{s[0]}").id for s in ROBOT_SPHERES[:n]])
+    name = ""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, n_robot: int, n_human: int):
+        self.model, self.data = model, data
+        self.site_ids = robot_sphere_sites(model)[:n_robot]
         self.body_ids = model.site_bodyid[self.site_ids]
         self.root_ids = model.body_rootid[self.body_ids]
-        self.robot_radii = ROBOT_SPHERE_RADII[:n].copy()
-        self.human_radii = HUMAN_SPHERE_RADII[: 1 if sphere_set == "effector" else 5].copy()
+        self.robot_radii = ROBOT_SPHERE_RADII[:n_robot].copy()
+        self.human_radii = HUMAN_SPHERE_RADII[:n_human].copy()
         self._tcp = self.site_ids[0]
         self._tcp_body = self.body_ids[0]
         self._tcp_root = self.root_ids[0]
-        self._arm_prev: NDArray[np.float64] | None = None
+
+    @property
+    def sphere_set(self) -> str:
+        return self.name
 
     def reset(self) -> None:
-        """Forget the human arm's previous centres (the next tick's arm velocities are 0)."""
-        self._arm_prev = None
+        """Forget what the previous tick saw (a new run starts)."""
 
     def tcp(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The effector sphere's centre (m) and velocity (m/s), arrays."""
@@ -121,16 +127,74 @@ class Sensing:
         p, v = self.robot()
         return SphereSet(p, v, self.robot_radii, ROBOT_SPHERE_NAMES[: len(self.robot_radii)])
 
-    def human_set(
-        self, arm: NDArray[np.float64], hand_velocity: NDArray[np.float64], dt_s: float
-    ) -> SphereSet:
+    def decide(
+        self, monitor: SafetyMonitor, tcp: tuple, hand: list[float], hand_v: list[float], ok=True
+    ):
+        """One tick of Algorithm 1 on what this set sees: ``tcp`` = (centre, velocity) of the
+        effector as float lists, the hand's sensed centre and velocity; ``ok`` False when the
+        motion model's own hand was not finite (the arm cannot be placed). Returns the
+        monitor's :class:`~ttc_gym.safety.MonitorOutput`."""
+        raise NotImplementedError
+
+
+class EffectorSensing(Sensing):
+    """The chapter's pair: the effector sphere against the hand sphere."""
+
+    name = "effector"
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData):
+        super().__init__(model, data, n_robot=1, n_human=1)
+
+    def decide(self, monitor, tcp, hand, hand_v, ok=True):
+        return monitor.step(tcp[0], tcp[1], hand, hand_v)
+
+
+class WholeBodySensing(Sensing):
+    """Every robot sphere against the whole arm: the hand, two forearm and two upper-arm
+    spheres placed by the arm's kinematics from the sensed hand (their velocities are
+    differences of their centres between ticks; the hand's is the motion model's)."""
+
+    name = "whole_body"
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, body: HumanBody, dt_s: float):
+        super().__init__(model, data, n_robot=len(ROBOT_SPHERES), n_human=5)
+        self.body, self.dt_s = body, dt_s
+        self._arm_prev: NDArray[np.float64] | None = None
+
+    def reset(self) -> None:
+        """Forget the arm's previous centres (the next tick's arm velocities are 0)."""
+        self._arm_prev = None
+
+    def decide(self, monitor, tcp, hand, hand_v, ok=True):
+        if ok and math.isfinite(hand[0] + hand[1] + hand[2]):
+            arm = self.body.spheres(hand, elbow_position(self.body.shoulder, hand))
+        else:  # the shield sees the bad reading and stops
+            arm = np.full((5, 3), np.nan)
+        return monitor.step_sets(self.robot_set(), self.human_set(arm, hand_v))
+
+    def human_set(self, arm: NDArray[np.float64], hand_velocity) -> SphereSet:
         """The human's set from the arm centres of :meth:`HumanBody.spheres` ((5, 3), hand
         first) and the hand's velocity from its motion model."""
         arm = arm[: len(self.human_radii)]
         if self._arm_prev is None or self._arm_prev.shape != arm.shape:
             v = np.zeros_like(arm)
         else:
-            v = (arm - self._arm_prev) / dt_s
+            v = (arm - self._arm_prev) / self.dt_s
         v[0] = hand_velocity
         self._arm_prev = arm.copy()
         return SphereSet(arm, v, self.human_radii, HUMAN_SPHERE_NAMES[: len(self.human_radii)])
+
+
+def make_sensing(
+    sphere_set: str, model: mujoco.MjModel, data: mujoco.MjData, body: HumanBody, dt_s: float
+) -> Sensing:
+    """The sensing strategy for a sphere set of :data:`SPHERE_SETS`."""
+    _checks.choice("sphere_set", sphere_set, SPHERE_SETS)
+    if sphere_set == "effector":
+        return EffectorSensing(model, data)
+    return WholeBodySensing(model, data, body, dt_s)
+
+
+def robot_sphere_sites(model: mujoco.MjModel) -> NDArray[np.intp]:
+    """The site ids of all :data:`ROBOT_SPHERES`, in order."""
+    return np.array([model.site(f"rsphere_{s[0]}").id for s in ROBOT_SPHERES])

@@ -1,0 +1,241 @@
+"""The shields' interface: a decision per control tick, for one pair, arrays of pairs, or
+sphere sets (the rule and its fail-safe on bad data: :mod:`ttc_gym.safety.shields`)."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ttc_gym.safety import _checks
+from ttc_gym.safety.spheres import SphereSet
+
+__all__ = ["BatchDecision", "Shield", "ShieldDecision"]
+
+CLEAR, THRESHOLD, INVALID, DISABLED = "clear", "threshold", "invalid_input", "disabled"
+
+
+class ShieldDecision(NamedTuple):
+    """A shield's verdict for one control tick.
+
+    Attributes:
+        stop: True when the robot must stop.
+        value: the criterion: TTC in s (``ttc``), or the sphere distance in m (``iso``,
+            ``fuzzy_iso``, and ``none``, which reports it without acting on it).
+        threshold: what ``value`` is held against: tt_stop in s, or the protective distance in m.
+        margin: ``value - threshold`` in the criterion's unit; <= 0 (or NaN) stops.
+        reason: ``"clear"``, ``"threshold"`` (the criterion fired), ``"invalid_input"``
+            (non-finite sensor data: fail-safe stop) or ``"disabled"`` (shield ``"none"``).
+        robot_index: the robot sphere of the deciding pair (0 for a single pair).
+        human_index: the human sphere of the deciding pair.
+    """
+
+    stop: bool
+    value: float
+    threshold: float
+    margin: float
+    reason: str
+    robot_index: int = 0
+    human_index: int = 0
+
+
+class BatchDecision(NamedTuple):
+    """:class:`ShieldDecision` for a batch: arrays with the batch shape; ``valid`` is False where
+    the sensor data was not finite (those entries stop)."""
+
+    stop: NDArray[np.bool_]
+    value: NDArray[np.float64]
+    threshold: NDArray[np.float64]
+    margin: NDArray[np.float64]
+    valid: NDArray[np.bool_]
+    robot_index: NDArray[np.intp] | int = 0
+    human_index: NDArray[np.intp] | int = 0
+
+    def at(self, index=()) -> ShieldDecision:
+        """One entry as a :class:`ShieldDecision`."""
+        stop, valid = bool(self.stop[index]), bool(self.valid[index])
+        return ShieldDecision(
+            stop=stop,
+            value=float(self.value[index]),
+            threshold=float(self.threshold[index]),
+            margin=float(self.margin[index]),
+            reason=INVALID if not valid else (THRESHOLD if stop else CLEAR),
+            robot_index=int(np.broadcast_to(self.robot_index, self.stop.shape)[index]),
+            human_index=int(np.broadcast_to(self.human_index, self.stop.shape)[index]),
+        )
+
+
+def _as3(name: str, x) -> list[float] | tuple[float, ...]:
+    """A 3-vector as a Python sequence (plain floats are several times faster than numpy's
+    scalars in the single-pair path). Its elements are checked by :func:`_finite12`."""
+    if type(x) is np.ndarray:
+        if x.shape != (3,):
+            raise ValueError(f"{name} must have shape (3,) for a single pair, got {x.shape}")
+        return x.tolist()
+    try:
+        n = len(x)
+    except TypeError:
+        n = None
+    if n != 3 or isinstance(x, (str, bytes)):
+        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {_checks._short(x)}")
+    return x
+
+
+def _numbers12(p_r, v_r, p_h, v_h) -> bool:
+    """:func:`_finite12`, or a ValueError naming the first vector that holds something other
+    than numbers (a string, None)."""
+    try:
+        return _finite12(p_r, v_r, p_h, v_h)
+    except TypeError:
+        for name, vec in (("p_r", p_r), ("v_r", v_r), ("p_h", p_h), ("v_h", v_h)):
+            if not all(isinstance(x, numbers.Real) and not isinstance(x, bool) for x in vec):
+                raise ValueError(
+                    f"{name} must be 3 numbers (x, y, z), got {_checks._short(vec)}"
+                ) from None
+        raise
+
+
+def _finite12(p_r, v_r, p_h, v_h) -> bool:
+    # One sum: any NaN or inf among the twelve numbers makes it non-finite. A sum of huge finite
+    # numbers can overflow too, so a non-finite sum is checked number by number before it counts.
+    total = (
+        p_r[0]
+        + p_r[1]
+        + p_r[2]
+        + v_r[0]
+        + v_r[1]
+        + v_r[2]
+        + p_h[0]
+        + p_h[1]
+        + p_h[2]
+        + v_h[0]
+        + v_h[1]
+        + v_h[2]
+    )
+    if math.isfinite(total):
+        return True
+    return all(math.isfinite(x) for vec in (p_r, v_r, p_h, v_h) for x in vec)
+
+
+def _dot(a, b):
+    return np.einsum("...i,...i->...", a, b)
+
+
+class Shield(ABC):
+    """The interface of all shields (see the module docstring)."""
+
+    name: str = ""
+    unit: str = ""  # the unit of value, threshold and margin: "s" or "m"
+    enforcing: bool = True  # whether the shield ever stops the robot ("none" does not)
+
+    def __init__(self, robot_radius_m: float = 0.05, human_radius_m: float = 0.05) -> None:
+        self.robot_radius_m = _checks.positive("robot_radius_m", robot_radius_m)
+        """Radius of the robot sphere (the end effector) for single pairs, m."""
+        self.human_radius_m = _checks.positive("human_radius_m", human_radius_m)
+        """Radius of the human sphere (the hand) for single pairs, m."""
+        self._radius_sum = self.robot_radius_m + self.human_radius_m
+
+    # -- one pair, plain Python ------------------------------------------------------------
+    def decide(
+        self, p_r: ArrayLike, v_r: ArrayLike, p_h: ArrayLike, v_h: ArrayLike
+    ) -> ShieldDecision:
+        """Decide one tick for the robot sphere (centre p_r in m, velocity v_r in m/s) and the
+        human sphere (p_h, v_h), with this shield's radii."""
+        p_r, v_r = _as3("p_r", p_r), _as3("v_r", v_r)
+        p_h, v_h = _as3("p_h", p_h), _as3("v_h", v_h)
+        if not _numbers12(p_r, v_r, p_h, v_h):
+            return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID)
+        value, threshold = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
+        margin = value - threshold
+        if margin > 0.0:
+            return ShieldDecision(False, value, threshold, margin, CLEAR)
+        if margin <= 0.0:
+            return ShieldDecision(True, value, threshold, margin, THRESHOLD)
+        return ShieldDecision(True, value, threshold, math.nan, INVALID)
+
+    # -- arrays of pairs ---------------------------------------------------------------------
+    def decide_batch(
+        self,
+        p_r: ArrayLike,
+        v_r: ArrayLike,
+        p_h: ArrayLike,
+        v_h: ArrayLike,
+        r_r: ArrayLike | None = None,
+        r_h: ArrayLike | None = None,
+    ) -> BatchDecision:
+        """Decide for a batch of pairs: vectors of shape (..., 3) broadcasting together; radii in
+        m default to this shield's and may be arrays broadcasting with the batch."""
+        p_r, v_r = _checks.vec3("p_r", p_r), _checks.vec3("v_r", v_r)
+        p_h, v_h = _checks.vec3("p_h", p_h), _checks.vec3("v_h", v_h)
+        shape = _checks.broadcast_batch(p_r=p_r, v_r=v_r, p_h=p_h, v_h=v_h)
+        r_r = self.robot_radius_m if r_r is None else _checks.positive_array("r_r", r_r)
+        r_h = self.human_radius_m if r_h is None else _checks.positive_array("r_h", r_h)
+        radius = np.asarray(r_r + r_h, dtype=np.float64)
+        try:
+            shape = np.broadcast_shapes(shape, radius.shape)
+        except ValueError:
+            raise ValueError(
+                f"radii of shape {radius.shape} do not broadcast with the batch shape {shape}"
+            ) from None
+        full = (*shape, 3)  # every operand at the full batch shape (views, no copies)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            p = np.broadcast_to(p_r - p_h, full)  # an overflow here is caught as invalid below
+            v = np.broadcast_to(v_r - v_h, full)
+            v_r, v_h = np.broadcast_to(v_r, full), np.broadcast_to(v_h, full)
+            radius = np.broadcast_to(radius, shape)
+            valid = np.isfinite(p.sum(-1) + v.sum(-1) + v_r.sum(-1) + v_h.sum(-1))
+            if not valid.all():  # a sum of huge finite numbers overflows too: look closer
+                valid = np.isfinite(np.concatenate([p, v, v_r, v_h], axis=-1)).all(axis=-1)
+            value, threshold = self._batch(p, v, v_r, v_h, radius)
+        value = np.broadcast_to(value, shape)
+        threshold = np.broadcast_to(threshold, shape)
+        with np.errstate(invalid="ignore"):  # inf - inf is NaN, which is flagged just below
+            margin = value - threshold
+        valid = valid & ~np.isnan(margin)  # the criterion could not be computed: stop
+        stop = ~(margin > 0.0) | ~valid
+        margin = np.where(valid, margin, np.nan)
+        return BatchDecision(stop, value, threshold, margin, valid)
+
+    # -- sphere sets -------------------------------------------------------------------------
+    def decide_sets(self, robot: SphereSet, human: SphereSet) -> BatchDecision:
+        """Decide over all robot-human sphere pairs; reports the pair with the smallest margin
+        (an invalid pair first). Batch shape: the sets' leading axes (0-d arrays for a single
+        instant; ``.at()`` turns that into a :class:`ShieldDecision`)."""
+        p_r, v_r, r_r, p_h, v_h, r_h = robot.pairs_with(human)
+        grid = self.decide_batch(p_r, v_r, p_h, v_h, r_r, r_h)
+        key = np.where(grid.valid, grid.margin, -np.inf)
+        flat = key.reshape(*key.shape[:-2], -1)
+        k = np.argmin(flat, axis=-1)[..., None]
+
+        def pick(a):
+            return np.take_along_axis(a.reshape(*a.shape[:-2], -1), k, axis=-1)[..., 0]
+
+        r, h = np.divmod(k[..., 0], len(human))
+        return BatchDecision(
+            stop=grid.stop.reshape(*grid.stop.shape[:-2], -1).any(axis=-1),
+            value=pick(grid.value),
+            threshold=pick(grid.threshold),
+            margin=pick(grid.margin),
+            valid=grid.valid.reshape(*grid.valid.shape[:-2], -1).all(axis=-1),
+            robot_index=r,
+            human_index=h,
+        )
+
+    # -- what each criterion computes --------------------------------------------------------
+    @abstractmethod
+    def _pair(self, p_r, v_r, p_h, v_h, radius_sum: float) -> tuple[float, float]:
+        """(value, threshold) for one pair of finite Python 3-sequences."""
+
+    @abstractmethod
+    def _batch(self, p, v, v_r, v_h, radius) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(value, threshold) arrays from p = p_r - p_h, v = v_r - v_h (..., 3) and radius sums."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._params()})"
+
+    def _params(self) -> str:
+        return f"robot_radius_m={self.robot_radius_m}, human_radius_m={self.human_radius_m}"

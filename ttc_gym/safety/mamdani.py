@@ -1,0 +1,280 @@
+"""A small Mamdani fuzzy inference engine, as data: trapezoidal sets, rules of AND-ed
+antecedents, max aggregation and the exact centroid of the clipped output; a vectorised path
+for batches and a compiled straight-line path for one input (a 100 Hz control loop).
+The Fuzzy ISO system built on it is in :mod:`ttc_gym.safety.fuzzy`."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ttc_gym.safety import _checks
+
+__all__ = ["FuzzyRule", "FuzzyVariable", "MamdaniSystem", "Trapezoid"]
+
+
+@dataclass(frozen=True)
+class Trapezoid:
+    """Membership 0 up to ``a``, rising linearly to 1 at ``b``, 1 up to ``c``, falling to 0 at
+    ``d``. A triangle has b == c; a left shoulder has a == b == -inf, a right one c == d == inf;
+    a == b (or c == d) finite is a vertical edge."""
+
+    a: float
+    b: float
+    c: float
+    d: float
+
+    def __post_init__(self) -> None:
+        for name in "abcd":
+            _checks.real(name, getattr(self, name), "a number (+-inf for a shoulder)")
+        a, b, c, d = self.a, self.b, self.c, self.d
+        if any(math.isnan(x) for x in (a, b, c, d)) or not (a <= b <= c <= d):
+            raise ValueError(f"Trapezoid needs a <= b <= c <= d (no NaN), got {(a, b, c, d)}")
+        if (
+            (math.isinf(a) and a != b)
+            or (math.isinf(d) and d != c)
+            or b == math.inf
+            or c == -math.inf
+        ):
+            raise ValueError(
+                "Trapezoid allows -inf only as a == b (left shoulder) and +inf only as "
+                f"c == d (right shoulder), got {(a, b, c, d)}"
+            )
+
+    def __call__(self, x: ArrayLike) -> NDArray[np.float64]:
+        """Membership degrees in [0, 1], elementwise."""
+        x = np.asarray(x, dtype=np.float64)
+        rise = (
+            (x >= self.b).astype(np.float64)
+            if self.a == self.b
+            else (x - self.a) / (self.b - self.a)
+        )
+        fall = (
+            (x <= self.c).astype(np.float64)
+            if self.c == self.d
+            else (self.d - x) / (self.d - self.c)
+        )
+        return np.clip(np.minimum(rise, fall), 0.0, 1.0)
+
+    def one(self, x: float) -> float:
+        """Membership of one number, in plain Python (the single-call hot path)."""
+        if x < self.b:
+            if self.a == self.b or x <= self.a:
+                return 0.0
+            return (x - self.a) / (self.b - self.a)
+        if x > self.c:
+            if self.c == self.d or x >= self.d:
+                return 0.0
+            return (self.d - x) / (self.d - self.c)
+        return 1.0
+
+
+@dataclass(frozen=True)
+class FuzzyVariable:
+    """A linguistic variable: named terms, each a :class:`Trapezoid` over the variable's unit."""
+
+    name: str
+    terms: Mapping[str, Trapezoid]
+
+    def __post_init__(self) -> None:
+        if not self.terms:
+            raise ValueError(f"FuzzyVariable {self.name!r} needs at least one term")
+        for term, mf in self.terms.items():
+            if not isinstance(mf, Trapezoid):
+                raise ValueError(f"term {term!r} of {self.name!r} must be a Trapezoid, got {mf!r}")
+
+
+@dataclass(frozen=True)
+class FuzzyRule:
+    """IF input_0 IS when[0] AND input_1 IS when[1] ... THEN output IS then.
+
+    An antecedent of None means "any value" (the input does not take part in the rule)."""
+
+    when: tuple[str | None, ...]
+    then: str
+
+
+@dataclass(frozen=True)
+class MamdaniSystem:
+    """A Mamdani inference system with one output on a bounded universe.
+
+    Attributes:
+        inputs: the input variables, in the order :meth:`evaluate` takes them.
+        output: the output variable; its terms should lie inside ``universe``.
+        rules: the rule base.
+        universe: (low, high) of the output, sampled at ``resolution`` points for defuzzifying.
+        resolution: number of samples of the output universe, >= 3.
+        no_fire_value: the output where no rule fires (alpha = 1: no relaxation, the safe side).
+    """
+
+    inputs: tuple[FuzzyVariable, ...]
+    output: FuzzyVariable
+    rules: tuple[FuzzyRule, ...]
+    universe: tuple[float, float] = (0.0, 1.0)
+    resolution: int = 201
+    no_fire_value: float = 1.0
+    _tables: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        lo, hi = self.universe
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(
+                f"universe must be finite (low, high) with low < high, got {self.universe}"
+            )
+        if int(self.resolution) != self.resolution or self.resolution < 3:
+            raise ValueError(f"resolution must be an integer >= 3, got {self.resolution!r}")
+        if not self.rules:
+            raise ValueError("rules must not be empty")
+        out_terms = list(self.output.terms)
+        for k, rule in enumerate(self.rules):
+            if len(rule.when) != len(self.inputs):
+                raise ValueError(
+                    f"rules[{k}] has {len(rule.when)} antecedents, the system has "
+                    f"{len(self.inputs)} inputs ({', '.join(v.name for v in self.inputs)})"
+                )
+            for var, term in zip(self.inputs, rule.when, strict=True):
+                if term is not None and term not in var.terms:
+                    raise ValueError(
+                        f"rules[{k}] uses term {term!r} of input {var.name!r}; "
+                        f"allowed: {', '.join(map(repr, var.terms))} or None"
+                    )
+            if rule.then not in self.output.terms:
+                raise ValueError(
+                    f"rules[{k}] concludes {rule.then!r}; output {self.output.name!r} has "
+                    f"{', '.join(map(repr, out_terms))}"
+                )
+        self._build_tables()
+
+    def _build_tables(self) -> None:
+        lo, hi = self.universe
+        out_terms = list(self.output.terms)
+        y = np.linspace(lo, hi, int(self.resolution))
+        mu_out = np.stack([self.output.terms[t](y) for t in out_terms])  # (n_out, M)
+        # The centroid of the linear interpolant of mu on the grid is num / den, with both linear
+        # in the samples of mu: precompute their weights once (exact, like scikit-fuzzy).
+        h = np.diff(y)
+        w_den = np.zeros_like(y)
+        w_den[:-1] += h / 2
+        w_den[1:] += h / 2
+        w_num = np.zeros_like(y)
+        w_num[:-1] += h * (2 * y[:-1] + y[1:]) / 6
+        w_num[1:] += h * (y[:-1] + 2 * y[1:]) / 6
+        # rules grouped by consequent: index lists into the rule base
+        groups = tuple(tuple(k for k, r in enumerate(self.rules) if r.then == t) for t in out_terms)
+        compiled = tuple(
+            tuple(
+                (i, var.terms[term])
+                for i, (var, term) in enumerate(zip(self.inputs, r.when, strict=True))
+                if term is not None
+            )
+            for r in self.rules
+        )
+        weights = np.stack([w_den, w_num], axis=1)  # (M, 2): den and num in one product
+        fast = (_compile_strengths(self.inputs, self.rules, out_terms), mu_out.T, weights)
+        object.__setattr__(self, "_tables", (mu_out, w_num, w_den, groups, compiled, fast))
+
+    # Pickling (a process pool, Ray, a saved env): the tables hold a function compiled with exec,
+    # which pickle cannot name; they are derived data, so they are dropped and rebuilt.
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_tables"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._build_tables()
+
+    def evaluate(self, *x: ArrayLike) -> NDArray[np.float64] | float:
+        """The crisp output for inputs broadcasting together; a float for scalar inputs."""
+        if len(x) != len(self.inputs):
+            raise ValueError(f"evaluate takes {len(self.inputs)} inputs, got {len(x)}")
+        arrays = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in x))
+        shape = arrays[0].shape
+        flat = [a.reshape(-1) for a in arrays]
+        mu_out, w_num, w_den, groups, compiled, _ = self._tables
+        ones = np.ones_like(flat[0])
+        strength = []
+        for antecedents in compiled:
+            s = ones
+            for i, mf in antecedents:
+                s = np.minimum(s, mf(flat[i]))
+            strength.append(s)
+        # (n_out, N): the strength of each consequent; its clipped set, aggregated by max: (N, M)
+        per_out = np.stack(
+            [np.max([strength[k] for k in g], axis=0) if g else 0.0 * ones for g in groups]
+        )
+        agg = np.minimum(per_out[:, :, None], mu_out[:, None, :]).max(axis=0)
+        den = agg @ w_den
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = np.where(den > 0.0, (agg @ w_num) / den, self.no_fire_value)
+        bad = ~np.all(np.isfinite(np.stack(flat)), axis=0)
+        out[bad] = np.nan
+        out = out.reshape(shape)
+        return out if shape else float(out)
+
+    def evaluate_one(self, *x: float) -> float:
+        """:meth:`evaluate` for one input tuple: plain Python up to the aggregation."""
+        if not all(math.isfinite(v) for v in x):
+            return math.nan
+        return self._evaluate_finite(x)
+
+    def _evaluate_finite(self, x: tuple[float, ...]) -> float:
+        """:meth:`evaluate_one` for inputs known to be finite (the shields check them first)."""
+        strengths, mu_t, weights = self._tables[5]
+        # (M, n_out) view of the output sets: each clipped at its consequent's strength, max
+        agg = _max_reduce(np.minimum(mu_t, strengths(*x)), axis=1)
+        den, num = (agg @ weights).tolist()
+        return num / den if den > 0.0 else self.no_fire_value
+
+
+def _membership_source(mf: Trapezoid, x: str, const) -> str:
+    """A Python expression for mf(x), constants bound by ``const`` (the hot path, inlined)."""
+    rise = fall = "0.0"  # vertical edges (and the shoulders' infinite sides)
+    if mf.a != mf.b:
+        a, k = const(mf.a), const(1 / (mf.b - mf.a))
+        rise = f"(0.0 if {x} <= {a} else ({x} - {a}) * {k})"
+    if mf.c != mf.d:
+        d, k = const(mf.d), const(1 / (mf.d - mf.c))
+        fall = f"(0.0 if {x} >= {d} else ({d} - {x}) * {k})"
+    return f"({rise} if {x} < {const(mf.b)} else ({fall} if {x} > {const(mf.c)} else 1.0))"
+
+
+def _compile_strengths(inputs, rules, out_terms):
+    """Compile the rule base into one straight-line function: inputs -> the strength of each
+    output term (max over its rules of the min over their antecedents). Same result as the
+    vectorised path of :meth:`MamdaniSystem.evaluate`, several times faster than loops over
+    the rule objects, which a 100 Hz control loop notices."""
+    consts: dict[str, float] = {}
+
+    def const(value: float) -> str:
+        name = f"k{len(consts)}"
+        consts[name] = float(value)
+        return name
+
+    args = [f"x{i}" for i in range(len(inputs))]
+    lines = [f"def strengths({', '.join(args)}):"]
+    for i, var in enumerate(inputs):
+        for j, mf in enumerate(var.terms.values()):
+            lines.append(f"    m{i}_{j} = {_membership_source(mf, args[i], const)}")
+    index = [{t: j for j, t in enumerate(var.terms)} for var in inputs]
+    for k, rule in enumerate(rules):
+        names = [f"m{i}_{index[i][t]}" for i, t in enumerate(rule.when) if t is not None]
+        lines.append(f"    r{k} = {names[0] if names else '1.0'}")
+        for n in names[1:]:
+            lines.append(f"    r{k} = {n} if {n} < r{k} else r{k}")
+    outs = []
+    for j, term in enumerate(out_terms):
+        lines.append(f"    o{j} = 0.0")
+        for k, rule in enumerate(rules):
+            if rule.then == term:
+                lines.append(f"    o{j} = r{k} if r{k} > o{j} else o{j}")
+        outs.append(f"o{j}")
+    lines.append(f"    return [{', '.join(outs)}]")
+    namespace = dict(consts)
+    exec("\n".join(lines), namespace)  # generated from validated numbers only
+    return namespace["strengths"]
+
+
+_max_reduce = np.maximum.reduce  # skips ndarray.max's Python wrapper: the hot path calls it

@@ -1,0 +1,93 @@
+"""The cell's timing and what one control tick reports (:class:`~ttc_gym.sim.cell.Cell` runs
+it): the control rate and physics substeps, the sphere set the shield watches, the lamp."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ttc_gym.safety import ShieldDecision, _checks
+from ttc_gym.safety.monitor import MonitorEvent
+from ttc_gym.sim.sensing import SPHERE_SETS
+
+__all__ = ["HAND_REST", "LAMP_COLOURS", "SimConfig", "Tick"]
+
+LAMP_COLOURS = {
+    "clear": (0.1, 0.8, 0.2, 1.0),
+    "warning": (1.0, 0.6, 0.0, 1.0),
+    "stopped": (0.9, 0.1, 0.1, 1.0),
+}
+"""The lamp on the robot's base shows the shield's state in these colours (RGBA)."""
+
+HAND_REST = (0.85, 0.22, 0.12)
+"""Where the human's hand rests after a reset (near the human's side of the table), m."""
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Timing and sensing of the cell."""
+
+    control_hz: float = 100.0
+    """Rate of Algorithm 1 and the controller, Hz (chapter: 100)."""
+    substeps: int = 5
+    """Physics steps per control period; the model's timestep is 1 / (control_hz * substeps)."""
+    sphere_set: str = "effector"
+    """``"effector"``: the chapter's TCP-and-hand pair; ``"whole_body"``: robot links against
+    the human's arm (module :mod:`ttc_gym.sim.sensing`)."""
+    warning_factor: float = 2.0
+    """The lamp warns (amber) while the criterion is below this many times its threshold
+    (TTC below 2 tt_stop, or distance below 2 S), >= 1."""
+    grasp_tolerance_m: float = 0.02
+    """A grasp succeeds when a token's centre is this close to the TCP, m."""
+
+    def __post_init__(self) -> None:
+        _checks.positive("control_hz", self.control_hz)
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+        _checks.choice("sphere_set", self.sphere_set, SPHERE_SETS)
+        if not self.warning_factor >= 1.0:
+            raise ValueError(f"warning_factor must be >= 1, got {self.warning_factor!r}")
+        _checks.positive("grasp_tolerance_m", self.grasp_tolerance_m)
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.control_hz
+
+    @property
+    def timestep_s(self) -> float:
+        return self.dt_s / self.substeps
+
+
+class Tick(NamedTuple):
+    """What one control period did.
+
+    Attributes:
+        time_s: simulation time at the start of the tick, s.
+        speed_mps: the speed Algorithm 1 published (nominal or 0), m/s.
+        stopped: the safety stop is latched.
+        event: :class:`~ttc_gym.safety.monitor.MonitorEvent` of the tick.
+        decision: the shield's :class:`~ttc_gym.safety.ShieldDecision`.
+        lamp: ``"clear"``, ``"warning"`` or ``"stopped"``.
+        tcp_m, tcp_velocity_mps: the effector sphere as sensed, (3,).
+        hand_m: the hand's centre, (3,).
+        surface_distance_m: between the effector and hand spheres (< 0: they overlap), m.
+        separation_m: between the hand sphere and the nearest of all the robot's spheres
+            (:data:`~ttc_gym.sim.sensing.ROBOT_SPHERES`), whatever set the shield watches, m.
+        tcp_speed_mps: the TCP's speed, m/s.
+    """
+
+    time_s: float
+    speed_mps: float
+    stopped: bool
+    event: MonitorEvent
+    decision: ShieldDecision
+    lamp: str
+    tcp_m: NDArray[np.float64]
+    tcp_velocity_mps: NDArray[np.float64]
+    hand_m: NDArray[np.float64]
+    surface_distance_m: float
+    separation_m: float
+    tcp_speed_mps: float
