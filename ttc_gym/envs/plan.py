@@ -162,30 +162,34 @@ class PlanExecutor:
 
     def _ticks_until_done(self, s, action: int, tick, step: StepTotals) -> str | None:
         """Tick until a move settles or a wait ends; an outcome that ends the decision first."""
-        end = float(self.cell.data.time) + s.seconds if isinstance(s, Dwell) else None
+        cell, tray = self.cell, self.tray
+        data, monitor, controller = cell.data, cell.monitor, cell.controller
+        end = float(data.time) + s.seconds if isinstance(s, Dwell) else None
         if isinstance(s, Until):
             end = s.time_s
-        settled_s = 0.0
-        while True:
-            if self.tray.full:
+        is_move, settled_s = isinstance(s, Move), 0.0
+        time_limit = self.max_episode_s - 1e-9
+        watch = action if action < tray.n else -1  # the decision's compartment
+        while True:  # the env's hot loop: names bound once, above
+            if tray.full:
                 return "tray_full"
-            if self.cell.data.time >= self.max_episode_s - 1e-9:
+            if data.time >= time_limit:
                 return "time_limit"
-            if action < self.tray.n and not self.placed and self.tray.occupancy[action]:
-                self.cell.move_to(self.cell.controller.point())  # hold where it is
+            if watch >= 0 and not self.placed and tray.occupancy[watch]:
+                cell.move_to(controller.point())  # hold where it is
                 return "taken"
             t = tick()
             if step.resumed:
                 return "resumed"
-            if self.cell.monitor.stopped:
+            if monitor.stopped:
                 continue
-            if isinstance(s, Move):
-                if self.cell.controller.arrived:
+            if is_move:
+                if controller.arrived:
                     settled_s += self.dt_s
                     err = t.tcp_m - s.goal
                     if float(err @ err) < SETTLE_TOL_M**2 or settled_s > SETTLE_MAX_S:
                         return None
-            elif float(self.cell.data.time) >= end - 1e-9:
+            elif float(data.time) >= end - 1e-9:
                 return None
 
     def _move(self, goal) -> None:

@@ -94,6 +94,7 @@ class Cell:
         self._qadr = self.controller.qadr
         self._tcp_site = m.site("tcp").id
         self.tokens = Tokens(self.model, self.data, self.controller, sim.grasp_tolerance_m)
+        self._enforcing, self._warning_factor = shield.enforcing, sim.warning_factor
         self._renderer: mujoco.Renderer | None = None
         self._radius_sum = float(self.sensing.robot_radii[0] + self.sensing.human_radii[0])
         # every robot sphere, for the separation of the hand from the robot (metrics, contacts)
@@ -265,10 +266,7 @@ class Cell:
         ``warning_factor`` of its threshold; green otherwise."""
         if stopped:
             return "stopped"
-        if (
-            self.shield.enforcing
-            and decision.value < self.sim_cfg.warning_factor * decision.threshold
-        ):
+        if self._enforcing and decision.value < self._warning_factor * decision.threshold:
             return "warning"
         return "clear"
 
