@@ -100,6 +100,16 @@ def broadcast_batch(**arrays: NDArray[np.float64]) -> tuple[int, ...]:
         raise ValueError(f"shapes do not broadcast over the batch axes: {shapes}") from None
 
 
+def with_radii(shape: tuple[int, ...], radius: NDArray[np.float64]) -> tuple[int, ...]:
+    """The batch shape broadcast with the radii's, or a ValueError saying which do not fit."""
+    try:
+        return np.broadcast_shapes(shape, radius.shape)
+    except ValueError:
+        raise ValueError(
+            f"radii of shape {radius.shape} do not broadcast with the batch shape {shape}"
+        ) from None
+
+
 def choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
     """One of a fixed set of names."""
     if value not in allowed:

@@ -175,12 +175,7 @@ class Shield(ABC):
         r_r = self.robot_radius_m if r_r is None else _checks.positive_array("r_r", r_r)
         r_h = self.human_radius_m if r_h is None else _checks.positive_array("r_h", r_h)
         radius = np.asarray(r_r + r_h, dtype=np.float64)
-        try:
-            shape = np.broadcast_shapes(shape, radius.shape)
-        except ValueError:
-            raise ValueError(
-                f"radii of shape {radius.shape} do not broadcast with the batch shape {shape}"
-            ) from None
+        shape = _checks.with_radii(shape, radius)
         full = (*shape, 3)  # every operand at the full batch shape (views, no copies)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             p = np.broadcast_to(p_r - p_h, full)  # an overflow here is caught as invalid below

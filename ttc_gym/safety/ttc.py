@@ -60,12 +60,7 @@ def time_to_contact(
     v_h = _checks.vec3("v_h", v_h)
     radius = _checks.positive_array("r_r", r_r) + _checks.positive_array("r_h", r_h)
     shape = _checks.broadcast_batch(p_r=p_r, v_r=v_r, p_h=p_h, v_h=v_h)
-    try:
-        shape = np.broadcast_shapes(shape, radius.shape)
-    except ValueError:
-        raise ValueError(
-            f"radii of shape {radius.shape} do not broadcast with the batch shape {shape}"
-        ) from None
+    shape = _checks.with_radii(shape, radius)
 
     # A batch of at least one, at the full broadcast shape, so that the masked writes below apply
     # to arrays (a view, no copy, where an input is smaller than the batch).
