@@ -167,22 +167,38 @@ class TrayCollabEnv(gym.Env):
             nominal_speed_mps, stopping_time_s, sphere_set, sensor_noise_std_m,
             sensor_latency_s, reward_weights, max_episode_s, wait_s, moving_threshold_mps,
         )  # fmt: skip
-        self.parts = parts
-        self.cell_cfg = parts.cell
+        self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera
+        self._viewer = None
+        self.on_tick = None
+        """A callable run with the env after every 100 Hz tick (videos, logging), or None."""
+        self._compose(parts, owners(tray_rows, tray_cols, interaction))
+        n = self.n
+        self.action_space = spaces.Discrete(n + 1)
+        self.wait_action = n
+        self.obs_layout = ObsLayout(n)
+        self.observation_space = spaces.Box(
+            self.obs_layout.low, self.obs_layout.high, dtype=np.float32
+        )
+        self.obs_names = self.obs_layout.names
+        unit = 10.0 if self.cell.shield.unit == "s" else 2.0  # the criterion's full scale
+        self.observer = Observer(self.obs_layout, unit, self.max_episode_s)
+
+    def _compose(self, parts: config.EnvParts, owner: NDArray[np.int64]) -> None:
+        """The cell, the human, the tray and the robot's plan, from the checked arguments."""
+        self.parts, self.cell_cfg = parts, parts.cell
         self.cell = Cell(parts.shield, cell=parts.cell, controller=parts.controller, sim=parts.sim)
         self.model, self.data = self.cell.model, self.cell.data
         self.dt_s = parts.sim.dt_s
         self.human_model, self.tracker = parts.human, parts.tracker
-        self.interaction, self.reward_weights = interaction, parts.reward_weights
+        self.interaction, self.reward_weights = parts.interaction, parts.reward_weights
         self.max_episode_s, self.wait_s = parts.max_episode_s, parts.wait_s
         self.moving_threshold_mps = parts.moving_threshold_mps
         self.n = n = parts.cell.n_compartments
-        self.owner = owners(tray_rows, tray_cols, interaction)
-        self.compartments = parts.cell.compartment_centers()
-        self.tray = Tray(self.owner, self.compartments)
+        self.owner, self.compartments = owner, parts.cell.compartment_centers()
+        self.tray = Tray(owner, self.compartments)
         self.layout = TaskLayout(
             compartments=self.compartments,
-            owner=self.owner,
+            owner=owner,
             feeder=self.cell.feeder_position("human"),
             rest=np.array(HAND_REST),
         )
@@ -194,20 +210,7 @@ class TrayCollabEnv(gym.Env):
         self.plan = PlanExecutor(
             self.cell, self.tray, self._robot_tokens, self.max_episode_s, self.wait_s
         )
-        self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera
-        self._viewer = None
-        self.on_tick = None
-        """A callable run with the env after every 100 Hz tick (videos, logging), or None."""
         self._ready_q = _ready_pose(self.cell_cfg)
-        self.action_space = spaces.Discrete(n + 1)
-        self.wait_action = n
-        self.obs_layout = ObsLayout(n)
-        self.observation_space = spaces.Box(
-            self.obs_layout.low, self.obs_layout.high, dtype=np.float32
-        )
-        self.obs_names = self.obs_layout.names
-        unit = 10.0 if self.cell.shield.unit == "s" else 2.0  # the criterion's full scale
-        self.observer = Observer(self.obs_layout, unit, self.max_episode_s)
 
     @property
     def latency_ticks(self) -> int:

@@ -94,8 +94,13 @@ def build_spec(cfg: CellConfig | None = None) -> mujoco.MjSpec:
     cfg = cfg or CellConfig()
     spec = mujoco.MjSpec.from_file(str(CELL_XML))
     add_robot_spheres(spec)
-    world = spec.worldbody
-    # the tray: a base plate, walls between compartments, a site per compartment
+    _add_tray(spec.worldbody, cfg)
+    _add_tokens(spec, cfg)
+    return spec
+
+
+def _add_tray(world, cfg: CellConfig) -> None:
+    """A base plate, walls between the compartments, a site per compartment."""
     p = cfg.pitch_m
     cx, cy = cfg.tray_center_m
     lx, ly = cfg.tray_rows * p / 2, cfg.tray_cols * p / 2
@@ -129,7 +134,12 @@ def build_spec(cfg: CellConfig | None = None) -> mujoco.MjSpec:
         world.add_site(
             name=f"compartment_{k}", pos=list(c), size=[0.012, 0, 0], rgba=[1, 1, 1, 0.4], group=4
         )
-    # tokens in the feeders, each with an inactive carrying weld
+
+
+def _add_tokens(spec: mujoco.MjSpec, cfg: CellConfig) -> None:
+    """The tokens in the feeders, each with an inactive carrying weld (robot's gripper or the
+    human's hand)."""
+    world = spec.worldbody
     feeders = {
         "robot": ((0.28, -0.38), [0.2, 0.4, 0.85, 1.0], "gripper_base"),
         "human": ((0.72, 0.38), [0.85, 0.25, 0.2, 1.0], "human_hand"),
@@ -170,7 +180,6 @@ def build_spec(cfg: CellConfig | None = None) -> mujoco.MjSpec:
                 objtype=mujoco.mjtObj.mjOBJ_BODY,
             )
             weld.active = False
-    return spec
 
 
 @cache
