@@ -50,8 +50,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     for key, module in COMMANDS.items():
         if tuple(argv[: len(key)]) == key:
-            target = importlib.import_module(module)  # render_cell sets MUJOCO_GL=egl itself
-            code = target.main(argv[len(key) :])
+            try:
+                target = importlib.import_module(module)  # render_cell sets MUJOCO_GL=egl
+            except ModuleNotFoundError as exc:
+                return _missing_extra(" ".join(key), exc)
+            try:
+                code = target.main(argv[len(key) :])
+            except ModuleNotFoundError as exc:  # imported on the way (torch for a model)
+                return _missing_extra(" ".join(key), exc)
             return code if isinstance(code, int) else 0  # some mains return their results
     groups = sorted({k[0] for k in COMMANDS if len(k) > 1})
     if argv[0] in groups:
@@ -60,6 +66,27 @@ def main(argv: list[str] | None = None) -> int:
     else:
         msg = f"unknown command {argv[0]!r}; commands: {sorted({k[0] for k in COMMANDS})}"
     print(f"error: {msg}", file=sys.stderr)
+    return 2
+
+
+EXTRAS = {  # the optional dependency a module comes with (pyproject.toml)
+    "scipy": "bench", "scikit_posthocs": "bench", "matplotlib": "bench", "tqdm": "bench",
+    "imageio": "bench", "imageio_ffmpeg": "bench", "ray": "ray", "torch": "rl",
+    "stable_baselines3": "rl", "sb3_contrib": "rl", "yaml": "rl", "tensorboard": "rl",
+}  # fmt: skip
+
+
+def _missing_extra(command: str, exc: ModuleNotFoundError) -> int:
+    """One line saying which extra a command needs, instead of an ImportError's traceback."""
+    name = (exc.name or "").split(".")[0]
+    extra = EXTRAS.get(name)
+    if extra is None:
+        raise exc
+    print(
+        f"error: 'ttc-gym {command}' needs the {extra!r} extra (module {name!r} is missing): "
+        f"pip install 'ttc-gym[{extra}]' (from a checkout: pip install -e '.[{extra}]')",
+        file=sys.stderr,
+    )
     return 2
 
 

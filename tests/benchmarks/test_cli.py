@@ -59,3 +59,21 @@ def test_a_bad_option_of_a_benchmark_command_is_one_line_and_exit_2(capsys):
             raise AssertionError(f"{argv} did not exit")
         err = capsys.readouterr().err
         assert err.startswith("error: argument ") and err.count("\n") == 1, err
+
+
+def test_a_missing_extra_is_named_in_one_line(capsys, monkeypatch):
+    """Installed without the bench extra, 'ttc-gym bench' says which extra to install."""
+    import importlib
+
+    real = importlib.import_module
+
+    def without_tqdm(name, *args):
+        if name == "ttc_gym.benchmarks.bench":
+            raise ModuleNotFoundError("No module named 'tqdm'", name="tqdm")
+        return real(name, *args)
+
+    monkeypatch.setattr(importlib, "import_module", without_tqdm)
+    assert cli.main(["bench", "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'ttc-gym bench' needs the 'bench' extra" in err
+    assert "pip install 'ttc-gym[bench]'" in err
