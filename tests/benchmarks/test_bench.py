@@ -457,3 +457,23 @@ def test_the_readme_shows_the_table_that_bench_quick_prints(tmp_path):
     readme = (ROOT / "README.md").read_text()
     block = readme.split("<!-- bench-quick -->\n")[1].split("<!-- /bench-quick -->")[0]
     assert block.splitlines() == printed
+
+
+def test_an_immutable_out_folder_is_one_line(tmp_path, capsys):
+    """``chattr +i``: even root cannot write there. Where the filesystem or the user cannot
+    set the flag, the case is skipped (the read-only test above covers the same path)."""
+    out = tmp_path / "frozen"
+    out.mkdir()
+    if shutil.which("chattr") is None:
+        pytest.skip("no chattr on this machine")
+    if subprocess.run(["chattr", "+i", str(out)], capture_output=True).returncode != 0:
+        pytest.skip("this filesystem or user cannot make a folder immutable")
+    try:
+        with pytest.raises(SystemExit) as exit_:
+            _bench(SMALL, out)
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and err.count("\n") == 1
+        assert err.startswith(f"error: cannot write into --out {out}: Operation not permitted")
+        assert not any(out.iterdir())
+    finally:
+        subprocess.run(["chattr", "-i", str(out)], capture_output=True)
