@@ -67,8 +67,8 @@ def _decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]:
     return time.perf_counter() - t0, sim, n
 
 
-def env_vs_raw(shield: str, decisions: int, repeat: int) -> dict[str, float]:
-    env = _Recording(shield=shield, interaction="medium")
+def env_vs_raw(shield: str, decisions: int, repeat: int, sleep: bool = False) -> dict[str, float]:
+    env = _Recording(shield=shield, interaction="medium", sleep=sleep)
     m, substeps = env.model, env.cell.sim_cfg.substeps
     best_env = best_raw = float("inf")
     sim_s = wall_s = 0.0
@@ -162,19 +162,26 @@ def main(argv: list[str] | None = None) -> dict:
     if args.decisions < 1 or args.repeat < 1 or args.async_steps < 0:
         parser.error("--decisions and --repeat must be >= 1 and --async-steps >= 0")
     r = env_vs_raw(args.shield, args.decisions, args.repeat)
+    asleep = env_vs_raw(args.shield, args.decisions, args.repeat, sleep=True)
     pusher = pusher_overhead(2000, args.repeat)
-    print(f"TrayCollab-v0 ({args.shield}, medium, co-worker, random planner):")
+    for label, x in (("", r), (", sleep=True (MuJoCo's sleeping islands)", asleep)):
+        print(f"TrayCollab-v0 ({args.shield}, medium, co-worker, random planner{label}):")
+        print(
+            f"  {x['decisions_per_s']:.1f} decisions/s, "
+            f"{x['sim_s_per_wall_s']:.1f} simulated s per wall s"
+        )
+        print(
+            f"  100 Hz tick {x['tick_s'] * 1e6:.0f} us, "
+            f"its raw physics {x['raw_tick_s'] * 1e6:.0f} us: "
+            f"{x['ratio']:.2f}x (goal <= {GOAL_RATIO})"
+        )
     print(
-        f"  {r['decisions_per_s']:.1f} decisions/s, "
-        f"{r['sim_s_per_wall_s']:.1f} simulated s per wall s"
-    )
-    print(
-        f"  100 Hz tick {r['tick_s'] * 1e6:.0f} us, "
-        f"its raw physics {r['raw_tick_s'] * 1e6:.0f} us: "
-        f"{r['ratio']:.2f}x (goal <= {GOAL_RATIO})"
+        f"sleep=True against the default, same run: {r['tick_s'] / asleep['tick_s']:.2f}x "
+        f"faster ticks, {asleep['sim_s_per_wall_s'] / r['sim_s_per_wall_s']:.2f}x the "
+        "simulated seconds per wall second"
     )
     print(f"Pusher-v5 step / its raw physics: {pusher:.2f}x")
-    out = {**r, "pusher_ratio": pusher}
+    out = {**r, "pusher_ratio": pusher, "sleep": asleep}
     if args.async_steps:
         one, two = async_throughput(1, args.async_steps), async_throughput(2, args.async_steps)
         print(

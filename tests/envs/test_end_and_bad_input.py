@@ -111,3 +111,19 @@ def test_human_rendering_without_a_display_raises_and_the_interpreter_lives_on()
     assert proc.returncode == 0, proc.stderr
     assert "raised: render_mode='human' needs a display" in proc.stdout
     assert "rgb_array" in proc.stdout and "still running" in proc.stdout
+
+
+def test_sleeping_islands_keep_the_task_and_the_checker_happy():
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(gym.make("TrayCollab-v0", sleep=True).unwrapped, skip_render_check=True)
+    env = gym.make("TrayCollab-v0", sleep=True, interaction="high", tray_rows=2, tray_cols=2)
+    obs, _ = env.reset(seed=5)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        mask = env.unwrapped.action_masks()
+        obs, _, terminated, truncated, info = env.step(int(np.flatnonzero(mask)[0]))
+    assert terminated and info["targets_filled_robot"] + info["targets_filled_human"] == 4
+    assert info["targets_filled_robot"] >= 1 and info["contacts_moving"] == 0
+    with pytest.raises(ValueError, match="sleep must be True or False, got 'on'"):
+        gym.make("TrayCollab-v0", sleep="on")

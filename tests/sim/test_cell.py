@@ -153,3 +153,40 @@ def test_render_is_not_blank():
     b = cell.render("overview", 160, 120).astype(int)
     cell.close()
     assert np.abs(a - b).sum() > 0
+
+
+def test_with_sleeping_islands_resting_tokens_stay_put_and_wake_when_grasped():
+    """``SimConfig(sleep=True)``: the feeders' tokens fall asleep and do not drift over a minute
+    of simulated time; a grasped token wakes and goes with the gripper."""
+    cell = Cell("none", sim=SimConfig(sleep=True))
+    d = cell.data
+    for _ in range(100):  # 1 s: the tokens settle into their contacts (0.4 mm, as without)
+        cell.tick([1.3, 0.6, 0.3], [0.0, 0.0, 0.0])
+    start = {t: cell.token_position(t).copy() for t in ("token_robot_0", "token_human_3")}
+    for _ in range(6000):  # 60 s, the arm at rest, the hand away
+        cell.tick([1.3, 0.6, 0.3], [0.0, 0.0, 0.0])
+    assert d.ntree_awake < cell.model.ntree  # something sleeps
+    for token, p0 in start.items():
+        assert np.abs(cell.token_position(token) - p0).max() < 1e-6, token
+    token = "token_robot_0"
+    cell.settle_at(cell.token_position(token) + (0.0, 0.0, 0.004))
+    assert cell.grasp(token)
+    z0 = float(cell.token_position(token)[2])
+    cell.move_to(cell.tcp()[0] + (0.0, 0.0, 0.1))
+    for _ in range(150):
+        cell.tick([1.3, 0.6, 0.3], [0.0, 0.0, 0.0])
+    assert float(cell.token_position(token)[2]) > z0 + 0.08  # carried up with the gripper
+
+
+def test_with_sleeping_islands_the_physics_is_deterministic():
+    def run():
+        cell = Cell("ttc", sim=SimConfig(sleep=True))
+        cell.move_to([0.45, 0.1, 0.15])
+        for k in range(300):
+            cell.tick([0.9 - 0.001 * k, 0.2, 0.15], [-0.1, 0.0, 0.0])
+        return cell.data.qpos.copy(), cell.data.qvel.copy()
+
+    (q1, v1), (q2, v2) = run(), run()
+    assert np.array_equal(q1, q2) and np.array_equal(v1, v2)
+    with pytest.raises(ValueError, match="sleep must be True or False"):
+        SimConfig(sleep="yes")

@@ -48,7 +48,7 @@ class EnvParts:
 def build(
     shield, shield_params, human, human_params, interaction, tray_rows, tray_cols,
     nominal_speed_mps, stopping_time_s, sphere_set, sensor_noise_std_m, sensor_latency_s,
-    reward_weights, max_episode_s, wait_s, moving_threshold_mps,
+    reward_weights, max_episode_s, wait_s, moving_threshold_mps, sleep=False,
 ) -> EnvParts:  # fmt: skip
     """Check every argument of :class:`~ttc_gym.envs.tray_collab.TrayCollabEnv` (but the
     rendering ones) and build its parts; ``ValueError`` naming the first bad one."""
@@ -70,7 +70,7 @@ def build(
     ):
         _checks.non_negative(name, value)
     check_max_episode_s(max_episode_s)
-    sim = SimConfig(sphere_set=sphere_set)
+    sim = SimConfig(sphere_set=sphere_set, sleep=sleep)
     return EnvParts(
         shield=_shield(shield, shield_params),
         human=make_human(human, human_params, STEAL_PROBABILITY[interaction]),

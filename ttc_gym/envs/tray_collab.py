@@ -128,7 +128,9 @@ class TrayCollabEnv(gym.Env):
     ``sensor_latency_s`` (whole 0.01 s ticks, at most :data:`MAX_SENSOR_LATENCY_S`),
     ``reward_weights`` (dict or RewardWeights), ``max_episode_s`` (0.01 s to a day),
     ``wait_s``, ``moving_threshold_mps``, ``render_mode`` ("rgb_array", "human"), ``width``,
-    ``height``, ``camera``. A bad value raises ``ValueError`` naming it. The attribute
+    ``height``, ``camera``, ``sleep`` (MuJoCo's sleeping islands for resting bodies:
+    :attr:`~ttc_gym.sim.tick.SimConfig.sleep`, off by default). A bad value raises
+    ``ValueError`` naming it. The attribute
     ``on_tick`` (default None) takes a callable run with the env after every 100 Hz tick, for
     videos and logs (``ttc-gym render --out episode.mp4`` records its frames so).
 
@@ -160,12 +162,13 @@ class TrayCollabEnv(gym.Env):
         width: int = 640,
         height: int = 480,
         camera: str = "overview",
+        sleep: bool = False,
     ):
         config.check_rendering(render_mode, width, height, camera)
         parts = config.build(
             shield, shield_params, human, human_params, interaction, tray_rows, tray_cols,
             nominal_speed_mps, stopping_time_s, sphere_set, sensor_noise_std_m,
-            sensor_latency_s, reward_weights, max_episode_s, wait_s, moving_threshold_mps,
+            sensor_latency_s, reward_weights, max_episode_s, wait_s, moving_threshold_mps, sleep,
         )  # fmt: skip
         self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera
         self._viewer = None

@@ -82,6 +82,8 @@ class Cell:
         self.cell_cfg, self.controller_cfg, self.sim_cfg = cell, controller, sim
         self.model = build_model(cell)
         self.model.opt.timestep = sim.timestep_s
+        if sim.sleep:
+            self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.data = mujoco.MjData(self.model)
         shield = make_shield(shield) if isinstance(shield, str) else shield
         self.monitor = SafetyMonitor(shield, controller.nominal_speed_mps)

@@ -42,6 +42,10 @@ class SimConfig:
     (TTC below 2 tt_stop, or distance below 2 S), >= 1."""
     grasp_tolerance_m: float = 0.02
     """A grasp succeeds when a token's centre is this close to the TCP, m."""
+    sleep: bool = False
+    """MuJoCo's sleeping islands (``mjENBL_SLEEP``, MuJoCo >= 4): bodies at rest (the tokens in
+    the feeders and the tray) stop being simulated until something touches, welds or moves
+    them. About 2x the env's speed here; off by default until the studies are rerun with it."""
 
     def __post_init__(self) -> None:
         _checks.positive("control_hz", self.control_hz)
@@ -51,6 +55,7 @@ class SimConfig:
         if not self.warning_factor >= 1.0:
             raise ValueError(f"warning_factor must be >= 1, got {self.warning_factor!r}")
         _checks.positive("grasp_tolerance_m", self.grasp_tolerance_m)
+        _checks.boolean("sleep", self.sleep)
 
     @property
     def dt_s(self) -> float:
