@@ -18,6 +18,7 @@ It lives in ``benchmarks/`` because it composes every layer (DESIGN.md).
 from __future__ import annotations
 
 import importlib
+import os
 import signal
 import sys
 
@@ -100,7 +101,13 @@ def exit_with(code: int) -> None:
 
 def entry() -> None:
     """The console script."""
-    exit_with(main())
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader went away (``ttc-gym --help | head``): no traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 141  # as a shell reports a process ended by SIGPIPE
+    exit_with(code)
 
 
 if __name__ == "__main__":

@@ -77,3 +77,19 @@ def test_a_missing_extra_is_named_in_one_line(capsys, monkeypatch):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "'ttc-gym bench' needs the 'bench' extra" in err
     assert "pip install 'ttc-gym[bench]'" in err
+
+
+def test_a_reader_that_goes_away_gets_no_traceback():
+    """``ttc-gym --help | head``: the pipe is closed before the command writes."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = shutil.which("ttc-gym", path=str(Path(sys.executable).parent))
+    proc = subprocess.Popen(
+        [script, "--help"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    proc.stdout.close()  # the reader is gone before the interpreter has even started
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 141 and "Traceback" not in err, err
