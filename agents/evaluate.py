@@ -17,6 +17,7 @@ when the tray was not filled in time).
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -71,6 +72,7 @@ class ModelPlanner:
         return int(action)
 
 
+@functools.cache
 def shipped_models() -> dict[str, Path]:
     """The planner models that ship with the package, by name (their folder under
     ``agents/models/``): usable as ``--planner NAME`` from a checkout or an installed wheel."""
@@ -78,27 +80,36 @@ def shipped_models() -> dict[str, Path]:
     return {path.parent.name: path for path in sorted(root.glob("*/model.zip"))}
 
 
-def resolve_planner(planner: str) -> str:
-    """A scripted planner's or shipped model's name as given, or an existing model file's path;
+def model_path(planner: str) -> Path:
+    """The model file a planner names: a shipped model's name or an existing file's path;
     ``ValueError`` naming what is allowed otherwise."""
     from ttc_gym.agents.scripted import PLANNERS
 
-    if planner in PLANNERS or planner in shipped_models() or Path(planner).is_file():
-        return planner
-    raise ValueError(
-        f"planner must be one of {sorted(PLANNERS)}, a shipped model "
-        f"{sorted(shipped_models())} or an existing MaskablePPO model .zip, got {planner!r}"
-    )
+    path = shipped_models().get(planner) or Path(planner)
+    if not path.is_file():
+        raise ValueError(
+            f"planner must be one of {sorted(PLANNERS)}, a shipped model "
+            f"{sorted(shipped_models())} or an existing MaskablePPO model .zip, got {planner!r}"
+        )
+    return path
+
+
+def resolve_planner(planner: str) -> str:
+    """``planner`` if it is a scripted planner's name or names a model (:func:`model_path`)."""
+    from ttc_gym.agents.scripted import PLANNERS
+
+    if planner not in PLANNERS:
+        model_path(planner)
+    return planner
 
 
 def make(planner: str, env, seed: int | None):
     """The planner ``planner`` (:func:`resolve_planner`) for ``env``, seeded."""
     from ttc_gym.agents.scripted import PLANNERS, make_planner
 
-    resolve_planner(planner)
     if planner in PLANNERS:
         return make_planner(planner, env, seed)
-    return ModelPlanner(shipped_models().get(planner, planner))
+    return ModelPlanner(model_path(planner))
 
 
 def episode_metrics(info: dict, sim_time_s: float) -> dict[str, float]:

@@ -54,7 +54,7 @@ from ttc_gym.benchmarks.suite.runner import (
 )
 from ttc_gym.benchmarks.suite.store import EpisodeStore, StoreError
 from ttc_gym.benchmarks.suite.units import (
-    HUMANS,
+    HUMAN_NAMES,
     SCRIPTED_PLANNERS,
     WorkUnit,
     check_human,
@@ -115,7 +115,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     )
     p.add_argument("--shields", nargs="+", metavar="NAME", help=f"of {list(SHIELD_NAMES)}")
     p.add_argument(
-        "--humans", nargs="+", metavar="NAME", help=f"of {list(HUMANS)} or replay:<csv path>"
+        "--humans", nargs="+", metavar="NAME", help=f"of {list(HUMAN_NAMES)} or replay:<csv path>"
     )
     p.add_argument("--interaction", nargs="+", metavar="LEVEL", help=f"of {list(INTERACTIONS)}")
     p.add_argument(

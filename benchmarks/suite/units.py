@@ -20,7 +20,7 @@ from ttc_gym.safety import SHIELD_NAMES
 
 __all__ = [
     "COLUMNS",
-    "HUMANS",
+    "HUMAN_NAMES",
     "WorkUnit",
     "check_human",
     "check_planner",
@@ -28,8 +28,6 @@ __all__ = [
     "run_unit",
 ]
 
-HUMANS = HUMAN_NAMES
-"""Human models by name; ``replay:<csv path>`` replays a recorded hand trajectory too."""
 
 SCRIPTED_PLANNERS = tuple(PLANNERS)
 
@@ -124,9 +122,9 @@ class WorkUnit:
         """The unit's planner: a scripted one seeded by the unit, or the saved model."""
         if self.planner in SCRIPTED_PLANNERS:
             return make_planner(self.planner, env, self.seed)
-        from ttc_gym.agents.evaluate import shipped_models
+        from ttc_gym.agents.evaluate import model_path
 
-        return _model(str(shipped_models().get(self.planner, self.planner)))
+        return _model(str(model_path(self.planner)))
 
 
 def matrix(

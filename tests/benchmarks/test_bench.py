@@ -218,14 +218,14 @@ def _cmd(*args):
     return [sys.executable, "-m", "ttc_gym.benchmarks.bench", *args, "--no-progress"]
 
 
-def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_goes_on(tmp_path):
-    out = tmp_path / "bench"
-    args = ["--shields", "ttc", "--planners", "nearest", "--episodes", "40", "--max-episode-s", "5"]
+CTRL_C_ARGS = ["--shields", "ttc", "--planners", "nearest", "--episodes", "40"]
+CTRL_C_ARGS += ["--max-episode-s", "5", "--workers", "2"]
+
+
+def _bench_with_rows(out: Path) -> tuple[subprocess.Popen, Path]:
+    """A 40-episode bench in a subprocess, once two episodes are on disk (or after 120 s)."""
     proc = subprocess.Popen(
-        _cmd(*args, "--workers", "2", "--out", str(out)),
-        cwd=ROOT,
-        stderr=subprocess.PIPE,
-        text=True,
+        _cmd(*CTRL_C_ARGS, "--out", str(out)), cwd=ROOT, stderr=subprocess.PIPE, text=True
     )
     csv_path = out / "episodes.csv"
     deadline = time.monotonic() + 120
@@ -233,6 +233,12 @@ def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_goes_on(tmp_path):
         not csv_path.exists() or csv_path.read_text().count("\n") < 3
     ):
         time.sleep(0.05)
+    return proc, csv_path
+
+
+def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_goes_on(tmp_path):
+    out = tmp_path / "bench"
+    proc, csv_path = _bench_with_rows(out)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=180)
     assert proc.returncode == 130, err
@@ -241,7 +247,7 @@ def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_goes_on(tmp_path):
     assert 2 <= len(kept) < 40
     assert not (out / "summary.md").exists()
     done = subprocess.run(
-        _cmd(*args, "--workers", "2", "--out", str(out)), cwd=ROOT, capture_output=True, text=True
+        _cmd(*CTRL_C_ARGS, "--out", str(out)), cwd=ROOT, capture_output=True, text=True
     )
     assert done.returncode == 0, done.stderr
     assert json.loads((out / "run.json").read_text())["resumed"] == len(kept)
@@ -275,19 +281,7 @@ def test_any_number_of_ctrl_c_end_with_130_and_leave_no_process(tmp_path, interr
     """Two or three SIGINTs 50 ms apart: exit 130, the finished rows kept, every worker gone
     (the second one used to hang the parent in the pool's shutdown, a third orphaned them)."""
     out = tmp_path / "bench"
-    args = ["--shields", "ttc", "--planners", "nearest", "--episodes", "40", "--max-episode-s", "5"]
-    proc = subprocess.Popen(
-        _cmd(*args, "--workers", "2", "--out", str(out)),
-        cwd=ROOT,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    csv_path = out / "episodes.csv"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and (
-        not csv_path.exists() or csv_path.read_text().count("\n") < 3
-    ):
-        time.sleep(0.05)
+    proc, csv_path = _bench_with_rows(out)
     workers = _children(proc.pid)
     assert proc.poll() is None, f"the bench ended before the interrupt: {proc.stderr.read()}"
     assert len(workers) >= 2, "the pool's workers should be running"

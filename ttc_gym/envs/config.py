@@ -6,6 +6,7 @@ Every error names the argument, the value and what is allowed, before anything i
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,8 +55,8 @@ def build(
     rendering ones) and build its parts; ``ValueError`` naming the first bad one."""
     _checks.choice("interaction", interaction, INTERACTIONS)
     _checks.choice("sphere_set", sphere_set, SPHERE_SETS)
-    n = CellConfig(tray_rows=tray_rows, tray_cols=tray_cols).n_compartments  # checks the size
-    cell = CellConfig(tray_rows=tray_rows, tray_cols=tray_cols, tokens_per_feeder=n)
+    cell = CellConfig(tray_rows=tray_rows, tray_cols=tray_cols)  # checks the tray's size
+    cell = dataclasses.replace(cell, tokens_per_feeder=cell.n_compartments)
     for name, value in (
         ("nominal_speed_mps", nominal_speed_mps),
         ("stopping_time_s", stopping_time_s),

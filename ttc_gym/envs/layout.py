@@ -65,8 +65,3 @@ class ObsLayout:
         object.__setattr__(self, "names", tuple(names))
         object.__setattr__(self, "low", np.array(low, dtype=np.float32))
         object.__setattr__(self, "high", np.array(high, dtype=np.float32))
-
-    @property
-    def blocks(self) -> tuple[str, ...]:
-        """The blocks' names, in order."""
-        return tuple(b[0] for b in _blocks(self.n))

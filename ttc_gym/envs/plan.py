@@ -134,9 +134,16 @@ class PlanExecutor:
 
     def run(self, action: int, t0: float, tick: Callable[[], Tick], step: StepTotals) -> str:
         """Carry out a decision; ``tick`` advances the cell by one control period (the human,
-        the tracker, the shield, the metrics into ``step``). Returns the outcome."""
+        the tracker, the shield, the metrics into ``step``). Returns the outcome; the target is
+        kept only while the decision is still open (a stop resolved, a wait, the time limit)."""
         self.target = action if action < self.tray.n else -1
         self.placed = 0
+        outcome = self._run(action, t0, tick, step)
+        if outcome in ("placed", "taken"):
+            self.target = -1
+        return outcome
+
+    def _run(self, action: int, t0: float, tick: Callable[[], Tick], step: StepTotals) -> str:
         for s in self.plan(action, t0):
             if isinstance(s, Grasp):
                 ok = self.cell.grasp(self._token())

@@ -130,9 +130,9 @@ class TrayCollabEnv(gym.Env):
     ``wait_s``, ``moving_threshold_mps``, ``render_mode`` ("rgb_array", "human"), ``width``,
     ``height``, ``camera``, ``sleep`` (MuJoCo's sleeping islands for resting bodies:
     :attr:`~ttc_gym.sim.tick.SimConfig.sleep`, off by default). A bad value raises
-    ``ValueError`` naming it. The attribute
-    ``on_tick`` (default None) takes a callable run with the env after every 100 Hz tick, for
-    videos and logs (``ttc-gym render --out episode.mp4`` records its frames so).
+    ``ValueError`` naming it. The attribute ``on_tick`` (default None) takes a callable run with
+    the env after every 100 Hz tick, for videos and logs (``ttc-gym render --out episode.mp4``
+    records its frames so).
 
     ## Version History
     * v0: initial version.
@@ -188,7 +188,7 @@ class TrayCollabEnv(gym.Env):
 
     def _compose(self, parts: config.EnvParts, owner: NDArray[np.int64]) -> None:
         """The cell, the human, the tray and the robot's plan, from the checked arguments."""
-        self.parts, self.cell_cfg = parts, parts.cell
+        self.cell_cfg = parts.cell
         self.cell = Cell(parts.shield, cell=parts.cell, controller=parts.controller, sim=parts.sim)
         self.model, self.data = self.cell.model, self.cell.data
         self.dt_s = parts.sim.dt_s
@@ -245,7 +245,6 @@ class TrayCollabEnv(gym.Env):
         self.next_human_token = 0
         self.observer.reset(self.tracker.reset(hand, self.np_random))
         self._last_tick: Tick | None = None
-        self._separation = math.inf
         self._completion_time: float | None = None
         self._ended: str | None = None  # "terminated" or "been truncated" once it is over
         return self._obs(), {"action_mask": self.action_masks()}
@@ -264,7 +263,6 @@ class TrayCollabEnv(gym.Env):
         p, v = self.tracker.read(hs.position, hs.velocity)
         t = cell.tick(hs.position, hs.velocity, p, v)
         self._last_tick = t
-        self._separation = t.separation_m
         self.metrics.record(t, t.tcp_speed_mps > self.moving_threshold_mps, self.dt_s, step)
         if self.on_tick is not None:
             self.on_tick(self)
@@ -277,7 +275,7 @@ class TrayCollabEnv(gym.Env):
             time_s=float(self.data.time),
             tcp_m=tick.tcp_m if tick else self.cell.tcp()[0],
             robot_stopped=self.cell.monitor.stopped,
-            separation_m=self._separation,
+            separation_m=tick.separation_m if tick else math.inf,
             occupancy=self.tray.occupancy,
             robot_target=self.plan.target,
             segment_index=self.plan.segment_index,
@@ -304,8 +302,6 @@ class TrayCollabEnv(gym.Env):
         met, t0 = self.metrics, float(self.data.time)
         step = StepTotals()
         outcome = self.plan.run(a, t0, lambda: self._tick(step), step)
-        if outcome in ("placed", "taken"):
-            self.plan.target = -1
         met.targets_filled_robot += self.plan.placed
         sim_time = float(self.data.time) - t0
         full = self.tray.full

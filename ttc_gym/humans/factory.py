@@ -30,22 +30,27 @@ def _unknown(human) -> ValueError:
     )
 
 
-def check_human(human: str) -> str:
-    """``human`` if it names a model; a replay file must exist and parse. ``ValueError``
-    naming what is allowed otherwise."""
+def _check_name(human) -> str:
+    """``human`` if it has the form of a model's name (a replay file must exist; whether it
+    parses is the loader's business). ``ValueError`` naming what is allowed otherwise."""
     if not isinstance(human, str):
         raise _unknown(human)
-    if human in HUMAN_NAMES:
-        return human
     if human.startswith("replay:"):
         path = Path(human.split(":", 1)[1])
         if not path.is_file():
             raise ValueError(f"human {human!r}: the replay file {path} does not exist")
-        load_hand_csv(path)  # a malformed file is refused here, not at its first episode
         return human
-    if human.startswith("scripted:"):
+    if human in HUMAN_NAMES or human.startswith("scripted:"):
         return human  # ScriptedCase names the cases it knows
     raise _unknown(human)
+
+
+def check_human(human: str) -> str:
+    """``human`` if it names a model and, for ``replay:<csv path>``, the file parses: a study
+    refuses a bad file before it runs anything. ``ValueError`` otherwise."""
+    if _check_name(human).startswith("replay:"):
+        load_hand_csv(human.split(":", 1)[1])
+    return human
 
 
 def make_human(
@@ -59,7 +64,7 @@ def make_human(
         if params:
             raise ValueError(f"human_params {sorted(params)} given with a built human model")
         return human
-    check_human(human)
+    _check_name(human)  # a replay file is parsed once, by Replay itself
     resume = ResumePolicy(**{k: params.pop(k) for k in _RESUME_KEYS if k in params})
     kind, _, arg = human.partition(":")
     try:

@@ -94,7 +94,6 @@ class Cell:
         self._lamp = m.geom("lamp").id
         self._hand_mocap = self.human.mocap["hand"]
         self._qadr = self.controller.qadr
-        self._tcp_site = m.site("tcp").id
         self.tokens = Tokens(self.model, self.data, self.controller, sim.grasp_tolerance_m)
         self._enforcing, self._warning_factor = shield.enforcing, sim.warning_factor
         self._renderer: mujoco.Renderer | None = None

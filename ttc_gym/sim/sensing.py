@@ -92,10 +92,6 @@ class Sensing:
         self._tcp_body = self.body_ids[0]
         self._tcp_root = self.root_ids[0]
 
-    @property
-    def sphere_set(self) -> str:
-        return self.name
-
     def reset(self) -> None:
         """Forget what the previous tick saw (a new run starts)."""
 
