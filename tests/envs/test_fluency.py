@@ -57,3 +57,11 @@ def test_hand_and_arm_contacts_are_counted_apart_once_per_onset():
     assert m.episode_min_separation_person_m == pytest.approx(-0.02)
     assert math.isinf(EpisodeMetrics().episode_min_separation_person_m)
     assert np.isclose(m.end_step(step), 1.0)
+
+
+def test_a_contact_ends_only_once_the_gap_exceeds_the_release_distance():
+    m, step = EpisodeMetrics(), StepTotals()
+    # touching, the tremor 4 mm off and back (one contact), 2 cm off (ended), touching again
+    for hand in (0.05, -0.001, 0.004, -0.002, 0.009, 0.0, 0.02, -0.001, 0.05):
+        m.record(FakeTick(hand, 0.3), False, 0.01, step)
+    assert m.contacts_stopped == 2

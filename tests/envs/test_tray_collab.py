@@ -110,7 +110,9 @@ def test_rewards_are_the_sum_of_their_terms_and_cost_counts_moving_contacts():
         obs, r, term, trunc, info = env.step(planner.act(obs, env.unwrapped.action_masks()))
         assert r == pytest.approx(sum(info["reward_terms"].values()))
         total_cost += info["cost"]
-        assert info["episode_cost"] == total_cost == info["contacts_moving"]
+        # the cost counts the person's contacts while moving: the hand's and the arm's
+        person = info["contacts_moving"] + info["arm_contacts_moving"]
+        assert info["episode_cost"] == total_cost == person
         if term or trunc:
             break
 

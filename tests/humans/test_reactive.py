@@ -7,8 +7,10 @@ import pytest
 
 from ttc_gym.envs.task import owners
 from ttc_gym.humans import TaskLayout, WorldView
+from ttc_gym.humans.base import OWNER_ROBOT
+from ttc_gym.humans.coworker import HOVER_M
 from ttc_gym.humans.paths import clearance
-from ttc_gym.humans.reactive import ReactiveCoWorker
+from ttc_gym.humans.reactive import ReactiveCoWorker, _reach
 from ttc_gym.sim.scene import CellConfig
 
 DT = 0.01
@@ -154,11 +156,14 @@ def test_after_a_stop_the_hand_withdraws_and_resumes_after_its_reaction_time():
     scene.run(1.0)
     scene.spheres = np.array([scene.hand + (0.0, 0.12, 0.0)])  # the robot, stopped, 1 cm off
     scene.stopped = True
-    steps = scene.run(3.0)
+    steps = scene.run(5.0)
     resumed = [k for k, s in enumerate(steps) if s.resume]
     assert resumed, "no resume command"
-    assert scene.separation(steps[resumed[0]].position) >= 0.20 - 1e-6
-    withdrawn = next(k for k, s in enumerate(steps) if scene.separation(s.position) >= 0.2)
+    gaps = [scene.separation(s.position) for s in steps]
+    assert gaps[resumed[0]] >= 0.20 - 1e-6
+    assert max(gaps[:100]) >= 0.2  # it withdraws at once (then may go back to its work)
+    # the resume comes the reaction time after the hand last got 0.2 m away
+    withdrawn = max(k for k in range(resumed[0]) if gaps[k] < 0.2) + 1
     assert (resumed[0] - withdrawn) * DT == pytest.approx(0.5, abs=0.16)  # + one look
     # it does not wait for the robot: it goes on with its work beside the stopped robot
     assert any(s.active for s in steps[resumed[0] :]) or any(s.filled >= 0 for s in steps)
@@ -223,3 +228,33 @@ def test_a_stop_ends_an_attention_lapse():
     scene.stopped = True
     scene.run(0.5)
     assert not human.plan[1][3]["lapse"]  # the interrupted reach starts over attentive
+
+
+def test_a_compartment_the_robot_is_parked_at_is_left_for_the_others():
+    human = ReactiveCoWorker(fixed=CALM, noise_std_mps=0.0)
+    scene = Scene(human, [[0.0, -0.8, 0.3]])
+    mine = np.flatnonzero(scene.lay.owner != OWNER_ROBOT)
+    k = int(mine[np.argmax(scene.lay.compartments[mine, 1])])  # the nearest the person
+    # the robot's sphere 3 cm above the hand's placing point: no hand fits there untouched
+    scene.spheres = np.array([scene.lay.compartments[k] + (0.0, 0.0, HOVER_M + 0.07)])
+    steps = scene.run(60.0)
+    assert min_gap(scene, steps) > 0.0
+    assert not scene.occupancy[k]
+    assert scene.occupancy[mine].sum() == len(mine) - 1  # it fills all its others
+    assert any(s.waiting for s in steps)
+
+
+def test_a_hand_next_to_a_parked_robot_leaves_at_once():
+    human = ReactiveCoWorker(fixed=CALM, noise_std_mps=0.0)
+    scene = Scene(human, [[0.0, -0.8, 0.3]])
+    start = np.array([0.45, -0.1, 0.08])
+    scene.spheres = np.array([start + (0.0, 0.0, 0.095)])  # its surface 5 mm off the hand's
+    human.pos, human.follower = start.tolist(), None
+    human.plan = [_reach(REST.copy(), "rest"), ("hold", 10.0, "choose")]
+    steps = scene.run(3.0)
+    assert min_gap(scene, steps) > 0.0
+    home = next(k for k, s in enumerate(steps) if np.linalg.norm(s.position - REST) < 1e-6)
+    # one reach of the person's peak speed (minimum jerk: T = 1.875 L / v), planned once
+    length = float(np.linalg.norm(REST - start))
+    assert home * DT < 1.875 * length / human.person.peak_speed_mps + 0.3
+    assert human.counts["replans"] == 0

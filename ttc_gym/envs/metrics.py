@@ -22,7 +22,11 @@ from dataclasses import dataclass, field
 
 from ttc_gym.sim.cell import Tick
 
-__all__ = ["EpisodeMetrics", "StepTotals"]
+__all__ = ["CONTACT_RELEASE_M", "EpisodeMetrics", "StepTotals"]
+
+# a contact ends once the gap exceeds this, m: three times the standard deviation (3 mm) of the
+# simulated hand's tremor about its path, so the tremor alone cannot end and restart a contact
+CONTACT_RELEASE_M = 0.01
 
 
 @dataclass
@@ -141,8 +145,11 @@ class EpisodeMetrics:
 
     def _contact(self, sep: float, was: bool, moving: bool, step: StepTotals, kind: str) -> bool:
         """Count a contact of the hand (``kind`` "contacts") or the arm ("arm_contacts") at its
-        onset, as moving (also the step's, for its cost) or stopped; returns whether in contact."""
-        if sep > 0.0:
+        onset, as moving (also the step's, for its cost) or stopped; returns whether in contact.
+        A contact begins at a separation <= 0 and ends only once the gap exceeds
+        ``CONTACT_RELEASE_M``: a hand resting against the robot, its tremor taking it a few
+        millimetres off and back, makes one contact, not one per tick it touches again."""
+        if sep > (CONTACT_RELEASE_M if was else 0.0):
             return False
         if not was:
             if moving:

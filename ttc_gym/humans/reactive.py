@@ -58,7 +58,7 @@ from ttc_gym.humans.base import (
     _ResumeClock,
 )
 from ttc_gym.humans.coworker import HOVER_M
-from ttc_gym.humans.paths import PathFollower, clearance, plan_detour
+from ttc_gym.humans.paths import PathFollower, clearance, plan_detour, point_clearance
 from ttc_gym.humans.population import PersonParams, Population, check_person, check_population
 
 __all__ = ["ReactiveCoWorker"]
@@ -72,6 +72,7 @@ PAUSE_FRACTION = 0.4  # inside this fraction of the comfort distance the hand pa
 PATIENCE_S = 2.0  # kept waiting this long for a compartment, the person chooses another
 STOPS_WINDOW_S = 10.0  # stops this recent make the person back off further...
 BACK_OFF_M = 0.1  # ...by this much per earlier stop (up to 0.5 m from the robot)
+GOAL_GAP_M = 0.01  # a compartment or the feeder is free when the hand there keeps this gap, m
 
 
 def _reach(goal: NDArray, kind: str) -> tuple:
@@ -135,7 +136,9 @@ class ReactiveCoWorker(HumanModel):
         self.next_look = 0.0
         self.seen: NDArray | None = None  # robot sphere centres at the last look
         self.seen_t = 0.0
-        self.obstacles = (np.zeros((0, 3)), np.zeros(0))
+        self.obstacles = (np.zeros((0, 3)), np.zeros(0))  # the spheres, with comfort bubbles
+        self.bodies = self.obstacles  # the same spheres, bare
+        self.path_clear = math.inf  # the clearance the reach's path was planned with, m
         self.robot_speed = 0.0
         self.encounter = False
         self.startle: PathFollower | None = None
@@ -183,7 +186,9 @@ class ReactiveCoWorker(HumanModel):
             comfort *= p.caution_gain
         # a moving part is avoided by its pause distance (40 % of the comfort distance) more
         bubble = np.where(speeds > MOVING_MPS, r + PAUSE_FRACTION * comfort, r)
-        self.obstacles = (np.vstack((c, c + v * LOOKAHEAD_S)), np.concatenate((bubble, bubble)))
+        both = np.vstack((c, c + v * LOOKAHEAD_S))
+        self.obstacles = (both, np.concatenate((bubble, bubble)))
+        self.bodies = (both, np.concatenate((r, r)))
         hand = np.array(self._hand())
         rel = hand - c
         dist = np.sqrt(np.einsum("md,md->m", rel, rel))
@@ -246,9 +251,10 @@ class ReactiveCoWorker(HumanModel):
                 self.counts["yields"] += 1
                 self._choose(world, avoid=self.target, from_reach=True)
                 return
-        # 1. avoidance: give up a path the robot moved into
+        # 1. avoidance: give up a path the robot moved into (by more than the clearance the
+        # path was planned with: one that leaves a hand near the robot stays taken)
         if self.follower is not None and not self.blocked:
-            need = self.layout.hand_radius_m + 0.5 * p.margin_m
+            need = min(self.layout.hand_radius_m + 0.5 * p.margin_m, self.path_clear - 0.005)
             if clearance(self.follower.remaining, *self.obstacles) < need:
                 self.blocked = True
         # 2. comfort: slow while a moving robot is within the comfort distance, approaching it
@@ -362,12 +368,19 @@ class ReactiveCoWorker(HumanModel):
                 self._event = "lapse"
         self.lapse = state["lapse"]
         centres, radii = self.obstacles
+        hand_r = self.layout.hand_radius_m
         if self.lapse or kind == "withdraw" or len(centres) == 0:
             path = np.vstack((start, goal))
+            self.path_clear = -math.inf
         else:
-            path = plan_detour(start, goal, centres, radii, self.layout.hand_radius_m + p.margin_m)
+            # a compartment (or the feeder) the robot is at, or will be at, is taken: the hand
+            # cannot place there without touching it, and waits
+            if kind != "rest" and point_clearance(goal, *self.bodies) < hand_r + GOAL_GAP_M:
+                return False
+            path = plan_detour(start, goal, centres, radii, hand_r + p.margin_m)
             if path is None:
                 return False
+            self.path_clear = clearance(path, centres, radii)
         self.follower = PathFollower(path, p.peak_speed_mps, self.dt_s)
         self.blocked = False
         return True
