@@ -13,7 +13,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from ttc_gym.utils.stats import mean_ci95
+from ttc_gym.utils.stats import mean_ci95, rate_upper95
 
 __all__ = [
     "HEADLINE",
@@ -64,6 +64,11 @@ def _stats(rows: list[dict]) -> dict:
     )
     out["contacts_moving"] = int(sum(r["contacts_moving"] for r in rows))
     out["episodes_with_contact_moving"] = int(sum(r["contacts_moving"] > 0 for r in rows))
+    # the episodes in which the person (hand or arm) met the moving robot, and the 95 % upper
+    # bound on that rate per episode (0 in n: about 3 / n)
+    k = int(sum(r["contacts_moving"] + r["arm_contacts_moving"] > 0 for r in rows))
+    out["episodes_with_person_contact_moving"] = k
+    out["person_contact_rate_moving_upper95"] = rate_upper95(k, len(rows))
     out["closest_moving_m"] = float(min(r["min_separation_moving_m"] for r in rows))
     out["completed"] = int(sum(r["completion_time_s"] is not None for r in rows))
     return out
@@ -179,13 +184,15 @@ def _cell(stat: dict, scale: float, fmt: str) -> str:
 
 def _table(per_shield: dict[str, dict]) -> list[str]:
     head = ["shield", "episodes"] + [label for _, label, *_ in HEADLINE]
-    head += ["contacts while moving (episodes)", "closest while moving (m)", "tray filled"]
+    head += ["contacts while moving (episodes)", "person contact rate moving, 95 % bound"]
+    head += ["closest while moving (m)", "tray filled"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for shield, st in per_shield.items():
         cells = [shield, str(st["episodes"])]
         cells += [_cell(st[m], scale, fmt) for m, _, scale, fmt in HEADLINE]
         cells += [
             f"{st['contacts_moving']} ({st['episodes_with_contact_moving']})",
+            f"<= {100 * st['person_contact_rate_moving_upper95']:.2f} %",
             f"{st['closest_moving_m']:.3f}",
             f"{st['completed']}/{st['episodes']}",
         ]
@@ -228,7 +235,10 @@ def markdown(summary: dict, title: str) -> str:
         "",
         "Mean [95 % CI] over episodes; contacts are counted (episodes with one in brackets). "
         "Separations are between surfaces (negative: the hand inside a robot sphere); "
-        "*moving*: over the ticks the robot's TCP moved.",
+        "*moving*: over the ticks the robot's TCP moved. The contact rate bound: with a contact "
+        "of the person (hand or arm) with the moving robot in k of n episodes, the one-sided "
+        "95 % upper bound on that rate per episode (Clopper-Pearson; for k = 0 about 3 / n, "
+        "the rule of three).",
         "",
     ]
     lines += ["## Per shield (all settings pooled)", "", *_table(summary["headline"]), ""]

@@ -20,3 +20,20 @@ def mean_ci95(values) -> dict[str, float | list[float]]:
         return {"mean": m, "ci95": [m, m], "n": int(x.size)}
     half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
     return {"mean": m, "ci95": [m - half, m + half], "n": int(x.size)}
+
+
+def rate_upper95(k: int, n: int) -> float | None:
+    """The one-sided 95 % upper confidence bound on the rate of an event seen in ``k`` of ``n``
+    independent trials (Clopper and Pearson, Biometrika 26(4) 1934: exact, from the binomial
+    distribution). For ``k = 0`` it is ``1 - 0.05 ** (1 / n)``, which the "rule of three"
+    approximates as ``3 / n`` (Hanley and Lippman-Hand, JAMA 249(13) 1983): no contact in 810
+    episodes bounds the rate at 0.37 % per episode. None for ``n = 0``."""
+    if not (isinstance(k, int | np.integer) and isinstance(n, int | np.integer)) or not 0 <= k <= n:
+        raise ValueError(f"need integers 0 <= k <= n, got k={k!r}, n={n!r}")
+    if n == 0:
+        return None
+    if k == n:
+        return 1.0
+    from scipy import stats
+
+    return float(stats.beta.ppf(0.95, k + 1, n - k))

@@ -65,6 +65,14 @@ def test_headline_by_hand():
         head["none"]["contacts_moving"] == 2 and head["none"]["episodes_with_contact_moving"] == 2
     )
     assert ttc["closest_moving_m"] == 0.02 and ttc["completed"] == 5
+    # the person's contacts while moving: the hand in seeds 0 and 1, the arm in seed 0
+    assert head["none"]["episodes_with_person_contact_moving"] == 2
+    assert head["none"]["person_contact_rate_moving_upper95"] == pytest.approx(
+        sst.beta.ppf(0.95, 3, 4)
+    )
+    assert ttc["person_contact_rate_moving_upper95"] == pytest.approx(1 - 0.05 ** (1 / 6))
+    md = report.markdown(report.summarise(_rows()), "t")
+    assert f"| <= {100 * (1 - 0.05 ** (1 / 6)):.2f} % |" in md
 
 
 def test_statistics_match_scipy_and_skip_what_cannot_be_ranked():
