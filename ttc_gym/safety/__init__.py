@@ -21,6 +21,7 @@ from ttc_gym.safety.iso import (
     simplified_protective_distance,
 )
 from ttc_gym.safety.monitor import BatchSafetyMonitor, MonitorEvent, MonitorOutput, SafetyMonitor
+from ttc_gym.safety.scaling import iso_speed_scale, ttc_speed_scale
 from ttc_gym.safety.shields import (
     SHIELD_NAMES,
     BatchDecision,
@@ -60,6 +61,7 @@ __all__ = [
     "directed_speeds",
     "fuzzy_alpha",
     "fuzzy_iso_system",
+    "iso_speed_scale",
     "make_shield",
     "min_distance",
     "min_time_to_contact",
@@ -68,4 +70,5 @@ __all__ = [
     "simplified_protective_distance",
     "time_to_contact",
     "time_to_contact_pair",
+    "ttc_speed_scale",
 ]
