@@ -27,7 +27,9 @@ def test_factory_builds_each_name():
 
 def test_unknown_name_lists_valid_ones():
     with pytest.raises(
-        ValueError, match=r"shield must be one of 'ttc', 'iso', 'fuzzy_iso', 'none', got 'ISO'"
+        ValueError,
+        match=r"shield must be one of 'ttc', 'iso', 'fuzzy_iso', 'none', 'ttc_scaled', "
+        r"'iso_scaled', 'fuzzy_iso_scaled', got 'ISO'",
     ):
         make_shield("ISO")
 

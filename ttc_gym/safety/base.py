@@ -32,6 +32,9 @@ class ShieldDecision(NamedTuple):
             (non-finite sensor data: fail-safe stop) or ``"disabled"`` (shield ``"none"``).
         robot_index: the robot sphere of the deciding pair (0 for a single pair).
         human_index: the human sphere of the deciding pair.
+        speed_scale: the fraction of the nominal speed the robot may move at, in [0, 1]: 1
+            while a stop-only shield is clear, 0 when any shield stops, the criterion's scale
+            for a speed-scaling shield (:mod:`~ttc_gym.safety.scaled`).
     """
 
     stop: bool
@@ -41,6 +44,7 @@ class ShieldDecision(NamedTuple):
     reason: str
     robot_index: int = 0
     human_index: int = 0
+    speed_scale: float = 1.0
 
 
 class BatchDecision(NamedTuple):
@@ -54,6 +58,14 @@ class BatchDecision(NamedTuple):
     valid: NDArray[np.bool_]
     robot_index: NDArray[np.intp] | int = 0
     human_index: NDArray[np.intp] | int = 0
+    speed_scale: NDArray[np.float64] | None = None
+    """The fraction of nominal speed per entry; None: 1 where clear, 0 where stopped."""
+
+    @property
+    def scale(self) -> NDArray[np.float64]:
+        """:attr:`speed_scale` with the batch shape (0 wherever the robot stops)."""
+        clear = np.where(self.stop, 0.0, 1.0)
+        return clear if self.speed_scale is None else np.where(self.stop, 0.0, self.speed_scale)
 
     def at(self, index=()) -> ShieldDecision:
         """One entry as a :class:`ShieldDecision`."""
@@ -66,6 +78,7 @@ class BatchDecision(NamedTuple):
             reason=INVALID if not valid else (THRESHOLD if stop else CLEAR),
             robot_index=int(np.broadcast_to(self.robot_index, self.stop.shape)[index]),
             human_index=int(np.broadcast_to(self.human_index, self.stop.shape)[index]),
+            speed_scale=float(np.broadcast_to(self.scale, self.stop.shape)[index]),
         )
 
 
@@ -131,6 +144,7 @@ class Shield(ABC):
     name: str = ""
     unit: str = ""  # the unit of value, threshold and margin: "s" or "m"
     enforcing: bool = True  # whether the shield ever stops the robot ("none" does not)
+    scales: bool = False  # whether it scales the speed (and takes the nominal velocity)
 
     def __init__(self, robot_radius_m: float = 0.05, human_radius_m: float = 0.05) -> None:
         self.robot_radius_m = _checks.positive("robot_radius_m", robot_radius_m)
@@ -148,14 +162,21 @@ class Shield(ABC):
         p_r, v_r = _as3("p_r", p_r), _as3("v_r", v_r)
         p_h, v_h = _as3("p_h", p_h), _as3("v_h", v_h)
         if not _numbers12(p_r, v_r, p_h, v_h):
-            return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID)
+            return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
         value, threshold = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
         margin = value - threshold
         if margin > 0.0:
-            return ShieldDecision(False, value, threshold, margin, CLEAR)
+            return ShieldDecision(
+                False, value, threshold, margin, CLEAR, speed_scale=self._clear_scale(value)
+            )
         if margin <= 0.0:
-            return ShieldDecision(True, value, threshold, margin, THRESHOLD)
-        return ShieldDecision(True, value, threshold, math.nan, INVALID)
+            return ShieldDecision(True, value, threshold, margin, THRESHOLD, speed_scale=0.0)
+        return ShieldDecision(True, value, threshold, math.nan, INVALID, speed_scale=0.0)
+
+    def _clear_scale(self, value: float) -> float:
+        """The speed scale of a clear decision: 1 (a stop-only shield); a speed-scaling
+        shield's value is its scale."""
+        return 1.0
 
     # -- arrays of pairs ---------------------------------------------------------------------
     def decide_batch(
@@ -193,7 +214,13 @@ class Shield(ABC):
         valid = valid & ~np.isnan(margin)  # the criterion could not be computed: stop
         stop = ~(margin > 0.0) | ~valid
         margin = np.where(valid, margin, np.nan)
-        return BatchDecision(stop, value, threshold, margin, valid)
+        scale = self._clear_scale_batch(value)
+        scale = None if scale is None else np.where(stop, 0.0, scale)
+        return BatchDecision(stop, value, threshold, margin, valid, speed_scale=scale)
+
+    def _clear_scale_batch(self, value) -> NDArray[np.float64] | None:
+        """:meth:`_clear_scale` for a batch; None for 1 wherever clear."""
+        return None
 
     # -- sphere sets -------------------------------------------------------------------------
     def decide_sets(self, robot: SphereSet, human: SphereSet) -> BatchDecision:
@@ -210,14 +237,18 @@ class Shield(ABC):
             return np.take_along_axis(a.reshape(*a.shape[:-2], -1), k, axis=-1)[..., 0]
 
         r, h = np.divmod(k[..., 0], len(human))
+        stop = grid.stop.reshape(*grid.stop.shape[:-2], -1).any(axis=-1)
+        # the most restrictive pair's scale (the smallest margin is the smallest scale)
+        scale = None if grid.speed_scale is None else np.where(stop, 0.0, pick(grid.scale))
         return BatchDecision(
-            stop=grid.stop.reshape(*grid.stop.shape[:-2], -1).any(axis=-1),
+            stop=stop,
             value=pick(grid.value),
             threshold=pick(grid.threshold),
             margin=pick(grid.margin),
             valid=grid.valid.reshape(*grid.valid.shape[:-2], -1).all(axis=-1),
             robot_index=r,
             human_index=h,
+            speed_scale=scale,
         )
 
     # -- what each criterion computes --------------------------------------------------------

@@ -9,6 +9,12 @@ A resume command is checked on the next tick: if the shield is clear then, the r
 nominal speed (event ``resumed``); if not, it stays stopped (event ``resume_refused``) and the
 command is spent. This is what restarting Algorithm 1 would do (its first tick would stop again)
 without a one-tick lurch in between.
+
+While not stopped, the published speed is the nominal speed times the decision's
+``speed_scale``: 1 for the stop-only shields, the criterion's scale for the speed-scaling ones
+(:mod:`~ttc_gym.safety.scaled`). ``resume="automatic"`` replaces the human's command by ISO/TS
+15066's automatic restart: the stop ends at the first tick the shield is clear again (event
+``resumed``).
 """
 
 from __future__ import annotations
@@ -23,7 +29,10 @@ from ttc_gym.safety import _checks
 from ttc_gym.safety.shields import BatchDecision, Shield, ShieldDecision, make_shield
 from ttc_gym.safety.spheres import SphereSet
 
-__all__ = ["BatchSafetyMonitor", "MonitorEvent", "MonitorOutput", "SafetyMonitor"]
+__all__ = ["RESUME_MODES", "BatchSafetyMonitor", "MonitorEvent", "MonitorOutput", "SafetyMonitor"]
+
+RESUME_MODES: tuple[str, ...] = ("command", "automatic")
+"""How a latched stop ends: on the human's command (Algorithm 1) or once the shield is clear."""
 
 
 class MonitorEvent(str, Enum):
@@ -58,14 +67,22 @@ class SafetyMonitor:
     Args:
         shield: a :class:`~.shields.Shield` or its name for :func:`~.shields.make_shield`.
         nominal_speed_mps: V_rn, the task's nominal speed published while clear, m/s, > 0.
+        resume: ``"command"`` (Algorithm 1: the human's resume command) or ``"automatic"``
+            (the stop ends once the shield is clear).
         **shield_params: parameters for :func:`make_shield` when ``shield`` is a name.
     """
 
     def __init__(
-        self, shield: Shield | str = "ttc", nominal_speed_mps: float = 0.2, **shield_params
+        self,
+        shield: Shield | str = "ttc",
+        nominal_speed_mps: float = 0.2,
+        resume: str = "command",
+        **shield_params,
     ):
         self.shield = _shield(shield, shield_params)
         self.nominal_speed_mps = _checks.positive("nominal_speed_mps", nominal_speed_mps)
+        self.resume = _checks.choice("resume", resume, RESUME_MODES)
+        self._automatic = self.resume == "automatic"
         self.reset()
 
     def reset(self) -> None:
@@ -90,7 +107,11 @@ class SafetyMonitor:
     def _advance(self, decision: ShieldDecision) -> MonitorOutput:
         event = MonitorEvent.NONE
         if self.stopped:
-            if self._resume_pending:
+            if self._automatic:
+                if not decision.stop:
+                    self.stopped = False
+                    event = MonitorEvent.RESUMED
+            elif self._resume_pending:
                 self._resume_pending = False
                 if decision.stop:
                     event = MonitorEvent.RESUME_REFUSED
@@ -101,7 +122,7 @@ class SafetyMonitor:
             self.stopped = True
             self.n_stops += 1
             event = MonitorEvent.STOP_ISSUED
-        speed = 0.0 if self.stopped else self.nominal_speed_mps
+        speed = 0.0 if self.stopped else self.nominal_speed_mps * decision.speed_scale
         return MonitorOutput(speed, self.stopped, event, decision)
 
 
@@ -122,6 +143,7 @@ class BatchSafetyMonitor:
         shield: a shield or its name.
         n: number of runs, >= 1.
         nominal_speed_mps: V_rn, m/s, > 0.
+        resume: one of :data:`RESUME_MODES`, as :class:`SafetyMonitor`.
     """
 
     def __init__(
@@ -129,11 +151,13 @@ class BatchSafetyMonitor:
         shield: Shield | str = "ttc",
         n: int = 1,
         nominal_speed_mps: float = 0.2,
+        resume: str = "command",
         **shield_params,
     ):
         self.shield = _shield(shield, shield_params)
         self.n = _checks.integer("n", n, 1)
         self.nominal_speed_mps = _checks.positive("nominal_speed_mps", nominal_speed_mps)
+        self.resume = _checks.choice("resume", resume, RESUME_MODES)
         self.reset()
 
     def reset(self) -> None:
@@ -200,12 +224,13 @@ class BatchSafetyMonitor:
         if decision.stop.shape != expected:
             raise ValueError(f"expected a batch of shape {expected}, got {decision.stop.shape}")
         stopped = self.stopped[idx].copy()  # the output must not alias the state
-        resumed = self._resume_pending[idx] & ~decision.stop
+        asked = stopped if self.resume == "automatic" else self._resume_pending[idx]
+        resumed = asked & ~decision.stop
         stopped &= ~resumed
         self._resume_pending[idx] = False
         stop_issued = ~stopped & decision.stop
         stopped |= stop_issued
         self.stopped[idx] = stopped
         self.n_stops[idx] += stop_issued
-        speed = np.where(stopped, 0.0, self.nominal_speed_mps)
+        speed = np.where(stopped, 0.0, self.nominal_speed_mps * decision.scale)
         return BatchOutput(speed, stopped, stop_issued, resumed, decision)

@@ -33,9 +33,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
 from ttc_gym.safety.iso import ISOParams
-from ttc_gym.safety.ttc import ttc_relative
+from ttc_gym.safety.ttc import time_to_contact_pair, ttc_relative
 
-__all__ = ["iso_speed_scale", "ttc_speed_scale"]
+__all__ = [
+    "iso_scale_kernel",
+    "iso_speed_scale",
+    "ttc_scale_kernel",
+    "ttc_scale_pair",
+    "ttc_speed_scale",
+]
 
 
 def _inputs(p_r, v_r, p_h, v_h, r_r, r_h):
@@ -76,7 +82,17 @@ def ttc_speed_scale(
     if not (isinstance(tol, int | float) and 0.0 < tol <= 0.1):
         raise ValueError(f"tol must be a number in (0, 0.1], got {tol!r}")
     shape, p_r, v_r, p_h, v_h, radius = _inputs(p_r, v_r, p_h, v_h, r_r, r_h)
-    p = p_r - p_h
+    k = ttc_scale_kernel(p_r - p_h, v_r, v_h, radius, ttstop_s, _iterations(tol))
+    return k if shape else float(k[0])
+
+
+def _iterations(tol: float) -> int:
+    return math.ceil(math.log2(1.0 / tol))
+
+
+def ttc_scale_kernel(p, v_r, v_h, radius, ttstop_s: float, iterations: int) -> NDArray:
+    """The kernel of :func:`ttc_speed_scale`, unchecked: p = p_r - p_h, v_r (at nominal) and
+    v_h of shape (n..., 3), radius sums broadcasting with the batch; ``iterations`` halvings."""
 
     def passes(k):
         with np.errstate(invalid="ignore", over="ignore"):
@@ -88,13 +104,36 @@ def ttc_speed_scale(
     lo, hi = np.zeros_like(ones), ones.copy()
     search = at_rest & ~at_full
     if search.any():
-        for _ in range(math.ceil(math.log2(1.0 / tol))):
+        for _ in range(iterations):
             mid = 0.5 * (lo + hi)
             ok = passes(mid)
             lo = np.where(search & ok, mid, lo)
             hi = np.where(search & ~ok, mid, hi)
-    k = np.where(at_full, 1.0, np.where(search, lo, 0.0))
-    return k if shape else float(k[0])
+    return np.where(at_full, 1.0, np.where(search, lo, 0.0))
+
+
+def ttc_scale_pair(p_r, v_r, p_h, v_h, radius_sum: float, ttstop_s: float, iterations: int):
+    """:func:`ttc_speed_scale` for one pair of finite 3-sequences, in plain Python (the control
+    loop's path); NaN when the TTC cannot be computed (overflow)."""
+    rest = time_to_contact_pair(p_r, (0.0, 0.0, 0.0), p_h, v_h, radius_sum)
+    if math.isnan(rest):
+        return math.nan
+    if not rest > ttstop_s:
+        return 0.0
+    if time_to_contact_pair(p_r, v_r, p_h, v_h, radius_sum) > ttstop_s:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    vx, vy, vz = v_r[0], v_r[1], v_r[2]
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if (
+            time_to_contact_pair(p_r, (mid * vx, mid * vy, mid * vz), p_h, v_h, radius_sum)
+            > ttstop_s
+        ):
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def iso_speed_scale(
@@ -128,7 +167,6 @@ def iso_speed_scale(
     d = p_h - p_r
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         centre = np.sqrt(np.einsum("...i,...i->...", d, d))
-        gap = centre - radius
         if params.speed_mode == "magnitude":
             vr = np.sqrt(np.einsum("...i,...i->...", v_r, v_r))
             vh = np.sqrt(np.einsum("...i,...i->...", v_h, v_h))
@@ -138,13 +176,21 @@ def iso_speed_scale(
             vh = -np.einsum("...i,...i->...", v_h, d) * inv
             if params.speed_mode == "directed_clamped":
                 vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
+        k = iso_scale_kernel(centre - radius, 0.0, vh, vr, params, alpha)
+    k = np.broadcast_to(k, p_r.shape[:-1])
+    return np.array(k) if shape else float(k.reshape(-1)[0])
+
+
+def iso_scale_kernel(value, floor, vh, vr, params: ISOParams, alpha) -> NDArray:
+    """The kernel of :func:`iso_speed_scale`: the separation ``value`` (held against
+    max(S, ``floor``)), the directed speeds ``vh`` and ``vr`` (the robot's at nominal speed);
+    arrays or floats broadcasting. 0 where anything is not finite."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         # the robot's terms scale with k (v_s too, when v_s = v_r); the human's do not
         s0 = alpha * params.speed_part(vh, 0.0 * vr) + params.constant_m
         s1 = alpha * params.speed_part(vh, vr) + params.constant_m
         slope = s1 - s0
-        k = np.where(slope > 0.0, (gap - s0) / np.where(slope > 0.0, slope, 1.0), 1.0)
-        k = np.where(s1 < gap, 1.0, np.where(slope > 0.0, np.clip(k, 0.0, 1.0), 0.0))
-    finite = np.isfinite(gap) & np.isfinite(s1) & np.isfinite(s0)
-    k = np.where(finite & (gap > 0.0), k, 0.0)
-    k = np.broadcast_to(k, p_r.shape[:-1])
-    return np.array(k) if shape else float(k.reshape(-1)[0])
+        k = np.where(slope > 0.0, (value - s0) / np.where(slope > 0.0, slope, 1.0), 1.0)
+        k = np.where(s1 < value, 1.0, np.where(slope > 0.0, np.clip(k, 0.0, 1.0), 0.0))
+        finite = np.isfinite(value) & np.isfinite(s1) & np.isfinite(s0)
+        return np.where(finite & (value > floor), k, 0.0)

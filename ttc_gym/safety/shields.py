@@ -249,7 +249,9 @@ SHIELD_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
 def make_shield(name: str, **params) -> Shield:
-    """Build a shield by name: ``"ttc"``, ``"iso"``, ``"fuzzy_iso"`` or ``"none"``.
+    """Build a shield by name: ``"ttc"``, ``"iso"``, ``"fuzzy_iso"`` or ``"none"``, or a
+    speed-scaling one, ``"ttc_scaled"``, ``"iso_scaled"``, ``"fuzzy_iso_scaled"``
+    (:mod:`~ttc_gym.safety.scaled`).
 
     Keyword arguments go to the shield's constructor (for instance ``ttstop_s=0.5`` for TTC,
     ``reaction_time_s=0.3, speed_mode="directed_clamped"`` for ISO).
@@ -257,12 +259,13 @@ def make_shield(name: str, **params) -> Shield:
     Raises:
         ValueError: an unknown name (the message lists the valid ones) or an invalid parameter.
     """
+    from ttc_gym.safety.scaled import SCALED  # built on the classes above
+
     try:
-        cls = _REGISTRY[name]
+        cls = _REGISTRY[name] if name in _REGISTRY else SCALED[name]
     except (KeyError, TypeError):
-        raise ValueError(
-            f"shield must be one of {', '.join(map(repr, SHIELD_NAMES))}, got {name!r}"
-        ) from None
+        names = ", ".join(map(repr, (*SHIELD_NAMES, *SCALED)))
+        raise ValueError(f"shield must be one of {names}, got {name!r}") from None
     try:
         return cls(**params)
     except TypeError as exc:

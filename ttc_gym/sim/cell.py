@@ -84,8 +84,14 @@ class Cell:
         self.model.opt.timestep = sim.timestep_s
         if sim.sleep:
             self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-        self.data = mujoco.MjData(self.model)
         shield = make_shield(shield) if isinstance(shield, str) else shield
+        if getattr(shield, "scales", False):
+            raise ValueError(
+                f"shield {shield.name!r} scales the robot's speed, which the MuJoCo cell does not "
+                "support yet (it would need the nominal velocity); use a stop-only shield: "
+                "'ttc', 'iso', 'fuzzy_iso' or 'none'"
+            )
+        self.data = mujoco.MjData(self.model)
         self.monitor = SafetyMonitor(shield, controller.nominal_speed_mps)
         self.controller = Gen3Controller(self.model, self.data, controller, sim.dt_s)
         self.human = HumanBody(self.model, self.data)
