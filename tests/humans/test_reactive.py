@@ -123,6 +123,7 @@ def test_contention_yields_or_insists_by_the_persons_assertiveness(assertiveness
             break
     assert first is not None
     robot_heading_to(scene, first)
+    human.seen = None  # the robot was put there, not seen moving there
     scene.run(0.5)
     assert (human.target != first) == yields
     assert human.counts["yields"] == int(yields)
@@ -133,9 +134,14 @@ def test_a_fast_close_approach_startles_with_the_persons_latency_and_speed():
                     "startle_peak_speed_mps": 1.6, "startle_distance_m": 0.15}  # fmt: skip
     human = ReactiveCoWorker(fixed=fixed, noise_std_mps=0.0)
     scene = Scene(human, [[0.85, 0.22 - 0.40, 0.12]], velocity=[0.0, 0.5, 0.0])
-    steps = scene.run(1.2)
+    steps, gaps = [], []
+    for _ in range(120):  # the gap tick by tick, as the robot comes
+        steps.append(scene.step())
+        gaps.append(scene.separation(steps[-1].position))
     onset = [k for k, s in enumerate(steps) if s.event == "startle"]
     assert len(onset) == 1
+    # it is the approach that startles, inside 0.25 m, before the robot ever reaches the hand
+    assert gaps[onset[0]] < 0.25 and min(gaps[: onset[0] + 1]) > 0.0
     speeds = [float(np.linalg.norm(s.velocity)) for s in steps[onset[0] : onset[0] + 40]]
     assert max(speeds) == pytest.approx(1.6, rel=0.02)
     assert human.counts["startles"] == 1
@@ -258,3 +264,21 @@ def test_a_hand_next_to_a_parked_robot_leaves_at_once():
     length = float(np.linalg.norm(REST - start))
     assert home * DT < 1.875 * length / human.person.peak_speed_mps + 0.3
     assert human.counts["replans"] == 0
+
+
+def test_a_hand_caught_inside_a_stopped_robot_gets_out_and_goes_on():
+    # a lapse left the hand inside the robot's sphere: no path keeps a clearance from there, so
+    # the hand first moves straight out (it waited there for ever, the robot stopped for it)
+    human = ReactiveCoWorker(fixed=CALM, noise_std_mps=0.0)
+    scene = Scene(human, [[0.0, -0.8, 0.3]])
+    scene.run(0.5)
+    start = np.array([0.45, -0.1, 0.08])
+    scene.spheres = np.array([start + (0.0, 0.0, 0.02)])  # the hand's centre inside the sphere
+    scene.stopped = True
+    human.pos, human.follower, human.was_stopped = start.tolist(), None, True
+    human.plan = [_reach(REST.copy(), "rest"), ("hold", 10.0, "choose")]
+    steps = scene.run(4.0)
+    assert scene.separation(steps[0].position) < 0
+    out = next(k for k, s in enumerate(steps) if scene.separation(s.position) > 0)
+    assert out * DT < 1.0
+    assert np.linalg.norm(steps[-1].position - REST) < 1e-6  # and then home

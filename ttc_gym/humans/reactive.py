@@ -195,7 +195,7 @@ class ReactiveCoWorker(HumanModel):
         gaps = dist - r - self.layout.hand_radius_m
         i = int(np.argmin(gaps))
         gap, away = float(gaps[i]), rel[i] / max(float(dist[i]), 1e-9)
-        closing = -float(v[i] @ away)
+        closing = float(v[i] @ away)  # the nearest part's speed toward the hand, m/s
         # 4. startle: once per encounter of an approaching robot part
         if gap > 1.5 * STARTLE_RANGE_M:
             self.encounter = False
@@ -379,9 +379,34 @@ class ReactiveCoWorker(HumanModel):
                 return False
             path = plan_detour(start, goal, centres, radii, hand_r + p.margin_m)
             if path is None:
-                return False
+                return self._way_out(start)
             self.path_clear = clearance(path, centres, radii)
         self.follower = PathFollower(path, p.peak_speed_mps, self.dt_s)
+        self.blocked = False
+        return True
+
+    def _way_out(self, start: NDArray) -> bool:
+        """No free path from a hand against (or inside) the robot, after a lapse took it there:
+        the hand first moves straight away from the nearest robot part, to the person's margin
+        (else it would wait there, against a robot stopped because of it, for ever). False
+        (wait) when the hand is not against the robot."""
+        n = len(self.layout.robot_radii_m)  # the spheres where they are (not 0.3 s ahead)
+        centres, radii = self.bodies[0][:n], self.bodies[1][:n]
+        rel = start - centres
+        dist = np.sqrt(np.einsum("md,md->m", rel, rel))
+        gaps = dist - radii - self.layout.hand_radius_m
+        i = int(np.argmin(gaps))
+        if gaps[i] >= GOAL_GAP_M:
+            return False
+        away = rel[i] / max(float(dist[i]), 1e-9)
+        goal = start + away * (self.person.margin_m + 0.02 - float(gaps[i]))
+        goal[2] = min(max(goal[2], 0.06), 0.6)
+        self.plan.insert(0, _reach(goal, "withdraw"))
+        self.plan[0][3]["lapse"] = False
+        self.lapse, self.path_clear = False, -math.inf
+        self.follower = PathFollower(
+            np.vstack((start, goal)), self.person.peak_speed_mps, self.dt_s
+        )
         self.blocked = False
         return True
 
@@ -425,6 +450,7 @@ class ReactiveCoWorker(HumanModel):
                         self._choose(world, avoid=self.target, from_reach=True)
                 else:
                     self.waited_s = 0.0
+                    item = self.plan[0]  # a way out may have gone ahead of the reach
             if self.follower is not None:
                 if self.blocked:
                     goal = 0.0
