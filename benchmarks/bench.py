@@ -64,7 +64,7 @@ from ttc_gym.benchmarks.suite.units import (
 
 from ttc_gym.envs.task import INTERACTIONS, check_max_episode_s
 from ttc_gym.humans.population import POPULATIONS
-from ttc_gym.safety import SHIELD_NAMES
+from ttc_gym.safety import ALL_SHIELD_NAMES, SHIELD_NAMES
 from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
 
 DEFAULT_SEED = 100_000  # as ttc_gym.agents.evaluate: away from the seeds planners were trained on
@@ -114,7 +114,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     preset.add_argument(
         "--full", action="store_const", dest="preset", const="full", help="the full study"
     )
-    p.add_argument("--shields", nargs="+", metavar="NAME", help=f"of {list(SHIELD_NAMES)}")
+    p.add_argument("--shields", nargs="+", metavar="NAME", help=f"of {list(ALL_SHIELD_NAMES)}")
     p.add_argument(
         "--humans", nargs="+", metavar="NAME", help=f"of {list(HUMAN_NAMES)} or replay:<csv path>"
     )
@@ -172,8 +172,8 @@ def validate(args: argparse.Namespace) -> list[WorkUnit]:
         if not getattr(args, key):
             fail(f"--{key} needs at least one name, got none")
     for name in args.shields:
-        if name not in SHIELD_NAMES:
-            fail(f"unknown shield {name!r}: --shields takes {list(SHIELD_NAMES)}")
+        if name not in ALL_SHIELD_NAMES:
+            fail(f"unknown shield {name!r}: --shields takes {list(ALL_SHIELD_NAMES)}")
     for name in args.interaction:
         if name not in INTERACTIONS:
             fail(f"unknown interaction level {name!r}: --interaction takes {list(INTERACTIONS)}")

@@ -30,7 +30,7 @@ from ttc_gym.benchmarks.suite.units import SCRIPTED_PLANNERS, matrix
 from ttc_gym.envs.task import INTERACTIONS
 from ttc_gym.humans.factory import check_human
 from ttc_gym.humans.population import POPULATIONS
-from ttc_gym.safety import SHIELD_NAMES
+from ttc_gym.safety import ALL_SHIELD_NAMES
 from ttc_gym.utils.cli import Parser, atomic_write_bytes, fail
 
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
@@ -201,7 +201,7 @@ def main(argv: list[str] | None = None) -> dict:
     if not args.max_episode_s > 0:
         fail(f"--max-episode-s must be > 0, got {args.max_episode_s}")
     levels = _names(args.interaction, INTERACTIONS, "interaction")
-    shields = _names(args.shields, SHIELD_NAMES, "shields")
+    shields = _names(args.shields, ALL_SHIELD_NAMES, "shields")
     humans = [n for n in args.humans.split(",") if n]
     try:
         for h in humans or [""]:

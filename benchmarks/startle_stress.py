@@ -30,7 +30,7 @@ from ttc_gym.benchmarks.suite.runner import run_units
 from ttc_gym.benchmarks.suite.units import WorkUnit, matrix
 
 from ttc_gym.envs.task import INTERACTIONS, check_max_episode_s
-from ttc_gym.safety import SHIELD_NAMES
+from ttc_gym.safety import ALL_SHIELD_NAMES
 from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
 from ttc_gym.utils.stats import rate_upper95
 
@@ -228,9 +228,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--out", type=Path, default=Path("results/startle_stress"))
     args = parser.parse_args(argv)
     shields = [s for s in args.shields.split(",") if s]
-    bad = [s for s in shields if s not in SHIELD_NAMES]
+    bad = [s for s in shields if s not in ALL_SHIELD_NAMES]
     if bad or not shields:
-        allowed = list(SHIELD_NAMES)
+        allowed = list(ALL_SHIELD_NAMES)
         fail(f"--shields must be a comma-separated list of {allowed}, got {args.shields!r}")
     if args.interaction not in INTERACTIONS:
         fail(f"--interaction must be one of {list(INTERACTIONS)}, got {args.interaction!r}")

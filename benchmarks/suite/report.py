@@ -86,10 +86,10 @@ def _group(rows, key) -> dict:
 
 
 def _shield_order(rows) -> list[str]:
-    from ttc_gym.safety import SHIELD_NAMES
+    from ttc_gym.safety import ALL_SHIELD_NAMES
 
     present = {r["shield"] for r in rows}
-    return [s for s in SHIELD_NAMES if s in present]
+    return [s for s in ALL_SHIELD_NAMES if s in present]
 
 
 def headline(rows: list[dict]) -> dict[str, dict]:

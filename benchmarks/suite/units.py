@@ -17,7 +17,7 @@ from ttc_gym.agents.scripted import PLANNERS, make_planner
 from ttc_gym.envs.task import INTERACTIONS, check_max_episode_s
 from ttc_gym.humans.factory import HUMAN_NAMES, check_human
 from ttc_gym.humans.population import check_population
-from ttc_gym.safety import SHIELD_NAMES
+from ttc_gym.safety import ALL_SHIELD_NAMES
 
 __all__ = [
     "COLUMNS",
@@ -97,8 +97,8 @@ class WorkUnit:
     """The reactive co-worker's population (``"train"`` or ``"test"``; other humans ignore it)."""
 
     def __post_init__(self) -> None:
-        if self.shield not in SHIELD_NAMES:
-            raise ValueError(f"shield must be one of {list(SHIELD_NAMES)}, got {self.shield!r}")
+        if self.shield not in ALL_SHIELD_NAMES:
+            raise ValueError(f"shield must be one of {list(ALL_SHIELD_NAMES)}, got {self.shield!r}")
         check_human(self.human)
         if self.interaction not in INTERACTIONS:
             raise ValueError(

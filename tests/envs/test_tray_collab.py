@@ -30,7 +30,7 @@ INFO_KEYS = {
 }
 
 
-@pytest.mark.parametrize("shield", ["ttc", "iso", "fuzzy_iso", "none"])
+@pytest.mark.parametrize("shield", ["ttc", "iso", "fuzzy_iso", "none", "ttc_scaled"])
 def test_gymnasium_and_sb3_checkers_pass(shield):
     env = gym.make("TrayCollab-v0", shield=shield, max_episode_s=15.0)
     with warnings.catch_warnings():

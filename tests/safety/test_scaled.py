@@ -134,10 +134,3 @@ def test_bad_arguments_are_named():
         SafetyMonitor("ttc", resume="sometimes")
     with pytest.raises(ValueError, match="'fuzzy_iso_scaled', got 'ttc_fast'"):
         make_shield("ttc_fast")
-
-
-def test_the_cell_refuses_a_scaling_shield_until_it_supports_one():
-    from ttc_gym.sim.cell import Cell
-
-    with pytest.raises(ValueError, match="scales the robot's speed"):
-        Cell("iso_scaled")

@@ -190,3 +190,34 @@ def test_with_sleeping_islands_the_physics_is_deterministic():
     assert np.array_equal(q1, q2) and np.array_equal(v1, v2)
     with pytest.raises(ValueError, match="sleep must be True or False"):
         SimConfig(sleep="yes")
+
+
+def test_a_scaling_shield_slows_the_robot_smoothly_on_its_line_instead_of_stopping_it():
+    # the robot heads at a still hand; at tt_stop = 3 s the stop-only TTC stops it, the
+    # scaling TTC slows it (TTC(k) = gap / (0.2 k) > 3 s) and lets it arrive
+    runs = {}
+    for name in ("ttc", "ttc_scaled"):
+        cell = Cell(name if name == "ttc" else "ttc_scaled")
+        cell.monitor.shield.ttstop_s = 3.0
+        cell.settle_at([0.40, -0.10, 0.15])
+        cell.move_to([0.40, 0.40, 0.15])
+        runs[name] = (cell, approach(cell, 500, [0.40, 0.65, 0.15], STILL))
+    assert any(t.stopped for t in runs["ttc"][1])
+    cell, ticks = runs["ttc_scaled"]
+    assert not any(t.stopped for t in ticks) and cell.controller.arrived
+    scales = np.array([t.decision.speed_scale for t in ticks])
+    np.testing.assert_allclose([t.speed_mps for t in ticks], 0.2 * scales)
+    slowed = (scales > 0.05) & (scales < 0.9)
+    assert slowed.sum() > 50
+    assert {t.lamp for t, s in zip(ticks, slowed, strict=True) if s} == {"warning"}
+    # within the arm's acceleration limit (no jumps), and on its line while slowed
+    v = np.array([t.tcp_speed_mps for t in ticks])
+    a = cell.controller_cfg.max_accel_mps2 * cell.sim_cfg.dt_s
+    assert np.abs(np.diff(v)).max() <= 1.5 * a
+    tcp = np.array([t.tcp_m for t in ticks])
+    assert np.abs(tcp[:, 0] - 0.40).max() < 0.01 and np.abs(tcp[:, 2] - 0.15).max() < 0.01
+
+
+def test_the_cell_takes_a_scaling_shield_on_the_effector_pair_only():
+    with pytest.raises(ValueError, match="effector pair only"):
+        Cell("iso_scaled", sim=SimConfig(sphere_set="whole_body"))

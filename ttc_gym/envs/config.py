@@ -14,7 +14,7 @@ import numpy as np
 from ttc_gym.envs.task import INTERACTIONS, STEAL_PROBABILITY, RewardWeights, check_max_episode_s
 from ttc_gym.humans import HumanModel
 from ttc_gym.humans.factory import make_human
-from ttc_gym.safety import SHIELD_NAMES, Shield, _checks, make_shield
+from ttc_gym.safety import ALL_SHIELD_NAMES, Shield, _checks, make_shield
 from ttc_gym.sim.cell import SimConfig
 from ttc_gym.sim.controller import ControllerConfig
 from ttc_gym.sim.scene import CellConfig
@@ -123,8 +123,8 @@ def _shield(shield, params: dict | None) -> Shield:
         if params:
             raise ValueError(f"shield_params {sorted(params)} given with a built shield")
         return shield
-    if shield not in SHIELD_NAMES:
-        raise ValueError(f"shield must be one of {SHIELD_NAMES} or a Shield, got {shield!r}")
+    if shield not in ALL_SHIELD_NAMES:
+        raise ValueError(f"shield must be one of {ALL_SHIELD_NAMES} or a Shield, got {shield!r}")
     try:
         return make_shield(shield, **(params or {}))
     except (TypeError, ValueError) as exc:

@@ -20,7 +20,8 @@ class Observer:
 
     Args:
         layout: the observation's blocks.
-        criterion_unit: the criterion's full scale: 10 s for TTC, 2 m for the distances.
+        criterion_unit: the criterion's full scale: 10 s for TTC, 2 m for the distances, 1 for
+            a speed-scaling shield's scale.
         max_episode_s: the episode's time limit, s (for the time left).
     """
 

@@ -129,7 +129,8 @@ class TrayCollabEnv(gym.Env):
 
     ## Arguments
     ``gym.make("TrayCollab-v0", **kwargs)`` with: ``shield`` ("ttc", "iso", "fuzzy_iso", "none";
-    or a :class:`~ttc_gym.safety.Shield`), ``shield_params`` (for :func:`make_shield`, e.g.
+    the speed-scaling "ttc_scaled", "iso_scaled", "fuzzy_iso_scaled" on the effector pair; or a
+    :class:`~ttc_gym.safety.Shield`), ``shield_params`` (for :func:`make_shield`, e.g.
     ``{"ttstop_s": 0.5}``), ``human`` ("coworker": the reactive co-worker; "coworker:blind": the
     open-loop one; "scripted:A".."scripted:G", "replay", "replay:<csv>", or a
     :class:`~ttc_gym.humans.HumanModel`), ``population`` ("train", the default, or the held-out
@@ -200,7 +201,8 @@ class TrayCollabEnv(gym.Env):
             self.obs_layout.low, self.obs_layout.high, dtype=np.float32
         )
         self.obs_names = self.obs_layout.names
-        unit = 10.0 if self.cell.shield.unit == "s" else 2.0  # the criterion's full scale
+        # the criterion's full scale: 10 s (TTC), 2 m (distances), 1 (a speed scale)
+        unit = {"s": 10.0, "m": 2.0}.get(self.cell.shield.unit, 1.0)
         self.observer = Observer(self.obs_layout, unit, self.max_episode_s)
 
     def _compose(self, parts: config.EnvParts, owner: NDArray[np.int64]) -> None:

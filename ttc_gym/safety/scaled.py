@@ -171,5 +171,5 @@ SCALED: dict[str, type[Shield]] = {
     "fuzzy_iso_scaled": FuzzyISOScaledShield,
 }
 SCALED_SHIELD_NAMES: tuple[str, ...] = tuple(SCALED)
-"""The speed-scaling shields, by name. (Not yet in :data:`~.shields.SHIELD_NAMES`, the names
-the env and the benchmarks take: the MuJoCo cell does not yet feed them the nominal velocity.)"""
+"""The speed-scaling shields, by name (:data:`~.shields.SHIELD_NAMES` holds the stop-only ones,
+the benchmark presets' four)."""

@@ -58,8 +58,11 @@ class Cell:
 
     Args:
         shield: a :class:`~ttc_gym.safety.Shield`, or a name for one with its default
-            parameters (``"ttc"``, ``"iso"``, ``"fuzzy_iso"``, ``"none"``); a shield with other
-            parameters is built by the caller (:func:`~ttc_gym.safety.make_shield`).
+            parameters (``"ttc"``, ``"iso"``, ``"fuzzy_iso"``, ``"none"``, or a speed-scaling
+            one, ``"ttc_scaled"``, ``"iso_scaled"``, ``"fuzzy_iso_scaled"``, which is fed the
+            TCP's velocity at nominal speed along its segment and needs
+            ``sphere_set="effector"``); a shield with other parameters is built by the caller
+            (:func:`~ttc_gym.safety.make_shield`).
         cell: the scene's :class:`~ttc_gym.sim.scene.CellConfig` (tray, tokens).
         controller: the arm's :class:`~ttc_gym.sim.controller.ControllerConfig`; its nominal
             speed is Algorithm 1's V_rn.
@@ -85,11 +88,12 @@ class Cell:
         if sim.sleep:
             self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         shield = make_shield(shield) if isinstance(shield, str) else shield
-        if getattr(shield, "scales", False):
+        self._scales = bool(getattr(shield, "scales", False))
+        if self._scales and sim.sphere_set != "effector":
             raise ValueError(
-                f"shield {shield.name!r} scales the robot's speed, which the MuJoCo cell does not "
-                "support yet (it would need the nominal velocity); use a stop-only shield: "
-                "'ttc', 'iso', 'fuzzy_iso' or 'none'"
+                f"shield {shield.name!r} scales the robot's speed, which the cell supports on the "
+                f"effector pair only (sphere_set='effector'), got sphere_set={sim.sphere_set!r}: "
+                "the whole body's velocities at nominal speed are not modelled yet"
             )
         self.data = mujoco.MjData(self.model)
         self.monitor = SafetyMonitor(shield, controller.nominal_speed_mps)
@@ -252,7 +256,9 @@ class Cell:
         t = float(d.time)
         tp, tv = self.sensing.tcp_floats()
         body_xpos = d.site_xpos[self._body_sites]  # a copy (fancy index), as of now
-        out = self.sensing.decide(self.monitor, (tp, tv), seen, seen_v, valid)
+        # a speed-scaling shield scales the TCP's velocity at nominal speed, not the slowed one
+        v_shield = self.controller.nominal_velocity() if self._scales else tv
+        out = self.sensing.decide(self.monitor, (tp, v_shield), seen, seen_v, valid)
         self._set_lamp(self._lamp_state(out.stopped, out.decision))
         self.controller.tick(out.speed_mps)
         mujoco.mj_step(m, d, nstep=sim.substeps)
@@ -287,9 +293,12 @@ class Cell:
 
     def _lamp_state(self, stopped: bool, decision: ShieldDecision) -> str:
         """Red while stopped; amber while an enforcing shield's criterion is within
-        ``warning_factor`` of its threshold; green otherwise."""
+        ``warning_factor`` of its threshold, or while a speed-scaling shield slows the robot;
+        green otherwise."""
         if stopped:
             return "stopped"
+        if self._scales:
+            return "warning" if decision.speed_scale < 1.0 else "clear"
         if self._enforcing and decision.value < self._warning_factor * decision.threshold:
             return "warning"
         return "clear"

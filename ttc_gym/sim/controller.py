@@ -176,6 +176,14 @@ class Gen3Controller:
         """The current segment's unit direction (zeros while there is none), world frame."""
         return self._dir
 
+    def nominal_velocity(self) -> list[float]:
+        """The TCP's velocity at nominal speed along what is left of its segment, m/s (zeros
+        at the segment's end): what a speed-scaling shield scales."""
+        if self.length - self.s <= 1e-9:
+            return [0.0, 0.0, 0.0]
+        v = self.cfg.nominal_speed_mps
+        return [self._dir_f[0] * v, self._dir_f[1] * v, self._dir_f[2] * v]
+
     def set_gripper(self, opening_m: float) -> None:
         """Command the finger opening per side, m (0: closed, :data:`GRIPPER_OPEN_M`: open)."""
         self.data.ctrl[self.gripper_act] = min(max(float(opening_m), 0.0), GRIPPER_OPEN_M)
