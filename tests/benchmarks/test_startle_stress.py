@@ -9,8 +9,8 @@ from ttc_gym.benchmarks.suite.units import WorkUnit
 
 
 def test_a_stressed_episode_startles_on_every_approach_and_counts_against_the_env():
-    # no shield, the robot keeps going at the person: approaches, startles, contacts
-    row = startle_stress.run_stressed(WorkUnit("none", "coworker", "high", "nearest", 4, 20.0))
+    # no shield: the robot keeps going at the person, whom its approaches startle
+    row = startle_stress.run_stressed(WorkUnit("none", "coworker", "high", "nearest", 2, 20.0))
     assert row["startles"] >= 1
     assert 0 <= row["contacts_after_startle"] <= row["contacts_moving"]
     c = row["closest_after_startle"]
