@@ -223,11 +223,19 @@ CTRL_C_ARGS = ["--shields", "ttc", "--planners", "nearest", "--episodes", "40"]
 CTRL_C_ARGS += ["--max-episode-s", "5", "--workers", "2"]
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C's default disposition. A test run started in the background of a
+    non-interactive shell (nohup, ``cmd &``) inherits SIGINT ignored, and Python keeps it
+    ignored: the bench would then (rightly) not see the Ctrl-C these tests send."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _bench_with_rows(out: Path) -> tuple[subprocess.Popen, Path]:
     """A 40-episode bench in a subprocess, once two episodes are on disk (or after 120 s)."""
     proc = subprocess.Popen(
-        _cmd(*CTRL_C_ARGS, "--out", str(out)), cwd=ROOT, stderr=subprocess.PIPE, text=True
-    )
+        _cmd(*CTRL_C_ARGS, "--out", str(out)), cwd=ROOT, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_default_sigint,
+    )  # fmt: skip
     csv_path = out / "episodes.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and (
