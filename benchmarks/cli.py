@@ -5,6 +5,7 @@
     ttc-gym paper eval2 [...]     the chapter's Evaluation II     (ttc_gym.benchmarks.paper_eval2)
     ttc-gym render [...]          a PNG or an MP4 of an episode   (ttc_gym.benchmarks.render_cell)
     ttc-gym contacts [...]        contacts per shield, seeded     (ttc_gym.benchmarks.contacts_eval)
+    ttc-gym stress [...]          every approach startles        (ttc_gym.benchmarks.startle_stress)
     ttc-gym perf safety           speed of the safety core        (ttc_gym.benchmarks.perf_safety)
     ttc-gym perf cell             the cell's tick vs raw physics  (ttc_gym.benchmarks.perf_cell)
     ttc-gym perf env              the env's tick vs raw physics   (ttc_gym.benchmarks.perf_env)
@@ -28,6 +29,7 @@ COMMANDS = {
     ("paper", "eval2"): "ttc_gym.benchmarks.paper_eval2",
     ("render",): "ttc_gym.benchmarks.render_cell",
     ("contacts",): "ttc_gym.benchmarks.contacts_eval",
+    ("stress",): "ttc_gym.benchmarks.startle_stress",
     ("perf", "safety"): "ttc_gym.benchmarks.perf_safety",
     ("perf", "cell"): "ttc_gym.benchmarks.perf_cell",
     ("perf", "env"): "ttc_gym.benchmarks.perf_env",

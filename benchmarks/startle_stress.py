@@ -1,6 +1,6 @@
 """A stress test of the shields against startled people: every approach of the robot startles.
 
-    python -m ttc_gym.benchmarks.startle_stress [--episodes 25] [--shields ttc,iso,fuzzy_iso,none]
+    ttc-gym stress [--episodes 25] [--shields ttc,iso,fuzzy_iso,none]
         [--interaction high] [--workers 2] [--max-episode-s 180] [--out results/startle_stress]
 
 TTC extrapolates the hand at constant velocity; a startle (Kirschner et al. 2022, Hattori et al.

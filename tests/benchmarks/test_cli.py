@@ -93,3 +93,12 @@ def test_a_reader_that_goes_away_gets_no_traceback():
     proc.stdout.close()  # the reader is gone before the interpreter has even started
     err = proc.stderr.read()
     assert proc.wait(timeout=60) == 141 and "Traceback" not in err, err
+
+
+def test_stress_is_dispatched_and_refuses_a_bad_argument_in_one_line(capsys, tmp_path):
+    import pytest
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["stress", "--episodes", "0", "--out", str(tmp_path / "out")])
+    assert exc.value.code == 2 and "--episodes must be >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
