@@ -117,14 +117,7 @@ class _ScaledISO:
     def _batch(self, p, v, v_r, v_h, radius):
         centre = np.sqrt(_dot(p, p))
         value, floor = (centre - radius, 0.0) if self.surface_distance else (centre, radius)
-        mode = self.params.speed_mode
-        if mode == "magnitude":
-            vh, vr = np.sqrt(_dot(v_h, v_h)), np.sqrt(_dot(v_r, v_r))
-        else:
-            inv = np.where(centre == 0.0, 0.0, 1.0 / centre)  # u = -p / |p| points robot -> human
-            vr, vh = -_dot(v_r, p) * inv, _dot(v_h, p) * inv
-            if mode == "directed_clamped":
-                vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
+        vh, vr = self._speeds_batch(p, v_r, v_h, centre)
         alpha = self._scale_batch(p, v, v_r, v_h)
         bad = ~(np.isfinite(value) & np.isfinite(vh) & np.isfinite(vr) & np.isfinite(alpha))
         k = iso_scale_kernel(value, floor, vh, vr, self.params, alpha)

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
-from ttc_gym.safety.iso import ISOParams
+from ttc_gym.safety.iso import ISOParams, directed_speeds
 from ttc_gym.safety.ttc import time_to_contact_pair, ttc_relative
 
 __all__ = [
@@ -167,15 +167,7 @@ def iso_speed_scale(
     d = p_h - p_r
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         centre = np.sqrt(np.einsum("...i,...i->...", d, d))
-        if params.speed_mode == "magnitude":
-            vr = np.sqrt(np.einsum("...i,...i->...", v_r, v_r))
-            vh = np.sqrt(np.einsum("...i,...i->...", v_h, v_h))
-        else:
-            inv = np.where(centre == 0.0, 0.0, 1.0 / centre)
-            vr = np.einsum("...i,...i->...", v_r, d) * inv
-            vh = -np.einsum("...i,...i->...", v_h, d) * inv
-            if params.speed_mode == "directed_clamped":
-                vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
+        vh, vr = directed_speeds(p_r, v_r, p_h, v_h, params.speed_mode)
         k = iso_scale_kernel(centre - radius, 0.0, vh, vr, params, alpha)
     k = np.broadcast_to(k, p_r.shape[:-1])
     return np.array(k) if shape else float(k.reshape(-1)[0])

@@ -140,20 +140,24 @@ class ISOShield(Shield):
     def _batch(self, p, v, v_r, v_h, radius):
         centre = np.sqrt(_dot(p, p))
         value, floor = (centre - radius, 0.0) if self.surface_distance else (centre, radius)
-        mode = self.params.speed_mode
-        if mode == "magnitude":
-            vh, vr = np.sqrt(_dot(v_h, v_h)), np.sqrt(_dot(v_r, v_r))
-        else:
-            inv = np.where(centre == 0.0, 0.0, 1.0 / centre)  # u = -p / |p| points robot -> human
-            vr, vh = -_dot(v_r, p) * inv, _dot(v_h, p) * inv
-            if mode == "directed_clamped":
-                vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
+        vh, vr = self._speeds_batch(p, v_r, v_h, centre)
         s = (
             self._scale_batch(p, v, v_r, v_h) * self.params.speed_part(vh, vr)
             + self.params.constant_m
         )
         bad = ~(np.isfinite(value) & np.isfinite(s))  # overflow: invalid, never the floor
         return np.where(bad, np.nan, value), np.where(bad, np.nan, np.maximum(s, floor))
+
+    def _speeds_batch(self, p, v_r, v_h, centre):
+        """The directed speeds (v_h, v_r) of a batch in this shield's speed reading."""
+        mode = self.params.speed_mode
+        if mode == "magnitude":
+            return np.sqrt(_dot(v_h, v_h)), np.sqrt(_dot(v_r, v_r))
+        inv = np.where(centre == 0.0, 0.0, 1.0 / centre)  # u = -p / |p| points robot -> human
+        vr, vh = -_dot(v_r, p) * inv, _dot(v_h, p) * inv
+        if mode == "directed_clamped":
+            vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
+        return vh, vr
 
     def _params(self):
         return (
