@@ -53,6 +53,7 @@ from ttc_gym.benchmarks.suite.runner import (
     run_units,
 )
 from ttc_gym.benchmarks.suite.store import EpisodeStore, StoreError
+from ttc_gym.benchmarks.suite.sweep import check_values, parse_sweep, sweep_params
 from ttc_gym.benchmarks.suite.units import (
     HUMAN_NAMES,
     SCRIPTED_PLANNERS,
@@ -131,6 +132,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         default="train",
         help="the reactive co-worker's population (default train; test: held-out people)",
     )
+    p.add_argument(
+        "--sweep",
+        action="append",
+        metavar="NAME=V1,V2,...",
+        help="run the matrix once per value of a shield parameter (ttstop_s, reaction_time_s "
+        "...) or an env argument (nominal_speed_mps ...); repeatable: one parameter at a time",
+    )
     p.add_argument("--episodes", type=int, metavar="N", help="seeds per setting and shield")
     p.add_argument(
         "--seed",
@@ -205,10 +213,21 @@ def validate(args: argparse.Namespace) -> list[WorkUnit]:
         and not (out / "episodes.csv").is_file()
     ):
         fail(f"--out {out} holds other files and no episodes.csv: give an empty or a bench folder")
+    args.sweeps = []
+    for text in args.sweep or []:
+        try:
+            sweep = parse_sweep(text, args.shields)
+            check_values(sweep)
+        except ValueError as exc:
+            fail(str(exc))
+        if sweep.name in {s.name for s in args.sweeps}:
+            fail(f"--sweep {sweep.label} is given twice: give its values once")
+        args.sweeps.append(sweep)
     seeds = range(args.seed, args.seed + args.episodes)
+    params = (lambda shield: sweep_params(args.sweeps, shield)) if args.sweeps else None
     return matrix(
         args.shields, args.humans, args.interaction, args.planners, seeds, args.max_episode_s,
-        args.population,
+        args.population, params,
     )  # fmt: skip
 
 
@@ -354,8 +373,13 @@ def _execute(args, units: list[WorkUnit], store: EpisodeStore) -> int:
     if not rows:
         fail("no episode finished; nothing to summarise")
     title = _title(args, len(units))
-    doc = report.summarise(rows)
-    text = report.markdown(doc, title)
+    if args.sweeps:
+        title += "; sweep of " + ", ".join(s.label for s in args.sweeps)
+        doc = report.sweep_summary(rows, args.sweeps)
+        text = report.sweep_markdown(doc, title)
+    else:
+        doc = report.summarise(rows)
+        text = report.markdown(doc, title)
     if failures:
         text += "\n## Units that failed twice (not in the numbers above)\n\n" + "".join(
             f"- {f.unit.key}: {f.error}\n" for f in failures
@@ -373,19 +397,25 @@ def _execute(args, units: list[WorkUnit], store: EpisodeStore) -> int:
         "python": platform.python_version(),
         "machine": platform.machine(),
     }
-    from ttc_gym.benchmarks.suite.figures import tradeoff_png
+    from ttc_gym.benchmarks.suite.figures import frontier_png, tradeoff_png
 
+    if args.sweeps:
+        figure, png = "frontier.png", frontier_png(doc, title)
+        run["sweeps"] = [{"parameter": s.name, "values": list(s.values)} for s in args.sweeps]
+    else:
+        figure, png = "tradeoff.png", tradeoff_png(rows, doc["headline"], title)
     try:
         atomic_write_text(args.out / "summary.md", text)
         atomic_write_text(args.out / "stats.json", json.dumps(doc, indent=2) + "\n")
-        atomic_write_bytes(args.out / "tradeoff.png", tradeoff_png(rows, doc["headline"], title))
+        atomic_write_bytes(args.out / figure, png)
         atomic_write_text(args.out / "run.json", json.dumps(run, indent=2) + "\n")
     except OSError as exc:
         fail(f"cannot write into --out {args.out}: {exc}")
     sys.stdout.write(text)
+    files = [f if f != "tradeoff.png" else figure for f in FILES]
     print(
         f"\n{result.done} episodes run in {wall:.0f} s ({len(units) - len(todo)} resumed); "
-        f"wrote {', '.join(str(args.out / f) for f in FILES)}",
+        f"wrote {', '.join(str(args.out / f) for f in files)}",
         file=sys.stderr,
     )
     return 1 if failures else 0

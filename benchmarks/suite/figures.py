@@ -13,10 +13,12 @@ from __future__ import annotations
 import io
 import textwrap
 
-__all__ = ["tradeoff_png"]
+__all__ = ["frontier_png", "tradeoff_png"]
 
 COLOURS = {"ttc": "#1b9e77", "iso": "#d95f02", "fuzzy_iso": "#7570b3", "none": "#777777"}
+COLOURS |= {f"{k}_scaled": COLOURS[k] for k in ("ttc", "iso", "fuzzy_iso")}
 LABELS = {"ttc": "TTC", "iso": "ISO", "fuzzy_iso": "Fuzzy ISO", "none": "no shield"}
+LABELS |= {f"{k}_scaled": f"{LABELS[k]} scaled" for k in ("ttc", "iso", "fuzzy_iso")}
 
 
 def tradeoff_png(rows: list[dict], stats: dict[str, dict], title: str) -> bytes:
@@ -107,3 +109,63 @@ def _fluency_panel(ax, stats: dict[str, dict]) -> None:
     ax.set_title("fluency (Hoffman 2019)", fontsize=9)
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=8)
+
+
+def frontier_png(summary: dict, title: str) -> bytes:
+    """A sweep run's trade-off frontier as PNG bytes, from
+    :func:`~ttc_gym.benchmarks.suite.report.sweep_summary`: a row of two panels per swept
+    parameter. Left: targets filled per minute against the minimum separation while the robot
+    moved; right: the share of time the robot moved against the share of episodes with a contact
+    of the person and the moving robot. One curve per shield through its values (labelled), a
+    shield the parameter does not apply to as one hollow marker at its defaults; 95 % CIs on
+    both axes of every point (Student t for means, Clopper-Pearson for the contact rate)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sweeps = summary["sweeps"]
+    fig, axes = plt.subplots(
+        len(sweeps), 2, figsize=(12, 4.4 * len(sweeps)), constrained_layout=True, squeeze=False
+    )
+    panels = (
+        ("min_separation_moving_m", 1.0, "targets_per_min", 1.0),
+        ("person_contact_rate_moving", 100.0, "time_moving_frac", 100.0),
+    )
+    for row, entry in zip(axes, sweeps, strict=True):
+        name = entry["parameter"].split(".", 1)[1]
+        for ax, (xm, xs, ym, ys) in zip(row, panels, strict=True):
+            for shield in dict.fromkeys(p["shield"] for p in entry["points"]):
+                pts = [p for p in entry["points"] if p["shield"] == shield]
+                colour = COLOURS.get(shield, "black")
+                x = [p[xm]["mean"] * xs for p in pts]
+                y = [p[ym]["mean"] * ys for p in pts]
+                xerr = [[(p[xm]["mean"] - p[xm]["ci95"][0]) * xs for p in pts],
+                        [(p[xm]["ci95"][1] - p[xm]["mean"]) * xs for p in pts]]  # fmt: skip
+                yerr = [[(p[ym]["mean"] - p[ym]["ci95"][0]) * ys for p in pts],
+                        [(p[ym]["ci95"][1] - p[ym]["mean"]) * ys for p in pts]]  # fmt: skip
+                swept = pts[0]["value"] is not None
+                fmt = ("o--" if shield.endswith("_scaled") else "o-") if swept else "s"
+                ax.errorbar(
+                    x, y, xerr=xerr, yerr=yerr, fmt=fmt, ms=6 if swept else 8, color=colour,
+                    mfc=colour if swept else "none", capsize=2, lw=1.2, alpha=0.9,
+                    label=f"{LABELS.get(shield, shield)}" + ("" if swept else " (default)"),
+                )  # fmt: skip
+                if swept:
+                    for p, a, b in zip(pts, x, y, strict=True):
+                        ax.annotate(f"{p['value']}", (a, b), textcoords="offset points",
+                                    xytext=(4, 4), fontsize=7, color=colour)  # fmt: skip
+            ax.set_ylabel("targets filled / min" if ym == "targets_per_min" else "% time moving")
+            ax.set_xlabel(
+                "minimum separation while the robot moved (m)  - safer →"
+                if xm == "min_separation_moving_m"
+                else "% episodes with a contact while the robot moved  ← safer"
+            )
+            ax.set_title(f"sweep of {name}", fontsize=9)
+            ax.grid(alpha=0.3)
+        row[0].legend(fontsize=8)
+    fig.suptitle(textwrap.fill(title, 120), fontsize=9)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()

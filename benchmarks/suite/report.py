@@ -13,7 +13,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from ttc_gym.utils.stats import mean_ci95, rate_upper95
+from ttc_gym.utils.stats import mean_ci95, rate_ci95, rate_upper95
 
 __all__ = [
     "HEADLINE",
@@ -24,6 +24,8 @@ __all__ = [
     "per_setting",
     "statistics",
     "summarise",
+    "sweep_markdown",
+    "sweep_summary",
 ]
 
 HEADLINE = (
@@ -289,5 +291,71 @@ def markdown(summary: dict, title: str) -> str:
                 f"| {' / '.join(e['setting'])} | {e['metric']} | {e['H']:.1f} | {_p(e['p'])} | "
                 f"{', '.join(pairs) or '-'} |"
             )
+        lines.append("")
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def _point(rows: list[dict]) -> dict:
+    out = _stats(rows)
+    out["person_contact_rate_moving"] = rate_ci95(
+        out["episodes_with_person_contact_moving"], len(rows)
+    )
+    return out
+
+
+def sweep_summary(rows: list[dict], sweeps) -> dict:
+    """A sweep run's numbers (``stats.json``): per swept parameter, its points, one per shield
+    and value (pooled over the run's settings), each with the numbers of :func:`headline` and
+    the person's contact rate while moving with its two-sided 95 % interval; a shield the
+    parameter does not apply to is one point at its defaults (``value`` None)."""
+    groups = _group(rows, lambda r: (r["shield"], r["params"]))
+    out = []
+    for sweep in sweeps:
+        points = []
+        for shield in _shield_order(rows):
+            cases = (
+                [(v, sweep.params(shield, v)) for v in sweep.values]
+                if shield in sweep.shields
+                else [(None, ())]
+            )
+            for value, params in cases:
+                text = ";".join(f"{n}={v}" for n, v in params)
+                if group := groups.get((shield, text)):
+                    points.append({"shield": shield, "value": value, **_point(group)})
+        out.append({"parameter": sweep.name, "values": list(sweep.values), "points": points})
+    return {"sweeps": out}
+
+
+def sweep_markdown(summary: dict, title: str) -> str:
+    """``summary.md`` of a sweep run, from :func:`sweep_summary`: a table per parameter."""
+    lines = [
+        f"# {title}",
+        "",
+        "One parameter varied at a time, every other at its default; a shield the parameter "
+        "does not apply to runs once at its defaults (*default*). Mean [95 % CI] over "
+        "episodes, pooled over the run's settings; the contact rate is the share of episodes "
+        "in which the person (hand or arm) met the moving robot, with its two-sided 95 % "
+        "Clopper-Pearson interval.",
+        "",
+    ]
+    head = ["shield", "value", "episodes", *(label for _, label, *_ in HEADLINE[:4])]
+    head += ["contacts while moving (episodes)", "person contact rate moving [95 % CI]"]
+    head += ["closest while moving (m)", "tray filled"]
+    for entry in summary["sweeps"]:
+        lines += [f"## {entry['parameter']} = {', '.join(map(str, entry['values']))}", ""]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for pt in entry["points"]:
+            rate = pt["person_contact_rate_moving"]
+            cells = [pt["shield"], "default" if pt["value"] is None else str(pt["value"])]
+            cells.append(str(pt["episodes"]))
+            cells += [_cell(pt[m], scale, fmt) for m, _, scale, fmt in HEADLINE[:4]]
+            cells += [
+                f"{pt['contacts_moving']} ({pt['episodes_with_contact_moving']})",
+                f"{100 * rate['mean']:.1f} % [{100 * rate['ci95'][0]:.1f}, "
+                f"{100 * rate['ci95'][1]:.1f}]",
+                f"{pt['closest_moving_m']:.3f}",
+                f"{pt['completed']}/{pt['episodes']}",
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines).rstrip("\n") + "\n"

@@ -59,6 +59,15 @@ def _line(row: dict) -> str:
     return buf.getvalue()
 
 
+def _with_empty_params(lines: list[str]) -> str:
+    """An episodes.csv without the ``params`` column, with it (empty) at the end of each row;
+    a torn last line stays torn, for :meth:`EpisodeStore.load` to drop."""
+    out = [lines[0].rstrip("\n") + ",params\n"]
+    for line in lines[1:]:
+        out.append(line[:-1] + ",\n" if line.endswith("\n") else line)
+    return "".join(out)
+
+
 class EpisodeStore:
     """The rows of one output folder's ``episodes.csv``, keyed by unit."""
 
@@ -76,6 +85,13 @@ class EpisodeStore:
         header = next(csv.reader(lines[:1]), None)
         if header is None:
             return self.rows
+        if tuple(header) == NAMES[:-1] and NAMES[-1] == "params":
+            # a file from before sweeps: its rows are at the defaults; read it as such, and
+            # rewrite it with the column, so that what is appended next fits the header
+            text = _with_empty_params(lines)
+            atomic_write_text(self.path, text)
+            lines = text.splitlines(keepends=True)
+            header = NAMES
         if tuple(header) != NAMES:
             raise StoreError(
                 f"{self.path} has the columns {header}, not those of this suite ({list(NAMES)}); "

@@ -69,6 +69,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("concurrent_activity_frac", "float"),
     ("functional_delay_s", "float"),
     ("human_wait_s", "float"),
+    ("params", "str"),
 )
 """The fluency metrics (Hoffman 2019) and the arm's contacts are the env's ``info`` of the
 episode's last step (:mod:`ttc_gym.envs.metrics`)."""
@@ -95,6 +96,10 @@ class WorkUnit:
     """The episode's simulated time limit, s."""
     population: str = "train"
     """The reactive co-worker's population (``"train"`` or ``"test"``; other humans ignore it)."""
+    params: tuple[tuple[str, object], ...] = ()
+    """What a sweep changed from the defaults: ``(name, value)`` pairs, each name a shield
+    parameter as ``shield.NAME`` (``shield_params``) or an env argument as ``env.NAME``
+    (:mod:`~ttc_gym.benchmarks.suite.sweep`); empty for a run at the defaults."""
 
     def __post_init__(self) -> None:
         if self.shield not in ALL_SHIELD_NAMES:
@@ -109,11 +114,26 @@ class WorkUnit:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         check_max_episode_s(self.max_episode_s)
         check_population(self.population)
+        if not isinstance(self.params, tuple) or not all(
+            isinstance(p, tuple) and len(p) == 2 and str(p[0]).split(".")[0] in ("shield", "env")
+            for p in self.params
+        ):
+            raise ValueError(
+                "params must be a tuple of (name, value) pairs named shield.NAME or env.NAME, "
+                f"got {self.params!r}"
+            )
+
+    @property
+    def params_text(self) -> str:
+        """``params`` as text, ``shield.ttstop_s=0.3;env.nominal_speed_mps=0.2`` ("" if none)."""
+        return ";".join(f"{name}={value}" for name, value in self.params)
 
     @property
     def key(self) -> str:
-        """A stable identifier: the unit's fields joined by ``/``."""
-        return "/".join(str(v) for v in asdict(self).values())
+        """A stable identifier: the unit's fields joined by ``/`` (``params`` only when some
+        are given, so that a unit at the defaults keeps the key it had before sweeps)."""
+        fields = [str(v) for k, v in asdict(self).items() if k != "params"]
+        return "/".join(fields + ([self.params_text] if self.params else []))
 
     @property
     def setting(self) -> tuple[str, str, str]:
@@ -126,13 +146,17 @@ class WorkUnit:
 
         import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 
+        shield_params = {n.split(".", 1)[1]: v for n, v in self.params if n.startswith("shield.")}
+        env_params = {n.split(".", 1)[1]: v for n, v in self.params if n.startswith("env.")}
         return gym.make(
             "TrayCollab-v0",
             shield=self.shield,
+            shield_params=shield_params or None,
             human=self.human,
             interaction=self.interaction,
             max_episode_s=self.max_episode_s,
             population=self.population,
+            **env_params,
             **kwargs,
         )
 
@@ -147,15 +171,28 @@ class WorkUnit:
 
 def matrix(
     shields, humans, interactions, planners, seeds, max_episode_s: float = 180.0,
-    population: str = "train",
+    population: str = "train", params=None,
 ) -> list[WorkUnit]:  # fmt: skip
     """Every combination, in a fixed order (settings outermost, then seeds, shields innermost,
-    so that an interrupted run has all shields of the seeds it reached)."""
+    so that an interrupted run has all shields of the seeds it reached). ``params``: a function
+    of the shield giving the ``params`` of each unit it runs in (a sweep,
+    :func:`~ttc_gym.benchmarks.suite.sweep.sweep_params`); by default one unit at the defaults.
+    """
     return [
-        WorkUnit(shield, human, interaction, planner, int(seed), float(max_episode_s), population)
+        WorkUnit(
+            shield,
+            human,
+            interaction,
+            planner,
+            int(seed),
+            float(max_episode_s),
+            population,
+            variant,
+        )
         for human, interaction, planner, seed, shield in itertools.product(
             humans, interactions, planners, seeds, shields
         )
+        for variant in (params(shield) if params is not None else [()])
     ]
 
 
@@ -178,7 +215,7 @@ def run_unit(unit: WorkUnit) -> dict:
     finally:
         env.close()
     values = {**info, **episode_metrics(info, sim_time), **asdict(unit)}
-    values |= {"unit": unit.key, "sim_time_s": sim_time}
+    values |= {"unit": unit.key, "sim_time_s": sim_time, "params": unit.params_text}
     return {name: _typed(values[name], kind) for name, kind in COLUMNS}
 
 

@@ -33,6 +33,7 @@ from ttc_gym.safety.shields import (
     ShieldDecision,
     TTCShield,
     make_shield,
+    shield_parameters,
 )
 from ttc_gym.safety.spheres import PairResult, SphereSet, min_distance, min_time_to_contact
 from ttc_gym.safety.ttc import time_to_contact, time_to_contact_pair
@@ -73,6 +74,7 @@ __all__ = [
     "min_time_to_contact",
     "protective_distance",
     "separation_distance",
+    "shield_parameters",
     "simplified_protective_distance",
     "time_to_contact",
     "time_to_contact_pair",

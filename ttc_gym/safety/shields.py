@@ -22,6 +22,7 @@ alike. (TTC's +inf, "no contact ahead", is a result, not a failure.)
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import numpy as np
@@ -50,6 +51,7 @@ __all__ = [
     "ShieldDecision",
     "TTCShield",
     "make_shield",
+    "shield_parameters",
 ]
 
 
@@ -252,6 +254,36 @@ _REGISTRY: dict[str, type[Shield]] = {
 SHIELD_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
+def _shield_class(name: str) -> type[Shield]:
+    from ttc_gym.safety.scaled import SCALED  # built on the classes above
+
+    try:
+        return _REGISTRY[name] if name in _REGISTRY else SCALED[name]
+    except (KeyError, TypeError):
+        names = ", ".join(map(repr, (*SHIELD_NAMES, *SCALED)))
+        raise ValueError(f"shield must be one of {names}, got {name!r}") from None
+
+
+def shield_parameters(name: str) -> tuple[str, ...]:
+    """The scalar keyword parameters the shield called ``name`` takes (what
+    ``make_shield(name, ...)`` and ``gym.make(..., shield_params=...)`` accept, and what
+    ``ttc-gym bench --sweep`` can vary): its constructor's and its bases', with the fields of
+    :class:`~.iso.ISOParams` for the ISO family, without the object-valued ones (``params``,
+    ``fuzzy``). ``ValueError`` for an unknown name."""
+    cls = _shield_class(name)
+    out: list[str] = []
+    for klass in cls.__mro__:
+        init = klass.__dict__.get("__init__")
+        if init is None or klass is object:
+            continue
+        for p in inspect.signature(init).parameters.values():
+            if p.name != "self" and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+                out.append(p.name)
+    if issubclass(cls, ISOShield):
+        out += list(ISOParams.__dataclass_fields__)
+    return tuple(dict.fromkeys(n for n in out if n not in ("params", "fuzzy")))
+
+
 def make_shield(name: str, **params) -> Shield:
     """Build a shield by name: ``"ttc"``, ``"iso"``, ``"fuzzy_iso"`` or ``"none"``, or a
     speed-scaling one, ``"ttc_scaled"``, ``"iso_scaled"``, ``"fuzzy_iso_scaled"``
@@ -263,13 +295,7 @@ def make_shield(name: str, **params) -> Shield:
     Raises:
         ValueError: an unknown name (the message lists the valid ones) or an invalid parameter.
     """
-    from ttc_gym.safety.scaled import SCALED  # built on the classes above
-
-    try:
-        cls = _REGISTRY[name] if name in _REGISTRY else SCALED[name]
-    except (KeyError, TypeError):
-        names = ", ".join(map(repr, (*SHIELD_NAMES, *SCALED)))
-        raise ValueError(f"shield must be one of {names}, got {name!r}") from None
+    cls = _shield_class(name)
     try:
         return cls(**params)
     except TypeError as exc:

@@ -37,3 +37,18 @@ def rate_upper95(k: int, n: int) -> float | None:
     from scipy import stats
 
     return float(stats.beta.ppf(0.95, k + 1, n - k))
+
+
+def rate_ci95(k: int, n: int) -> dict[str, float | list[float]] | None:
+    """The rate ``k / n`` of an event with its two-sided 95 % Clopper-Pearson interval (as
+    :func:`rate_upper95`, with 2.5 % in each tail): ``{"mean": k / n, "ci95": [lo, hi]}``, the
+    shape of :func:`mean_ci95`. None for ``n = 0``."""
+    if not (isinstance(k, int | np.integer) and isinstance(n, int | np.integer)) or not 0 <= k <= n:
+        raise ValueError(f"need integers 0 <= k <= n, got k={k!r}, n={n!r}")
+    if n == 0:
+        return None
+    from scipy import stats
+
+    lo = 0.0 if k == 0 else float(stats.beta.ppf(0.025, k, n - k + 1))
+    hi = 1.0 if k == n else float(stats.beta.ppf(0.975, k + 1, n - k))
+    return {"mean": k / n, "ci95": [lo, hi]}
