@@ -2,6 +2,7 @@
 
     ttc-gym bench [--quick | --full] [--shields ...] [--humans ...] [--interaction ...]
                   [--planners ...] [--episodes N] [--seed S] [--max-episode-s T]
+                  [--sweep NAME=V1,V2,... ...] [--population train|test]
                   [--workers N | --ray ADDRESS] [--out DIR] [--no-progress]
 
 Runs the matrix shields x humans x interaction levels x planners x seeds of ``TrayCollab-v0``,
@@ -15,6 +16,13 @@ the shields are compared on the same episodes), and writes into ``--out``:
   the Kruskal-Wallis and Dunn-Sidak comparisons between shields per setting (also printed);
 - ``stats.json``: the same numbers; ``tradeoff.png``: productivity against safety per shield;
   ``run.json``: the settings, the wall time and any unit that failed twice.
+
+With ``--sweep NAME=V1,V2,...`` (repeatable, one parameter at a time) the matrix runs once per
+value of a shield parameter (``ttstop_s``, ISO's ``reaction_time_s`` ...: for the shields that
+take it; the others once at their defaults) or of an env argument (``nominal_speed_mps`` ...:
+for every shield), and the run writes ``frontier.png`` instead of ``tradeoff.png``: the
+productivity against the safety of every point, one curve per shield, and ``summary.md`` /
+``stats.json`` per point (:mod:`~ttc_gym.benchmarks.suite.sweep`).
 
 Presets (options given explicitly override them): ``--quick`` (the default) is the four shields
 beside the co-worker at high interaction with the nearest and human-aware planners, 20 seeds:

@@ -71,6 +71,11 @@ def test_presets_and_overrides():
         (["--max-episode-s", "inf"], "--max-episode-s must be a number of seconds in [0.01"),
         (["--max-episode-s", "1e-9"], "--max-episode-s must be a number of seconds in [0.01"),
         (["--max-episode-s", "nan"], "--max-episode-s must be a number of seconds in [0.01"),
+        (["--sweep", "ttstop_s"], "--sweep takes NAME=V1,V2,..., got 'ttstop_s'"),
+        (["--sweep", "ttstop_s=0.3,-1"], "--sweep ttstop_s=-1: ttstop_s must be a finite"),
+        (["--sweep", "stopping_time_s=0.1"], "write shield.stopping_time_s or env.stopping_time_s"),
+        (["--sweep", "ttstop_s=1", "--sweep", "ttstop_s=2"], "--sweep ttstop_s is given twice"),
+        (["--shields", "iso", "--sweep", "ttstop_s=1"], "a parameter of ttc, ttc_scaled, none"),
     ],
 )
 def test_bad_arguments_end_with_one_line_and_exit_2_writing_nothing(tmp_path, capsys, args, needle):
@@ -186,6 +191,32 @@ def test_a_run_writes_its_files_and_a_rerun_resumes(tmp_path, capsys):
     assert _bench([*SMALL, "--episodes", "3", "--workers", "1"], out) == 0  # a bigger matrix
     run = json.loads((out / "run.json").read_text())
     assert (run["ran"], run["resumed"], run["units"]) == (2, 4, 6)
+
+
+def test_a_sweep_runs_each_value_and_writes_the_frontier(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    args = [*SMALL[:-2], "--max-episode-s", "4", "--episodes", "1", "--shields", "ttc,iso"]
+    args += ["--sweep", "ttstop_s=0.25,0.5", "--sweep", "env.nominal_speed_mps=0.4"]
+    assert _bench([*args, "--workers", "2"], out) == 0
+    printed = capsys.readouterr().out
+    assert "## shield.ttstop_s = 0.25, 0.5" in printed and "| iso | default | 1 |" in printed
+    rows = _rows(out / "episodes.csv")
+    assert [(r["shield"], r["params"]) for r in rows] == [
+        ("ttc", "shield.ttstop_s=0.25"),
+        ("ttc", ""),  # ttstop_s 0.5 is the default: the unit a plain run has
+        ("ttc", "env.nominal_speed_mps=0.4"),
+        ("iso", ""),
+        ("iso", "env.nominal_speed_mps=0.4"),
+    ]
+    assert (out / "frontier.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (out / "tradeoff.png").exists()
+    stats = json.loads((out / "stats.json").read_text())
+    assert [e["parameter"] for e in stats["sweeps"]] == ["shield.ttstop_s", "env.nominal_speed_mps"]
+    assert json.loads((out / "run.json").read_text())["sweeps"][1]["values"] == [0.4]
+    # a plain run into the same folder reuses the default units' rows
+    assert _bench([*args[:-4], "--workers", "1"], out) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert (run["ran"], run["resumed"]) == (0, 2)
 
 
 def _fails_at_ttc(unit):
