@@ -54,6 +54,23 @@ def test_ttc_scaled_by_hand_and_against_ttc_speed_scale():
         assert one.value == pytest.approx(k[i], abs=2e-6) and one.stop == batch.stop[i]
 
 
+def test_a_hand_closing_from_behind_a_robot_that_moves_away_keeps_full_speed():
+    """The robot moves away at 0.2 m/s, the hand follows at 1 m/s with its surface 0.45 m
+    behind: at full speed the gap closes at 0.8 m/s, TTC = 0.5625 s > 0.5 s; standing still,
+    TTC = 0.45 s <= 0.5 s. The largest passing scale is 1 (slowing down would bring the hand
+    sooner). The pair path (SafetyMonitor's) once answered 0, a stop, where the batch path
+    answered 1; Evaluation I's case E showed it."""
+    shield = make_shield("ttc_scaled")
+    p_h, v_h, v_r = (-0.55, 0.0, 0.0), (1.0, 0.0, 0.0), (0.2, 0.0, 0.0)
+    one = shield.decide(Z, v_r, p_h, v_h)
+    batch = shield.decide_batch(np.zeros((1, 3)), v_r, [p_h], v_h)
+    assert one.speed_scale == 1.0 and not one.stop
+    assert batch.scale.tolist() == [1.0]
+    assert ttc_speed_scale(Z, v_r, p_h, v_h, 0.05, 0.05, 0.5) == 1.0
+    monitor = SafetyMonitor(shield)
+    assert monitor.step(Z, v_r, p_h, v_h).speed_mps == pytest.approx(0.2)
+
+
 def test_iso_scaled_by_hand_and_against_iso_speed_scale():
     shield = make_shield("iso_scaled")
     d = shield.decide(Z, (2.0, 0, 0), X, Z)  # S(k) = 2 k 0.5 <= 0.9

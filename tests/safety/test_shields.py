@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ttc_gym.safety import (
@@ -205,6 +205,9 @@ vector = st.tuples(extreme, extreme, extreme)
 
 @settings(max_examples=400, deadline=None)
 @given(vector, vector, vector, vector, st.sampled_from(["ttc", "iso", "fuzzy_iso"]))
+# found by hypothesis: the spheres at one place, the relative velocity overflows; the pair path
+# read it as a threshold stop (directed speeds 0), the batch path as invalid input
+@example((0, 0, 1e291), (0, 0, 1e291), (0, 0, 1e291), (0, 0, -1.7976931348623157e308), "iso")
 def test_a_shield_never_clears_on_anything_it_could_not_compute(p_r, v_r, p_h, v_h, name):
     """Over the whole finite range, on both paths: "clear" only with a real margin > 0 (and for
     the distance criteria a finite distance and protective distance); any NaN among value,

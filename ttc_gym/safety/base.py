@@ -163,6 +163,10 @@ class Shield(ABC):
         p_h, v_h = _as3("p_h", p_h), _as3("v_h", v_h)
         if not _numbers12(p_r, v_r, p_h, v_h):
             return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
+        if not all(math.isfinite(a - b) for a, b in zip((*p_r, *v_r), (*p_h, *v_h), strict=True)):
+            # finite readings whose relative position or velocity overflows: invalid, as in
+            # decide_batch (which works on the relative vectors), whatever the criterion reads
+            return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
         value, threshold = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
         margin = value - threshold
         if margin > 0.0:

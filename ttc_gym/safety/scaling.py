@@ -115,13 +115,14 @@ def ttc_scale_kernel(p, v_r, v_h, radius, ttstop_s: float, iterations: int) -> N
 def ttc_scale_pair(p_r, v_r, p_h, v_h, radius_sum: float, ttstop_s: float, iterations: int):
     """:func:`ttc_speed_scale` for one pair of finite 3-sequences, in plain Python (the control
     loop's path); NaN when the TTC cannot be computed (overflow)."""
+    full = time_to_contact_pair(p_r, v_r, p_h, v_h, radius_sum)
     rest = time_to_contact_pair(p_r, (0.0, 0.0, 0.0), p_h, v_h, radius_sum)
-    if math.isnan(rest):
+    if math.isnan(rest) or math.isnan(full):
         return math.nan
+    if full > ttstop_s:  # full speed passes: whatever rest does (a hand closing from behind)
+        return 1.0
     if not rest > ttstop_s:
         return 0.0
-    if time_to_contact_pair(p_r, v_r, p_h, v_h, radius_sum) > ttstop_s:
-        return 1.0
     lo, hi = 0.0, 1.0
     vx, vy, vz = v_r[0], v_r[1], v_r[2]
     for _ in range(iterations):

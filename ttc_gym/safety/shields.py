@@ -22,7 +22,6 @@ alike. (TTC's +inf, "no contact ahead", is a result, not a failure.)
 
 from __future__ import annotations
 
-import inspect
 import math
 
 import numpy as np
@@ -276,9 +275,8 @@ def shield_parameters(name: str) -> tuple[str, ...]:
         init = klass.__dict__.get("__init__")
         if init is None or klass is object:
             continue
-        for p in inspect.signature(init).parameters.values():
-            if p.name != "self" and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
-                out.append(p.name)
+        code = init.__code__  # its named parameters, without *args and **kwargs
+        out += [n for n in code.co_varnames[: code.co_argcount + code.co_kwonlyargcount]][1:]
     if issubclass(cls, ISOShield):
         out += list(ISOParams.__dataclass_fields__)
     return tuple(dict.fromkeys(n for n in out if n not in ("params", "fuzzy")))
