@@ -6,7 +6,8 @@
 
 Writes into ``--out``: ``paper_eval1.json`` (its schema: ``benchmarks/schemas/paper_eval1.json``),
 ``paper_eval1.md`` (our figures beside the chapter's, gaps over 15 % flagged) and the figures
-``fig1_3_human_path.png``, ``fig1_4_time_moving.png``, ``fig1_6_final_distance.png``. Prints the
+``fig1_3_human_path.png``, ``fig1_4_time_moving.png``, ``fig1_6_final_distance.png``, and beside
+them ``fig_eval1_scaled.png``: the speed-scaling shields on the same runs. Prints the
 table, the runtime and the speed-up of the vectorised simulator over a per-run loop measured in
 the same run. Every file is written whole or not at all.
 """
@@ -30,10 +31,12 @@ from ttc_gym.sim.two_spheres import (
     METHODS,
     NOISE_TARGETS,
     PRESETS,
+    SCALED_METHODS,
     RunBatch,
     TwoSphereConfig,
     draw_noise,
     make_method_shields,
+    make_scaled_shields,
     simulate,
     simulate_loop,
 )
@@ -69,17 +72,34 @@ CHAPTER = {
 
 
 def run_case(
-    key: str, cfg: TwoSphereConfig, runs: int, seed: int, record: bool
+    key: str, cfg: TwoSphereConfig, runs: int, seed: int, record: bool, scaled: bool = False
 ) -> dict[str, RunBatch]:
-    """All three methods on one case, sharing the human speeds and the noise."""
+    """The three methods (``scaled``: their speed-scaling twins instead) on one case; both
+    share the case's human speeds and noise (common random numbers)."""
     rng = np.random.default_rng([seed, ord(key)])
     sc = scenario(key)
     speeds = sc.human_speeds(rng, runs)
     noise = draw_noise(rng, runs, cfg)
-    shields = make_method_shields(cfg)
+    shields = make_scaled_shields(cfg) if scaled else make_method_shields(cfg)
     return {
         m: simulate(sc, shields[m], speeds, noise, cfg, record=0 if record and m == "ttc" else None)
-        for m in METHODS
+        for m in shields
+    }
+
+
+def scaling_table(results: dict[str, RunBatch]) -> dict:
+    """Per method, stop-only and scaled: what the robot did before its stop."""
+    return {
+        m: {
+            "n": len(results[m].time_moving_s),
+            "time_moving_mean_s": float(results[m].time_moving_s.mean()),
+            "travelled_mean_m": float(results[m].travelled_m.mean()),
+            "final_distance_mean_m": float(results[m].final_distance_m.mean()),
+            "min_surface_distance_mean_m": float(results[m].min_surface_distance_m.mean()),
+            "stopped_frac": float(results[m].stopped.mean()),
+            "collisions": int(results[m].collided.sum()),
+        }
+        for m in METHODS + SCALED_METHODS
     }
 
 
@@ -169,7 +189,29 @@ def markdown(report: dict) -> str:
             )
     lines += [
         "",
-        f"Runtime: {report['runtime_s']:.2f} s for {3 * 3} case-method pairs; "
+        "## Beyond the chapter: the speed-scaling shields on the same runs",
+        "",
+        "The chapter's future work: the robot slows instead of running at full speed until it "
+        "stops (`ttc_gym.safety.scaled`, same thresholds and readings; the robot takes the "
+        "scale at once here, the cell's arm within its acceleration limits). *travelled*: the "
+        "robot's path before its stop or the horizon, the productivity that time moving "
+        "stands for once the speed varies.",
+        "",
+        "| case | method | time moving (s) | travelled (m) | final distance (m) "
+        "| min surface distance (m) | stopped | collisions |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for key in CASES:
+        for m, r in report["speed_scaling"][key].items():
+            lines.append(
+                f"| {key} | {m} | {r['time_moving_mean_s']:.3f} | {r['travelled_mean_m']:.4f} | "
+                f"{r['final_distance_mean_m']:.4f} | {r['min_surface_distance_mean_m']:.4f} | "
+                f"{100 * r['stopped_frac']:.0f} % | {r['collisions']} |"
+            )
+    lines += [
+        "",
+        f"Runtime: {report['runtime_s']:.2f} s for {3 * 3} case-method pairs (and "
+        f"{report['runtime_scaled_s']:.2f} s for the scaled shields'); "
         f"speed-up over a per-run loop: {report['speedup_vs_loop']:.0f}x.",
         "",
     ]
@@ -225,6 +267,31 @@ def figures(results: dict[str, dict[str, RunBatch]], cfg: TwoSphereConfig) -> di
             ax.grid(alpha=0.3, axis="y")
         axes[0].legend()
         out[name] = png(fig)
+
+    every = METHODS + SCALED_METHODS
+    short = labels | {f"{m}_scaled": f"{labels[m]}\nscaled" for m in METHODS}
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    for row, (field, unit) in zip(
+        axes,
+        (
+            ("travelled_m", "robot path before the stop (m)"),
+            ("final_distance_m", f"final distance, {cfg.final_distance}s (m)"),
+        ),
+        strict=True,
+    ):
+        for ax, key in zip(row, CASES, strict=True):
+            data = [getattr(results[key][m], field) for m in every]
+            parts = ax.violinplot(data, showextrema=True)
+            for body, m in zip(parts["bodies"], every, strict=True):
+                body.set_alpha(0.35 if m in SCALED_METHODS else 0.6)
+            ax.plot(range(1, len(every) + 1), [d.mean() for d in data], "ko", label="mean")
+            ax.set_xticks(range(1, len(every) + 1), [short[m] for m in every], fontsize=7)
+            ax.set_title(f"case {key}")
+            ax.set_ylabel(unit)
+            ax.grid(alpha=0.3, axis="y")
+    axes[0][0].legend()
+    fig.suptitle("Evaluation I with the speed-scaling shields (same runs)", fontsize=10)
+    out["fig_eval1_scaled.png"] = png(fig)
     return out
 
 
@@ -290,6 +357,10 @@ def main(argv: list[str] | None = None) -> dict:
         key: run_case(key, cfg, args.runs, args.seed, record=not args.no_figures) for key in CASES
     }
     runtime = time.perf_counter() - t0
+    t_scaled = time.perf_counter()
+    for key in CASES:
+        results[key] |= run_case(key, cfg, args.runs, args.seed, record=False, scaled=True)
+    runtime_scaled = time.perf_counter() - t_scaled
 
     # The same work one run at a time, on a slice of the runs, measured in this process.
     n_loop = min(args.loop_runs, args.runs)
@@ -313,6 +384,7 @@ def main(argv: list[str] | None = None) -> dict:
             **dataclasses.asdict(cfg),
         },
         "runtime_s": runtime,
+        "runtime_scaled_s": runtime_scaled,
         "speedup_vs_loop": speedup,
         "cases": {},
         "relative": {},
@@ -333,6 +405,7 @@ def main(argv: list[str] | None = None) -> dict:
             **statistics(res),
         }
         report["relative"][key] = relative(res)
+        report.setdefault("speed_scaling", {})[key] = scaling_table(res)
 
     files = {
         "paper_eval1.json": json.dumps(report, indent=2).encode(),

@@ -32,7 +32,14 @@ def test_writes_schema_valid_json_table_and_figures(smoke):
             assert data["cases"][key]["methods"][m]["collisions"] == 0
     table = (out / "paper_eval1.md").read_text()
     assert "| E | % more time moving | iso |" in table and "802.68" in table
-    for name in ("fig1_3_human_path.png", "fig1_4_time_moving.png", "fig1_6_final_distance.png"):
+    assert "## Beyond the chapter: the speed-scaling shields on the same runs" in table
+    assert "| C | ttc_scaled |" in table
+    for name in (
+        "fig1_3_human_path.png",
+        "fig1_4_time_moving.png",
+        "fig1_6_final_distance.png",
+        "fig_eval1_scaled.png",
+    ):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(out.glob(".*.tmp"))  # no half-written leftovers
 
@@ -51,6 +58,28 @@ def test_same_seed_same_numbers(smoke, tmp_path):
         ["--runs", "40", "--seed", "3", "--out", str(tmp_path), "--loop-runs", "1", "--no-figures"]
     )
     assert again["cases"] == report["cases"]
+
+
+def test_the_scaled_shields_run_on_the_same_runs_and_never_collide(smoke):
+    _, report = smoke
+    for key in "ACE":
+        table = report["speed_scaling"][key]
+        assert set(table) == {
+            "ttc",
+            "iso",
+            "fuzzy_iso",
+            "ttc_scaled",
+            "iso_scaled",
+            "fuzzy_iso_scaled",
+        }
+        for m, row in table.items():
+            assert row["n"] == 40 and row["collisions"] == 0, (key, m)
+            # the stop-only rows are the chapter's table's, from the same runs
+            if m in report["cases"][key]["methods"]:
+                chapter = report["cases"][key]["methods"][m]
+                assert row["time_moving_mean_s"] == chapter["time_moving_mean_s"]
+        # slowing instead of stopping: the ISO robot's path before its stop is longer
+        assert table["iso_scaled"]["travelled_mean_m"] > table["iso"]["travelled_mean_m"]
 
 
 def test_ttc_moves_longer_than_iso_in_c_and_e(smoke):

@@ -13,6 +13,7 @@ from ttc_gym.sim.two_spheres import (
     TwoSphereConfig,
     draw_noise,
     make_method_shields,
+    make_scaled_shields,
     simulate,
     simulate_loop,
 )
@@ -66,9 +67,10 @@ def test_vectorised_simulator_equals_the_per_run_loop(preset, key):
     rng = np.random.default_rng(9)
     speeds = sc.human_speeds(rng, 12)
     noise = draw_noise(rng, 12, cfg)
-    for name, shield in make_method_shields(cfg).items():
+    for name, shield in (make_method_shields(cfg) | make_scaled_shields(cfg)).items():
         a = simulate(sc, shield, speeds, noise, cfg)
         b = simulate_loop(sc, shield, speeds, noise, cfg)
+        np.testing.assert_allclose(a.travelled_m, b.travelled_m, atol=1e-12, err_msg=name)
         np.testing.assert_allclose(a.time_moving_s, b.time_moving_s, atol=1e-12, err_msg=name)
         np.testing.assert_allclose(a.final_distance_m, b.final_distance_m, atol=1e-12, err_msg=name)
         np.testing.assert_allclose(a.min_surface_distance_m, b.min_surface_distance_m, atol=1e-12)
@@ -137,3 +139,19 @@ def test_noise_shape_checked():
             (np.zeros((3, 1, 3)), np.zeros((3, 1, 3))),
             cfg,
         )
+
+
+def test_a_stop_only_robot_travels_at_full_speed_and_a_scaled_one_slower():
+    """Noise-free case A (head-on): the stop-only robot's path is its speed times its time
+    moving; the TTC-scaled robot slows before it stops, so it covers less than full speed would
+    in its (longer) time, and it never touches the hand."""
+    sc = scenario("A")
+    speeds = sc.human_speeds(np.random.default_rng(3), 50)
+    noise = draw_noise(np.random.default_rng(0), 50, NOISE_FREE)
+    v = NOISE_FREE.robot_speed_mps
+    stop = simulate(sc, make_method_shields(NOISE_FREE)["ttc"], speeds, noise, NOISE_FREE)
+    np.testing.assert_allclose(stop.travelled_m, v * stop.time_moving_s, atol=1e-12)
+    scaled = simulate(sc, make_scaled_shields(NOISE_FREE)["ttc_scaled"], speeds, noise, NOISE_FREE)
+    assert (scaled.time_moving_s >= stop.time_moving_s).all()
+    assert (scaled.travelled_m < v * scaled.time_moving_s - 1e-6).all()
+    assert scaled.stopped.all() and not scaled.collided.any()

@@ -45,6 +45,7 @@ __all__ = [
     "TwoSphereConfig",
     "draw_noise",
     "make_method_shields",
+    "make_scaled_shields",
     "simulate",
     "simulate_loop",
 ]
@@ -52,6 +53,7 @@ __all__ = [
 NOISE_TARGETS: tuple[str, ...] = ("both", "human", "robot", "none")
 DISTANCES: tuple[str, ...] = ("surface", "centre")
 METHODS: tuple[str, ...] = ("ttc", "iso", "fuzzy_iso")
+SCALED_METHODS: tuple[str, ...] = ("ttc_scaled", "iso_scaled", "fuzzy_iso_scaled")
 
 
 @dataclass(frozen=True)
@@ -133,6 +135,25 @@ def make_method_shields(
     }
 
 
+def make_scaled_shields(
+    cfg: TwoSphereConfig, fuzzy: MamdaniSystem | None = None
+) -> dict[str, Shield]:
+    """The speed-scaling twins of :func:`make_method_shields` (:mod:`~ttc_gym.safety.scaled`),
+    with the same thresholds and readings: the chapter's future work, in its own simulation."""
+    from ttc_gym.safety.scaled import FuzzyISOScaledShield, ISOScaledShield, TTCScaledShield
+
+    iso = ISOParams(reaction_time_s=cfg.brake_time_s, speed_mode=cfg.speed_mode)
+    common = {"robot_radius_m": cfg.radius_m, "human_radius_m": cfg.radius_m}
+    surface = cfg.distance == "surface"
+    return {
+        "ttc_scaled": TTCScaledShield(ttstop_s=cfg.ttstop_s, **common),
+        "iso_scaled": ISOScaledShield(iso, surface_distance=surface, **common),
+        "fuzzy_iso_scaled": FuzzyISOScaledShield(
+            iso, fuzzy=fuzzy, surface_distance=surface, **common
+        ),
+    }
+
+
 def draw_noise(rng: np.random.Generator, n: int, cfg: TwoSphereConfig) -> tuple[NDArray, NDArray]:
     """Noise for every tick, run and axis, (n_ticks, n, 3) for the robot and for the human.
 
@@ -159,6 +180,7 @@ class RunBatch(NamedTuple):
         collided: the spheres touched (surface distance <= 0) at some tick.
         stopped: a safety stop was issued before the time limit.
         path: the human's centres of one recorded run up to its end, (k, 3), or None.
+        travelled_m: the robot's path length before the stop, (n,).
     """
 
     time_moving_s: NDArray[np.float64]
@@ -167,6 +189,9 @@ class RunBatch(NamedTuple):
     collided: NDArray[np.bool_]
     stopped: NDArray[np.bool_]
     path: NDArray[np.float64] | None = None
+    travelled_m: NDArray[np.float64] | None = None
+    """The length of the robot's path before its stop (the horizon if none), m: time moving
+    times the speed for a stop-only shield, less for a speed-scaling one."""
 
 
 def _distances(p_r, p_h, cfg):
@@ -213,6 +238,7 @@ def simulate(
     p_r, v_r0, p_h, v_h0 = initial_state(scenario, human_speeds, cfg)
     monitor = BatchSafetyMonitor(shield, n=n, nominal_speed_mps=cfg.robot_speed_mps)
     time_moving = np.full(n, cfg.horizon_s)
+    travelled = np.zeros(n)
     final = np.empty(n)
     min_surface = np.full(n, np.inf)
     path = [p_h[record].copy()] if record is not None else None
@@ -232,7 +258,11 @@ def simulate(
         active = active[go]
         if active.size == 0:
             break
-        p_r[active] = pr[go] + v_r[go] * cfg.dt_s
+        # a speed-scaling shield saw the nominal velocity (scale 1) and chose the scale the
+        # robot moves at; the noise stays the sensor's (a stop-only shield's scale is 1)
+        step_r = v_r[go] + (out.speed_mps[go, None] / cfg.robot_speed_mps - 1.0) * v_r0[active]
+        travelled[active] += np.sqrt(np.einsum("ij,ij->i", step_r, step_r)) * cfg.dt_s
+        p_r[active] = pr[go] + step_r * cfg.dt_s
         p_h[active] = ph[go] + v_h[go] * cfg.dt_s
         if path is not None and record in active:
             path.append(p_h[record].copy())
@@ -247,6 +277,7 @@ def simulate(
         min_surface <= 0.0,
         monitor.stopped.copy(),
         None if path is None else np.array(path),
+        travelled,
     )
 
 
@@ -263,13 +294,13 @@ def simulate_loop(
     p_r0, v_r0, p_h0, v_h0 = initial_state(
         scenario, np.asarray(human_speeds, dtype=np.float64), cfg
     )
-    out = {k: np.empty(n) for k in ("time", "final", "min")}
+    out = {k: np.empty(n) for k in ("time", "final", "min", "travelled")}
     stopped = np.zeros(n, dtype=bool)
     r2 = 2.0 * cfg.radius_m
     for i in range(n):
         monitor = SafetyMonitor(shield, nominal_speed_mps=cfg.robot_speed_mps)
         p_r, p_h = p_r0[i].tolist(), p_h0[i].tolist()
-        min_s, time_moving = math.inf, cfg.horizon_s
+        min_s, time_moving, travelled = math.inf, cfg.horizon_s, 0.0
         nr, nh = noise_r[:, i].tolist(), noise_h[:, i].tolist()
         vr0, vh0 = v_r0[i].tolist(), v_h0[i].tolist()
         for k in range(cfg.n_ticks):
@@ -277,15 +308,21 @@ def simulate_loop(
             v_h = [a + b for a, b in zip(vh0, nh[k], strict=True)]
             centre = math.dist(p_r, p_h)
             min_s = min(min_s, centre - r2)
-            if monitor.step(p_r, v_r, p_h, v_h).stopped:
+            tick = monitor.step(p_r, v_r, p_h, v_h)
+            if tick.stopped:
                 time_moving = k * cfg.dt_s
                 stopped[i] = True
                 break
+            scale = tick.speed_mps / cfg.robot_speed_mps
+            v_r = [a * scale + b for a, b in zip(vr0, nr[k], strict=True)]
+            travelled += math.hypot(*v_r) * cfg.dt_s
             p_r = [p + v * cfg.dt_s for p, v in zip(p_r, v_r, strict=True)]
             p_h = [p + v * cfg.dt_s for p, v in zip(p_h, v_h, strict=True)]
         else:
             centre = math.dist(p_r, p_h)
             min_s = min(min_s, centre - r2)
-        out["time"][i], out["min"][i] = time_moving, min_s
+        out["time"][i], out["min"][i], out["travelled"][i] = time_moving, min_s, travelled
         out["final"][i] = centre - r2 if cfg.final_distance == "surface" else centre
-    return RunBatch(out["time"], out["final"], out["min"], out["min"] <= 0.0, stopped)
+    return RunBatch(
+        out["time"], out["final"], out["min"], out["min"] <= 0.0, stopped, None, out["travelled"]
+    )
