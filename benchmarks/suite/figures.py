@@ -114,11 +114,12 @@ def _fluency_panel(ax, stats: dict[str, dict]) -> None:
 def frontier_png(summary: dict, title: str) -> bytes:
     """A sweep run's trade-off frontier as PNG bytes, from
     :func:`~ttc_gym.benchmarks.suite.report.sweep_summary`: a row of two panels per swept
-    parameter. Left: targets filled per minute against the minimum separation while the robot
-    moved; right: the share of time the robot moved against the share of episodes with a contact
-    of the person and the moving robot. One curve per shield through its values (labelled), a
-    shield the parameter does not apply to as one hollow marker at its defaults; 95 % CIs on
-    both axes of every point (Student t for means, Clopper-Pearson for the contact rate)."""
+    parameter, productivity (targets filled per minute, left; the share of time the robot
+    moved, right) against safety (the minimum separation while the robot moved). One curve per
+    shield through its values (labelled), a shield the parameter does not apply to as one hollow
+    marker at its defaults; 95 % CIs on both axes of every point. Contacts while moving: a point
+    with any is ringed in red and labelled with its count of episodes; the legend gives each
+    shield's total (the table gives each point's rate with its Clopper-Pearson interval)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -128,42 +129,47 @@ def frontier_png(summary: dict, title: str) -> bytes:
     fig, axes = plt.subplots(
         len(sweeps), 2, figsize=(12, 4.4 * len(sweeps)), constrained_layout=True, squeeze=False
     )
-    panels = (
-        ("min_separation_moving_m", 1.0, "targets_per_min", 1.0),
-        ("person_contact_rate_moving", 100.0, "time_moving_frac", 100.0),
-    )
+    xm = "min_separation_moving_m"
     for row, entry in zip(axes, sweeps, strict=True):
         name = entry["parameter"].split(".", 1)[1]
-        for ax, (xm, xs, ym, ys) in zip(row, panels, strict=True):
+        for ax, (ym, ys, ylabel) in zip(
+            row,
+            (("targets_per_min", 1.0, "targets filled / min"),
+             ("time_moving_frac", 100.0, "% time moving")),
+            strict=True,
+        ):  # fmt: skip
             for shield in dict.fromkeys(p["shield"] for p in entry["points"]):
                 pts = [p for p in entry["points"] if p["shield"] == shield]
                 colour = COLOURS.get(shield, "black")
-                x = [p[xm]["mean"] * xs for p in pts]
+                x = [p[xm]["mean"] for p in pts]
                 y = [p[ym]["mean"] * ys for p in pts]
-                xerr = [[(p[xm]["mean"] - p[xm]["ci95"][0]) * xs for p in pts],
-                        [(p[xm]["ci95"][1] - p[xm]["mean"]) * xs for p in pts]]  # fmt: skip
+                xerr = [[p[xm]["mean"] - p[xm]["ci95"][0] for p in pts],
+                        [p[xm]["ci95"][1] - p[xm]["mean"] for p in pts]]  # fmt: skip
                 yerr = [[(p[ym]["mean"] - p[ym]["ci95"][0]) * ys for p in pts],
                         [(p[ym]["ci95"][1] - p[ym]["mean"]) * ys for p in pts]]  # fmt: skip
                 swept = pts[0]["value"] is not None
+                hit = sum(p["episodes_with_person_contact_moving"] for p in pts)
+                n = sum(p["episodes"] for p in pts)
                 fmt = ("o--" if shield.endswith("_scaled") else "o-") if swept else "s"
                 ax.errorbar(
                     x, y, xerr=xerr, yerr=yerr, fmt=fmt, ms=6 if swept else 8, color=colour,
                     mfc=colour if swept else "none", capsize=2, lw=1.2, alpha=0.9,
-                    label=f"{LABELS.get(shield, shield)}" + ("" if swept else " (default)"),
+                    label=f"{LABELS.get(shield, shield)}" + ("" if swept else " (default)")
+                    + f": contact moving in {hit}/{n} episodes",
                 )  # fmt: skip
-                if swept:
-                    for p, a, b in zip(pts, x, y, strict=True):
-                        ax.annotate(f"{p['value']}", (a, b), textcoords="offset points",
-                                    xytext=(4, 4), fontsize=7, color=colour)  # fmt: skip
-            ax.set_ylabel("targets filled / min" if ym == "targets_per_min" else "% time moving")
-            ax.set_xlabel(
-                "minimum separation while the robot moved (m)  - safer →"
-                if xm == "min_separation_moving_m"
-                else "% episodes with a contact while the robot moved  ← safer"
-            )
+                for p, a, b in zip(pts, x, y, strict=True):
+                    k = p["episodes_with_person_contact_moving"]
+                    if k:
+                        ax.scatter([a], [b], s=140, facecolors="none", edgecolors="red", lw=1.5)
+                    if swept or k:
+                        text = ("" if not swept else f"{p['value']}") + (f" ({k} hit)" if k else "")
+                        ax.annotate(text, (a, b), textcoords="offset points", xytext=(4, 4),
+                                    fontsize=7, color=colour)  # fmt: skip
+            ax.set_ylabel(f"{ylabel}  - more productive →")
+            ax.set_xlabel("minimum separation while the robot moved (m)  - safer →")
             ax.set_title(f"sweep of {name}", fontsize=9)
             ax.grid(alpha=0.3)
-        row[0].legend(fontsize=8)
+        row[0].legend(fontsize=7)
     fig.suptitle(textwrap.fill(title, 120), fontsize=9)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
