@@ -30,6 +30,7 @@ COMMANDS = {
     ("render",): "ttc_gym.benchmarks.render_cell",
     ("contacts",): "ttc_gym.benchmarks.contacts_eval",
     ("stress",): "ttc_gym.benchmarks.startle_stress",
+    ("falsify",): "ttc_gym.benchmarks.falsify",
     ("perf", "safety"): "ttc_gym.benchmarks.perf_safety",
     ("perf", "cell"): "ttc_gym.benchmarks.perf_cell",
     ("perf", "env"): "ttc_gym.benchmarks.perf_env",
@@ -74,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
 
 EXTRAS = {  # the optional dependency a module comes with (pyproject.toml)
     "scipy": "bench", "scikit_posthocs": "bench", "matplotlib": "bench", "tqdm": "bench",
-    "imageio": "bench", "imageio_ffmpeg": "bench", "ray": "ray", "torch": "rl",
+    "cma": "bench", "imageio": "bench", "imageio_ffmpeg": "bench", "ray": "ray", "torch": "rl",
     "stable_baselines3": "rl", "sb3_contrib": "rl", "yaml": "rl", "tensorboard": "rl",
 }  # fmt: skip
 
