@@ -9,13 +9,14 @@ budget.
 The motions are :class:`~ttc_gym.humans.adversary.HandMotionSpace` (a start, a velocity, a
 switch to a new velocity aimed at where the robot then is, within 2.0 m/s and 40 m/s^2); the
 simulator is :mod:`~ttc_gym.sim.adversarial` (the robot brakes within ``stopping_time_s``,
-vectorised over a population). The search is CMA-ES (Hansen's ``cma``; restarts from a random
-point when it converges) minimising ``min separation while moving - robot speed at contact``:
-first closer, then, once in contact, faster. Random sampling draws the same number of motions
-uniformly. Writes into ``--out`` (default ``results/falsify/<shield>``): ``falsify.json``,
-``falsify.md`` and ``falsify.png`` (the worst motion found, top and side views). A run takes
-seconds to a minute; it is not resumable (it is rerun whole, with the same numbers for the same
-seed). Bad arguments: a one-line error, exit code 2, nothing written.
+vectorised over a population). The search screens a fifth of its budget at random, then runs
+CMA-ES (Hansen's ``cma``) from the best screened motions in turn, minimising ``min separation
+while moving - 10 x robot speed at contact``: once in contact, faster first, then deeper.
+Random sampling draws the same number of motions uniformly. Writes into ``--out`` (default
+``results/falsify/<shield>``): ``falsify.json``, ``falsify.md`` and ``falsify.png`` (the worst
+motion found, top and side views). A run takes seconds to a minute; it is not resumable (it is
+rerun whole, with the same numbers for the same seed). Bad arguments: a one-line error, exit
+code 2, nothing written.
 """
 
 from __future__ import annotations
@@ -84,15 +85,25 @@ def random_search(shield, space, cfg, budget: int, seed: int, batch: int = 500, 
 
 
 def cma_search(shield, space, cfg, budget: int, seed: int, popsize: int, bar=None):
-    """CMA-ES on the cube (bounds [0, 1]), restarted from a random point when it stops."""
+    """A fifth of the budget screens the cube at random; CMA-ES (bounds [0, 1]) then starts from
+    the best screened motions in turn, one restart each time it converges (a plateau of
+    harmless motions with rare dangerous ones defeats a search from the cube's centre)."""
     import cma
 
     rng = np.random.default_rng([seed, 2])
-    best, x0, restarts = _Best(), np.full(space.dim, 0.5), 0
+    best = _Best()
+    screen = rng.uniform(size=(max(2 * popsize, budget // 5), space.dim))
+    out = evaluate(shield, space, screen, cfg)
+    best.update(screen, out)
+    if bar is not None:
+        bar.update(len(screen))
+    starts = screen[np.argsort(out["objective"], kind="stable")]
+    restarts = 0
     while best.n < budget:
+        x0 = starts[restarts] if restarts < len(starts) else rng.uniform(size=space.dim)
         opts = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": int(seed * 1000 + restarts + 1),
                 "verbose": -9, "tolfun": 1e-6}  # fmt: skip
-        es = cma.CMAEvolutionStrategy(x0, 0.3, opts)
+        es = cma.CMAEvolutionStrategy(x0, 0.1, opts)
         while not es.stop() and best.n < budget:
             xs = es.ask()
             x = np.clip(np.array(xs), 0.0, 1.0)[: budget - best.n]
@@ -103,7 +114,7 @@ def cma_search(shield, space, cfg, budget: int, seed: int, popsize: int, bar=Non
             if len(x) < len(xs):
                 break
             es.tell(xs, out["objective"].tolist())
-        x0, restarts = rng.uniform(size=space.dim), restarts + 1
+        restarts += 1
     best.restarts = restarts
     return best
 
@@ -244,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
         "shield": args.shield,
         "shield_params": params,
         "evaluations": searched.n,
-        "search": "CMA-ES (cma), restarts from random points",
+        "search": "random screening (a fifth), then CMA-ES (cma) from the best screened",
         "restarts": searched.restarts,
         "worst": _report_case(shield, space, cfg, searched.x_sep),
         "fastest_contact": _report_case(shield, space, cfg, searched.x_speed),
@@ -291,7 +302,8 @@ def markdown(doc: dict) -> str:
     lines = [
         f"# Falsifying `{doc['shield']}` {doc['shield_params'] or ''}",
         "",
-        f"{doc['evaluations']} motions by CMA-ES ({doc['restarts']} restarts) and "
+        f"{doc['evaluations']} motions by the search (a fifth screened at random, then CMA-ES "
+        f"from the best, {doc['restarts']} runs) and "
         f"{r['evaluations']} drawn at random; hand starts at least "
         f"{doc['config']['min_start_gap_m']} m from the robot (surfaces), sensor latency "
         f"{doc['config']['sensor_latency_s']} s, robot at {doc['config']['nominal_speed_mps']} m/s "
