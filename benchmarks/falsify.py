@@ -39,10 +39,7 @@ __all__ = ["cma_search", "evaluate", "main", "random_search"]
 
 
 def _space(min_start_gap_m: float) -> HandMotionSpace:
-    space = HandMotionSpace()
-    space.low = space.low.copy()
-    space.low[0] = min_start_gap_m
-    return space
+    return HandMotionSpace(min_start_gap_m)
 
 
 def evaluate(shield, space: HandMotionSpace, x: np.ndarray, cfg: AdversaryConfig) -> dict:

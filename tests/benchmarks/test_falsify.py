@@ -31,7 +31,8 @@ def test_writes_its_files_and_repeats_under_a_seed(tmp_path, capsys):
     assert {k: v for k, v in second.items() if k != "wall_s"} == {
         k: v for k, v in doc.items() if k != "wall_s"
     }
-    # the worst case reported is what the simulator gives for its parameters
+    # the worst case reported is what the simulator gives for its parameters, also with a
+    # start bound of the run's own (the cube's coordinates depend on it)
     space = falsify._space(0.02)
     x = space.encode(worst["params"])[None, :]
     again_out = falsify.evaluate(make_shield("ttc"), space, x, AdversaryConfig())
@@ -69,3 +70,19 @@ def test_bad_arguments_are_one_line_and_write_nothing(tmp_path, capsys, args, ne
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and err.count("\n") == 1 and needle in err, err
     assert not out.exists()
+
+
+def test_a_motion_reads_back_in_a_space_with_another_start_bound(tmp_path):
+    out = tmp_path / "far"
+    args = ["--shield", "iso", *SMALL, "--min-start-gap-m", "0.5", "--out", str(out)]
+    assert falsify.main(args) == 0
+    doc = json.loads((out / "falsify.json").read_text())
+    space = falsify._space(0.5)
+    for case in ("worst", "fastest_contact"):
+        if doc[case] is None:
+            continue
+        x = space.encode(doc[case]["params"])[None, :]
+        got = falsify.evaluate(make_shield("iso"), space, x, AdversaryConfig())
+        assert got["min_sep"][0] == pytest.approx(doc[case]["min_separation_moving_m"], abs=1e-9)
+        assert got["contact_speed"][0] == pytest.approx(doc[case]["contact_speed_mps"], abs=1e-9)
+        assert doc[case]["params"]["start_gap_m"] >= 0.5

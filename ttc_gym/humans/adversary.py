@@ -84,9 +84,21 @@ class HandMotionSpace:
     ``hand_start`` / ``velocity_target`` drive them."""
 
     names = tuple(name for name, *_ in PARAMETERS)
-    low = np.array([lo for _, lo, _, _ in PARAMETERS])
-    high = np.array([hi for _, _, hi, _ in PARAMETERS])
     max_speed_mps = 2.0
+
+    def __init__(self, min_start_gap_m: float | None = None):
+        """``min_start_gap_m``: a closer bound on the start than :data:`PARAMETERS`' (a hand
+        that starts that far away at least), in [0.02, 1.0)."""
+        self.low = np.array([lo for _, lo, _, _ in PARAMETERS])
+        self.high = np.array([hi for _, _, hi, _ in PARAMETERS])
+        if min_start_gap_m is not None:
+            if not (isinstance(min_start_gap_m, int | float) and
+                    self.low[0] <= min_start_gap_m < self.high[0]):  # fmt: skip
+                raise ValueError(
+                    f"min_start_gap_m must be in [{self.low[0]}, {self.high[0]}), "
+                    f"got {min_start_gap_m!r}"
+                )
+            self.low[0] = float(min_start_gap_m)
 
     @property
     def dim(self) -> int:
@@ -105,8 +117,10 @@ class HandMotionSpace:
     def encode(self, values: dict[str, float]) -> NDArray:
         """One motion in physical units as a point of the cube (the inverse of decode)."""
         return np.array(
-            [(values[n] - lo) / (hi - lo) for (n, lo, hi, _) in PARAMETERS], dtype=np.float64
-        )
+            [(values[n] - lo) / (hi - lo) for n, lo, hi in zip(self.names, self.low, self.high,
+                                                                strict=True)],
+            dtype=np.float64,
+        )  # fmt: skip
 
     @staticmethod
     def hand_start(m: HandMotion, robot_m: NDArray, radius_sum_m: float):
