@@ -127,3 +127,37 @@ def test_mujoco_step_split_is_what_the_cell_uses():
         mujoco.mj_step1(m, b)
         mujoco.mj_step2(m, b)
     np.testing.assert_array_equal(a.qpos, b.qpos)
+
+
+def test_a_speed_scale_step_and_back_keeps_the_acceleration_limit_and_the_line():
+    """The speed a scaling shield publishes, stepped 1 -> 0.2 -> 1 and then 0: the path speed
+    follows within the arm's acceleration limit (no jump), the TCP stays on its line, and a
+    scale of 0 brings it to rest within the stopping time."""
+    cell = Cell("none")
+    ctl, cfg = cell.controller, cell.controller_cfg
+    cell.settle_at([0.40, -0.25, 0.20])
+    start = cell.tcp()[0]
+    cell.move_to([0.40, 0.35, 0.20])
+    nominal = cfg.nominal_speed_mps
+    plan = [1.0] * 60 + [0.2] * 60 + [1.0] * 60 + [0.0] * 60
+    speeds, tcp = [], []
+    for scale in plan:
+        ctl.tick(nominal * scale)  # as Cell.tick does with the published speed
+        m, d = cell.model, cell.data
+        mujoco.mj_step(m, d, nstep=cell.sim_cfg.substeps)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
+        speeds.append(ctl.path_speed)
+        tcp.append(cell.tcp()[0].copy())
+    speeds = np.array(speeds)
+    step = cfg.max_accel_mps2 * cell.sim_cfg.dt_s
+    assert np.abs(np.diff(speeds)).max() <= step + 1e-12
+    assert speeds[100:120] == pytest.approx(0.2 * nominal)  # settled at the scaled speed
+    assert speeds[170:180] == pytest.approx(nominal)  # and back
+    n_stop = round(cfg.stopping_time_s / cell.sim_cfg.dt_s)
+    assert speeds[180 + n_stop :].max() == 0.0  # at rest within the stopping time
+    tcp = np.array(tcp)
+    u = np.array([0.0, 1.0, 0.0])
+    off = np.linalg.norm((tcp - start) - ((tcp - start) @ u)[:, None] * u, axis=1)
+    assert off.max() < 3e-3
