@@ -6,6 +6,7 @@
     ttc-gym render [...]          a PNG or an MP4 of an episode   (ttc_gym.benchmarks.render_cell)
     ttc-gym contacts [...]        contacts per shield, seeded     (ttc_gym.benchmarks.contacts_eval)
     ttc-gym stress [...]          every approach startles        (ttc_gym.benchmarks.startle_stress)
+    ttc-gym falsify [...]         the worst hand motions found   (ttc_gym.benchmarks.falsify)
     ttc-gym perf safety           speed of the safety core        (ttc_gym.benchmarks.perf_safety)
     ttc-gym perf cell             the cell's tick vs raw physics  (ttc_gym.benchmarks.perf_cell)
     ttc-gym perf env              the env's tick vs raw physics   (ttc_gym.benchmarks.perf_env)
