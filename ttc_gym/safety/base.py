@@ -163,9 +163,12 @@ class Shield(ABC):
         p_h, v_h = _as3("p_h", p_h), _as3("v_h", v_h)
         if not _numbers12(p_r, v_r, p_h, v_h):
             return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
-        if not all(math.isfinite(a - b) for a, b in zip((*p_r, *v_r), (*p_h, *v_h), strict=True)):
+        rel = (p_r[0] - p_h[0], p_r[1] - p_h[1], p_r[2] - p_h[2],
+               v_r[0] - v_h[0], v_r[1] - v_h[1], v_r[2] - v_h[2])  # fmt: skip
+        if not math.isfinite(sum(rel)) and not all(map(math.isfinite, rel)):
             # finite readings whose relative position or velocity overflows: invalid, as in
-            # decide_batch (which works on the relative vectors), whatever the criterion reads
+            # decide_batch (which works on the relative vectors), whatever the criterion reads;
+            # the sum is the fast test, each difference is looked at only if it overflows
             return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
         value, threshold = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
         margin = value - threshold

@@ -28,14 +28,12 @@ from ttc_gym.humans.taxonomy import Scenario
 from ttc_gym.safety import (
     SPEED_MODES,
     BatchSafetyMonitor,
-    FuzzyISOShield,
     ISOParams,
-    ISOShield,
     MamdaniSystem,
     SafetyMonitor,
     Shield,
-    TTCShield,
     _checks,
+    make_shield,
 )
 
 __all__ = [
@@ -122,36 +120,28 @@ PRESETS: dict[str, TwoSphereConfig] = {
 
 
 def make_method_shields(
-    cfg: TwoSphereConfig, fuzzy: MamdaniSystem | None = None
+    cfg: TwoSphereConfig, fuzzy: MamdaniSystem | None = None, scaled: bool = False
 ) -> dict[str, Shield]:
-    """The three compared shields with the configuration's thresholds and readings."""
+    """The three compared shields with the configuration's thresholds and readings; with
+    ``scaled``, their speed-scaling twins (:mod:`~ttc_gym.safety.scaled`), named ``*_scaled``."""
     iso = ISOParams(reaction_time_s=cfg.brake_time_s, speed_mode=cfg.speed_mode)
     common = {"robot_radius_m": cfg.radius_m, "human_radius_m": cfg.radius_m}
     surface = cfg.distance == "surface"
-    return {
-        "ttc": TTCShield(ttstop_s=cfg.ttstop_s, **common),
-        "iso": ISOShield(iso, surface_distance=surface, **common),
-        "fuzzy_iso": FuzzyISOShield(iso, fuzzy=fuzzy, surface_distance=surface, **common),
+    params = {
+        "ttc": {"ttstop_s": cfg.ttstop_s},
+        "iso": {"params": iso, "surface_distance": surface},
+        "fuzzy_iso": {"params": iso, "fuzzy": fuzzy, "surface_distance": surface},
     }
+    suffix = "_scaled" if scaled else ""
+    return {m + suffix: make_shield(m + suffix, **kw, **common) for m, kw in params.items()}
 
 
 def make_scaled_shields(
     cfg: TwoSphereConfig, fuzzy: MamdaniSystem | None = None
 ) -> dict[str, Shield]:
-    """The speed-scaling twins of :func:`make_method_shields` (:mod:`~ttc_gym.safety.scaled`),
-    with the same thresholds and readings: the chapter's future work, in its own simulation."""
-    from ttc_gym.safety.scaled import FuzzyISOScaledShield, ISOScaledShield, TTCScaledShield
-
-    iso = ISOParams(reaction_time_s=cfg.brake_time_s, speed_mode=cfg.speed_mode)
-    common = {"robot_radius_m": cfg.radius_m, "human_radius_m": cfg.radius_m}
-    surface = cfg.distance == "surface"
-    return {
-        "ttc_scaled": TTCScaledShield(ttstop_s=cfg.ttstop_s, **common),
-        "iso_scaled": ISOScaledShield(iso, surface_distance=surface, **common),
-        "fuzzy_iso_scaled": FuzzyISOScaledShield(
-            iso, fuzzy=fuzzy, surface_distance=surface, **common
-        ),
-    }
+    """:func:`make_method_shields` with ``scaled=True``: the chapter's future work, in its own
+    simulation."""
+    return make_method_shields(cfg, fuzzy, scaled=True)
 
 
 def draw_noise(rng: np.random.Generator, n: int, cfg: TwoSphereConfig) -> tuple[NDArray, NDArray]:
