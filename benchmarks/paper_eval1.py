@@ -87,17 +87,25 @@ def run_case(
     }
 
 
+def method_row(b: RunBatch) -> dict:
+    """One method's runs in the chapter's terms: n, mean time moving and final distance,
+    collisions."""
+    return {
+        "n": len(b.time_moving_s),
+        "time_moving_mean_s": float(b.time_moving_s.mean()),
+        "final_distance_mean_m": float(b.final_distance_m.mean()),
+        "collisions": int(b.collided.sum()),
+    }
+
+
 def scaling_table(results: dict[str, RunBatch]) -> dict:
     """Per method, stop-only and scaled: what the robot did before its stop."""
     return {
-        m: {
-            "n": len(results[m].time_moving_s),
-            "time_moving_mean_s": float(results[m].time_moving_s.mean()),
-            "travelled_mean_m": float(results[m].travelled_m.mean()),
-            "final_distance_mean_m": float(results[m].final_distance_m.mean()),
-            "min_surface_distance_mean_m": float(results[m].min_surface_distance_m.mean()),
-            "stopped_frac": float(results[m].stopped.mean()),
-            "collisions": int(results[m].collided.sum()),
+        m: method_row(b := results[m])
+        | {
+            "travelled_mean_m": float(b.travelled_m.mean()),
+            "min_surface_distance_mean_m": float(b.min_surface_distance_m.mean()),
+            "stopped_frac": float(b.stopped.mean()),
         }
         for m in METHODS + SCALED_METHODS
     }
@@ -393,15 +401,7 @@ def main(argv: list[str] | None = None) -> dict:
     for key in CASES:
         res = results[key]
         report["cases"][key] = {
-            "methods": {
-                m: {
-                    "n": len(res[m].time_moving_s),
-                    "time_moving_mean_s": float(res[m].time_moving_s.mean()),
-                    "final_distance_mean_m": float(res[m].final_distance_m.mean()),
-                    "collisions": int(res[m].collided.sum()),
-                }
-                for m in METHODS
-            },
+            "methods": {m: method_row(res[m]) for m in METHODS},
             **statistics(res),
         }
         report["relative"][key] = relative(res)
