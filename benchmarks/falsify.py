@@ -29,17 +29,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from ttc_gym.benchmarks.suite.sweep import parse_value
 
-from ttc_gym.humans.adversary import PARAMETERS, HandMotionSpace
+from ttc_gym.humans.adversary import HandMotionSpace
 from ttc_gym.safety import ALL_SHIELD_NAMES, make_shield
 from ttc_gym.sim.adversarial import AdversaryConfig, simulate_motions
 from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
 
 __all__ = ["cma_search", "evaluate", "main", "random_search"]
-
-
-def _space(min_start_gap_m: float) -> HandMotionSpace:
-    return HandMotionSpace(min_start_gap_m)
 
 
 def evaluate(shield, space: HandMotionSpace, x: np.ndarray, cfg: AdversaryConfig) -> dict:
@@ -162,16 +159,6 @@ def _figure(shield, space, cfg, x, title: str) -> bytes:
     return buf.getvalue()
 
 
-def _value(text: str):
-    try:
-        return int(text)
-    except ValueError:
-        try:
-            return float(text)
-        except ValueError:
-            return text
-
-
 def parse_args(argv):
     p = Parser(
         prog="ttc-gym falsify",
@@ -212,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
         name, sep, value = text.partition("=")
         if not sep or not name or not value:
             fail(f"--shield-param takes NAME=V, got {text!r}")
-        params[name.strip()] = _value(value.strip())
+        params[name.strip()] = parse_value(value.strip())
     try:
         shield = make_shield(args.shield, **params)
     except ValueError as exc:
@@ -223,9 +210,10 @@ def main(argv: list[str] | None = None) -> int:
         fail(f"--popsize must be >= 4, got {args.popsize}")
     if args.seed < 0:
         fail(f"--seed must be >= 0, got {args.seed}")
-    lo, hi = PARAMETERS[0][1], PARAMETERS[0][2]
-    if not lo <= args.min_start_gap_m < hi:
-        fail(f"--min-start-gap-m must be in [{lo}, {hi}), got {args.min_start_gap_m}")
+    try:
+        space = HandMotionSpace(args.min_start_gap_m)
+    except ValueError as exc:
+        fail(f"--{exc}".replace("min_start_gap_m", "min-start-gap-m", 1))
     try:
         cfg = AdversaryConfig(sensor_latency_s=args.sensor_latency_s)
         if abs(cfg.latency_ticks * cfg.dt_s - args.sensor_latency_s) > 1e-9:
@@ -238,7 +226,6 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out or Path("results/falsify") / args.shield
     if out.exists() and not out.is_dir():
         fail(f"--out must be a folder, got the file {out}")
-    space = _space(args.min_start_gap_m)
 
     from tqdm import tqdm
 

@@ -12,6 +12,7 @@ import warnings
 from collections import defaultdict
 
 import numpy as np
+from ttc_gym.benchmarks.suite.units import params_text
 
 from ttc_gym.utils.stats import mean_ci95, rate_ci95, rate_upper95
 
@@ -319,8 +320,7 @@ def sweep_summary(rows: list[dict], sweeps) -> dict:
                 else [(None, ())]
             )
             for value, params in cases:
-                text = ";".join(f"{n}={v}" for n, v in params)
-                if group := groups.get((shield, text)):
+                if group := groups.get((shield, params_text(params))):
                     points.append({"shield": shield, "value": value, **_point(group)})
         out.append({"parameter": sweep.name, "values": list(sweep.values), "points": points})
     return {"sweeps": out}

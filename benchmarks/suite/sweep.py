@@ -24,9 +24,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ttc_gym.safety import shield_parameters
+from ttc_gym.safety import shield_defaults, shield_parameters
 
-__all__ = ["ENV_PARAMETERS", "Sweep", "parse_sweep", "sweep_params"]
+__all__ = ["ENV_PARAMETERS", "Sweep", "parse_sweep", "parse_value", "sweep_params"]
 
 ENV_PARAMETERS: tuple[str, ...] = (
     "nominal_speed_mps",
@@ -43,26 +43,21 @@ the task's layout and the human are chosen with the bench's own options)."""
 _NO_DEFAULT = object()
 
 
-def _default(shield: str | None, name: str):
-    """The default of a shield's parameter (``shield``) or of an env argument (None)."""
+def _env_defaults() -> dict[str, object]:
+    """``TrayCollab-v0``'s arguments and their defaults, from its signature."""
     import inspect
 
-    from ttc_gym.safety import ISOParams
-    from ttc_gym.safety.shields import _shield_class
+    from ttc_gym.envs.tray_collab import TrayCollabEnv
 
+    params = inspect.signature(TrayCollabEnv.__init__).parameters
+    return {n: p.default for n, p in params.items() if n != "self"}
+
+
+def _default(shield: str | None, name: str):
+    """The default of a shield's parameter (``shield``) or of an env argument (None)."""
     if shield is None:
-        from ttc_gym.envs.tray_collab import TrayCollabEnv
-
-        return inspect.signature(TrayCollabEnv.__init__).parameters[name].default
-    cls = _shield_class(shield)
-    for klass in cls.__mro__:
-        init = klass.__dict__.get("__init__")
-        if init is not None and klass is not object:
-            p = inspect.signature(init).parameters.get(name)
-            if p is not None and p.default is not p.empty:
-                return p.default
-    field = ISOParams.__dataclass_fields__.get(name)
-    return _NO_DEFAULT if field is None else field.default
+        return _env_defaults()[name]
+    return shield_defaults(shield).get(name, _NO_DEFAULT)
 
 
 @dataclass(frozen=True)
@@ -90,7 +85,7 @@ class Sweep:
         return ((self.name, value),)
 
 
-def _value(text: str):
+def parse_value(text: str):
     """A number if the text reads as one (an integer stays an integer), ``True`` / ``False``,
     else the text."""
     if text.lower() in ("true", "false"):
@@ -147,7 +142,7 @@ def parse_sweep(text: str, shields: list[str]) -> Sweep:
     if not rest.strip() or any(not v for v in items):
         raise ValueError(f"--sweep {name} needs values V1,V2,... with none empty, got {rest!r}")
     try:
-        values = tuple(_value(v) for v in items)
+        values = tuple(parse_value(v) for v in items)
     except ValueError as exc:
         raise ValueError(f"--sweep {name}: {exc}") from None
     if len(set(values)) != len(values):
@@ -174,18 +169,16 @@ def check_values(sweep: Sweep) -> None:
 
 
 def _try_env(name: str, value) -> None:
+    """Check the env's arguments with ``name`` at ``value``, every other at its default."""
+    import inspect
+
     from ttc_gym.envs import config
 
-    kwargs = {
-        "shield": "ttc", "shield_params": None, "human": "coworker", "human_params": None,
-        "interaction": "high", "tray_rows": 3, "tray_cols": 4, "nominal_speed_mps": 0.2,
-        "stopping_time_s": 0.25, "sphere_set": "effector", "sensor_noise_std_m": 0.0,
-        "sensor_latency_s": 0.0, "reward_weights": None, "max_episode_s": 180.0, "wait_s": 1.0,
-        "moving_threshold_mps": 0.01,
-    }  # fmt: skip
     if isinstance(value, str):
         raise ValueError(f"{name} takes a number, got {value!r}")
-    config.build(**(kwargs | {name: value}))
+    defaults = _env_defaults()
+    config.build(**{n: defaults[n] for n in inspect.signature(config.build).parameters}
+                 | {name: value})  # fmt: skip
 
 
 def sweep_params(sweeps: list[Sweep], shield: str) -> list[tuple[tuple[str, object], ...]]:

@@ -26,6 +26,7 @@ __all__ = [
     "check_human",
     "check_planner",
     "matrix",
+    "params_text",
     "run_unit",
 ]
 
@@ -83,6 +84,12 @@ def check_planner(planner: str) -> str:
     return resolve_planner(planner)  # whether a file loads is tried by the bench's preflight
 
 
+def params_text(params) -> str:
+    """``(name, value)`` pairs as text, ``shield.ttstop_s=0.3;env.nominal_speed_mps=0.2`` ("" if
+    none)."""
+    return ";".join(f"{name}={value}" for name, value in params)
+
+
 @dataclass(frozen=True)
 class WorkUnit:
     """One episode of the suite's matrix."""
@@ -125,8 +132,8 @@ class WorkUnit:
 
     @property
     def params_text(self) -> str:
-        """``params`` as text, ``shield.ttstop_s=0.3;env.nominal_speed_mps=0.2`` ("" if none)."""
-        return ";".join(f"{name}={value}" for name, value in self.params)
+        """``params`` as text (:func:`params_text`), the ``params`` column of its row."""
+        return params_text(self.params)
 
     @property
     def key(self) -> str:

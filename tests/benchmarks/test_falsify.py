@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from ttc_gym.benchmarks import falsify
 
+from ttc_gym.humans.adversary import HandMotionSpace
 from ttc_gym.safety import make_shield
 from ttc_gym.sim.adversarial import AdversaryConfig
 
@@ -33,14 +34,14 @@ def test_writes_its_files_and_repeats_under_a_seed(tmp_path, capsys):
     }
     # the worst case reported is what the simulator gives for its parameters, also with a
     # start bound of the run's own (the cube's coordinates depend on it)
-    space = falsify._space(0.02)
+    space = HandMotionSpace(0.02)
     x = space.encode(worst["params"])[None, :]
     again_out = falsify.evaluate(make_shield("ttc"), space, x, AdversaryConfig())
     assert again_out["min_sep"][0] == pytest.approx(worst["min_separation_moving_m"], abs=1e-9)
 
 
 def test_the_search_finds_contacts_with_no_shield_and_gets_closer_than_random():
-    space, cfg = falsify._space(0.3), AdversaryConfig()
+    space, cfg = HandMotionSpace(0.3), AdversaryConfig()
     shield = make_shield("none")
     searched = falsify.cma_search(shield, space, cfg, 400, seed=1, popsize=10)
     sampled = falsify.random_search(shield, space, cfg, 400, seed=1)
@@ -77,7 +78,7 @@ def test_a_motion_reads_back_in_a_space_with_another_start_bound(tmp_path):
     args = ["--shield", "iso", *SMALL, "--min-start-gap-m", "0.5", "--out", str(out)]
     assert falsify.main(args) == 0
     doc = json.loads((out / "falsify.json").read_text())
-    space = falsify._space(0.5)
+    space = HandMotionSpace(0.5)
     for case in ("worst", "fastest_contact"):
         if doc[case] is None:
             continue

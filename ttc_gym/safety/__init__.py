@@ -33,6 +33,7 @@ from ttc_gym.safety.shields import (
     ShieldDecision,
     TTCShield,
     make_shield,
+    shield_defaults,
     shield_parameters,
 )
 from ttc_gym.safety.spheres import PairResult, SphereSet, min_distance, min_time_to_contact
@@ -74,6 +75,7 @@ __all__ = [
     "min_time_to_contact",
     "protective_distance",
     "separation_distance",
+    "shield_defaults",
     "shield_parameters",
     "simplified_protective_distance",
     "time_to_contact",

@@ -50,6 +50,7 @@ __all__ = [
     "ShieldDecision",
     "TTCShield",
     "make_shield",
+    "shield_defaults",
     "shield_parameters",
 ]
 
@@ -263,23 +264,34 @@ def _shield_class(name: str) -> type[Shield]:
         raise ValueError(f"shield must be one of {names}, got {name!r}") from None
 
 
-def shield_parameters(name: str) -> tuple[str, ...]:
-    """The scalar keyword parameters the shield called ``name`` takes (what
-    ``make_shield(name, ...)`` and ``gym.make(..., shield_params=...)`` accept, and what
+def shield_defaults(name: str) -> dict[str, object]:
+    """The scalar keyword parameters the shield called ``name`` takes, with their defaults
+    (what ``make_shield(name, ...)`` and ``gym.make(..., shield_params=...)`` accept, and what
     ``ttc-gym bench --sweep`` can vary): its constructor's and its bases', with the fields of
     :class:`~.iso.ISOParams` for the ISO family, without the object-valued ones (``params``,
     ``fuzzy``). ``ValueError`` for an unknown name."""
     cls = _shield_class(name)
-    out: list[str] = []
+    out: dict[str, object] = {}
     for klass in cls.__mro__:
         init = klass.__dict__.get("__init__")
         if init is None or klass is object:
             continue
         code = init.__code__  # its named parameters, without *args and **kwargs
-        out += [n for n in code.co_varnames[: code.co_argcount + code.co_kwonlyargcount]][1:]
+        positional = code.co_varnames[1 : code.co_argcount]
+        keyword = code.co_varnames[code.co_argcount : code.co_argcount + code.co_kwonlyargcount]
+        given = dict(zip(positional[::-1], (init.__defaults__ or ())[::-1], strict=False))
+        given |= init.__kwdefaults__ or {}
+        for n in (*positional, *keyword):
+            out.setdefault(n, given.get(n))  # the most derived class's default
     if issubclass(cls, ISOShield):
-        out += list(ISOParams.__dataclass_fields__)
-    return tuple(dict.fromkeys(n for n in out if n not in ("params", "fuzzy")))
+        for n, f in ISOParams.__dataclass_fields__.items():
+            out.setdefault(n, f.default)
+    return {n: v for n, v in out.items() if n not in ("params", "fuzzy")}
+
+
+def shield_parameters(name: str) -> tuple[str, ...]:
+    """The names of :func:`shield_defaults`, in order."""
+    return tuple(shield_defaults(name))
 
 
 def make_shield(name: str, **params) -> Shield:

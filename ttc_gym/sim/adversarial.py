@@ -86,7 +86,9 @@ def simulate_motions(
     monitor = BatchSafetyMonitor(shield, n=n, nominal_speed_mps=cfg.nominal_speed_mps)
     accel_r = cfg.nominal_speed_mps / cfg.stopping_time_s
     lag = cfg.latency_ticks
-    seen = [(p_h.copy(), v_h.copy())] * (lag + 1)  # what the sensor reports, oldest first
+    seen = [(p_h, v_h)] * (lag + 1)  # what the sensor reports, oldest first (never mutated:
+    # every tick rebinds p_h and v_h to new arrays)
+    v_nominal = np.broadcast_to(direction * cfg.nominal_speed_mps, (n, 3))
     min_sep = np.full(n, np.inf)
     contact_speed = np.zeros(n)
     stop_time = np.full(n, cfg.horizon_s)
@@ -104,7 +106,7 @@ def simulate_motions(
             rec_h.append(p_h[record].copy())
         # the shield: the sensed hand, the robot's velocity (at nominal for a scaling shield)
         ph_seen, vh_seen = seen[0]
-        v_r = direction * (np.full(n, cfg.nominal_speed_mps) if shield.scales else speed)[:, None]
+        v_r = v_nominal if shield.scales else direction * speed[:, None]
         out = monitor.step(p_r, v_r, ph_seen, vh_seen)
         stop_time = np.where(out.stop_issued & (stop_time == cfg.horizon_s), t, stop_time)
         wanted = np.where(monitor.stopped, 0.0, out.speed_mps)
@@ -124,7 +126,7 @@ def simulate_motions(
         cap = HandMotionSpace.max_speed_mps
         v_h = v_h * np.where(sp > cap, cap / np.where(sp > 0, sp, 1.0), 1.0)[:, None]
         p_h = p_h + v_h * cfg.dt_s
-        seen = [*seen[1:], (p_h.copy(), v_h.copy())]
+        seen = [*seen[1:], (p_h, v_h)]
     return MotionResult(
         min_sep,
         contact_speed,
