@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["HORIZON_S", "PARAMETERS", "HandMotion", "HandMotionSpace"]
+__all__ = ["HORIZON_S", "PARAMETERS", "HandDynamics", "HandMotion", "HandMotionSpace"]
 
 HORIZON_S = 4.0
 """How long a motion lasts, s: long enough for a hand 1 m away at any speed of the space."""
@@ -67,6 +67,18 @@ class HandMotion:
     def at(self, i: int) -> dict[str, float]:
         """Motion ``i`` as a dict of floats (for reports)."""
         return {name: float(getattr(self, name)[i]) for name, *_ in PARAMETERS}
+
+    def take(self, mask: NDArray) -> HandMotion:
+        """The motions selected by ``mask`` (a boolean or index array)."""
+        return HandMotion(*(getattr(self, name)[mask] for name, *_ in PARAMETERS))
+
+    @classmethod
+    def one(cls, values: dict[str, float]) -> HandMotion:
+        """A batch of one motion from its physical values (a report's ``params``)."""
+        missing = [name for name, *_ in PARAMETERS if name not in values]
+        if missing:
+            raise ValueError(f"a hand motion needs {missing}, got {sorted(values)}")
+        return cls(*(np.array([float(values[name])]) for name, *_ in PARAMETERS))
 
 
 def _aimed(line: NDArray, aim: NDArray, roll: NDArray) -> NDArray:
@@ -144,3 +156,42 @@ class HandMotionSpace:
         norm = np.linalg.norm(line, axis=1, keepdims=True)
         line = np.where(norm > 0, line / np.where(norm > 0, norm, 1.0), [[1.0, 0.0, 0.0]])
         return m.speed1_mps[:, None] * _aimed(line, m.aim1_rad, m.roll1_rad)
+
+
+class HandDynamics:
+    """The hand of a batch of motions, tick by tick: its first velocity until ``switch_s``,
+    then a new velocity aimed off the line to where the robot is at that tick
+    (:meth:`HandMotionSpace.new_velocity`), reached within ``accel_mps2``; never faster than
+    :attr:`HandMotionSpace.max_speed_mps`. Positions and velocities are (n, 3), m and m/s.
+
+    The same law drives the hand in the two-sphere simulator and in the MuJoCo cell, both in the
+    taxonomy's frame (the robot moving along +x; the cell maps its segment onto it): the roll
+    reference of a direction is world z, or world x for a line within 26 degrees of vertical,
+    so the law is not invariant to rotations about z for every motion.
+    """
+
+    def __init__(self, motions: HandMotion, p_h: NDArray, v_h: NDArray):
+        self.motions = motions
+        self.p, self.v = np.asarray(p_h, dtype=np.float64), np.asarray(v_h, dtype=np.float64)
+        self.target = self.v.copy()
+        self.switched = np.zeros(len(self.p), dtype=bool)
+
+    def step(self, t_s: float, robot_m: NDArray, dt_s: float) -> tuple[NDArray, NDArray]:
+        """Advance by ``dt_s`` from time ``t_s`` with the robot (sphere centres, (n, 3)) where
+        it is after this tick; returns the new (positions, velocities), new arrays."""
+        m = self.motions
+        now = ~self.switched & (t_s >= m.switch_s)
+        if now.any():
+            self.target[now] = HandMotionSpace.new_velocity(m.take(now), self.p[now],
+                                                            robot_m[now])  # fmt: skip
+            self.switched |= now
+        dv = self.target - self.v
+        norm = np.linalg.norm(dv, axis=1)
+        step = m.accel_mps2 * dt_s
+        scale = np.where(norm > step, step / np.where(norm > 0, norm, 1.0), 1.0)
+        v = self.v + dv * scale[:, None]
+        sp = np.linalg.norm(v, axis=1)
+        cap = HandMotionSpace.max_speed_mps
+        self.v = v * np.where(sp > cap, cap / np.where(sp > 0, sp, 1.0), 1.0)[:, None]
+        self.p = self.p + self.v * dt_s
+        return self.p, self.v

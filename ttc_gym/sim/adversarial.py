@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ttc_gym.humans.adversary import HORIZON_S, HandMotion, HandMotionSpace
+from ttc_gym.humans.adversary import HORIZON_S, HandDynamics, HandMotion, HandMotionSpace
 from ttc_gym.safety import BatchSafetyMonitor, Shield, _checks
 
 __all__ = ["AdversaryConfig", "MotionResult", "simulate_motions"]
@@ -81,8 +81,7 @@ def simulate_motions(
     p_r = np.zeros((n, 3))
     speed = np.full(n, cfg.nominal_speed_mps)  # the robot's actual speed
     p_h, v_h = HandMotionSpace.hand_start(motions, p_r, rsum)
-    switched = np.zeros(n, dtype=bool)
-    target = v_h.copy()
+    hand = HandDynamics(motions, p_h, v_h)
     monitor = BatchSafetyMonitor(shield, n=n, nominal_speed_mps=cfg.nominal_speed_mps)
     accel_r = cfg.nominal_speed_mps / cfg.stopping_time_s
     lag = cfg.latency_ticks
@@ -113,19 +112,7 @@ def simulate_motions(
         speed = speed + np.clip(wanted - speed, -accel_r * cfg.dt_s, accel_r * cfg.dt_s)
         p_r = p_r + direction * (speed * cfg.dt_s)[:, None]
         # the hand: its switch, then toward the target velocity within its acceleration
-        now = ~switched & (t >= motions.switch_s)
-        if now.any():
-            target[now] = HandMotionSpace.new_velocity(_take(motions, now), p_h[now], p_r[now])
-            switched |= now
-        dv = target - v_h
-        norm = np.linalg.norm(dv, axis=1)
-        step = motions.accel_mps2 * cfg.dt_s
-        scale = np.where(norm > step, step / np.where(norm > 0, norm, 1.0), 1.0)
-        v_h = v_h + dv * scale[:, None]
-        sp = np.linalg.norm(v_h, axis=1)
-        cap = HandMotionSpace.max_speed_mps
-        v_h = v_h * np.where(sp > cap, cap / np.where(sp > 0, sp, 1.0), 1.0)[:, None]
-        p_h = p_h + v_h * cfg.dt_s
+        p_h, v_h = hand.step(t, p_r, cfg.dt_s)
         seen = [*seen[1:], (p_h, v_h)]
     return MotionResult(
         min_sep,
@@ -134,7 +121,3 @@ def simulate_motions(
         None if record is None else np.array(rec_r),
         None if record is None else np.array(rec_h),
     )
-
-
-def _take(m: HandMotion, mask: NDArray[np.bool_]) -> HandMotion:
-    return HandMotion(*(getattr(m, f)[mask] for f in HandMotion.__dataclass_fields__))
