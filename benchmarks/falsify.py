@@ -1,162 +1,63 @@
 """``ttc-gym falsify``: search for the hand motions that bring the moving robot closest to the
 person, and that hit it fastest, under one shield; beside it, random sampling with the same
-budget.
+budget; then the worst motions found played in the MuJoCo cell.
 
     ttc-gym falsify --shield NAME [--shield-param NAME=V ...] [--budget N] [--popsize P]
-                    [--seed S] [--min-start-gap-m G] [--sensor-latency-s L] [--out DIR]
-                    [--no-progress]
+                    [--seed S] [--min-start-gap-m G] [--sensor-latency-s L]
+                    [--workers N | --ray ADDRESS] [--no-cell] [--out DIR] [--no-progress]
 
 The motions are :class:`~ttc_gym.humans.adversary.HandMotionSpace` (a start, a velocity, a
 switch to a new velocity aimed at where the robot then is, within 2.0 m/s and 40 m/s^2); the
 simulator is :mod:`~ttc_gym.sim.adversarial` (the robot brakes within ``stopping_time_s``,
 vectorised over a population). The search screens a fifth of its budget at random, then runs
-CMA-ES (Hansen's ``cma``) from the best screened motions in turn, minimising ``min separation
+four CMA-ES runs (Hansen's ``cma``) from the best screened motions, minimising ``min separation
 while moving - 10 x robot speed at contact``: once in contact, faster first, then deeper.
-Random sampling draws the same number of motions uniformly. Writes into ``--out`` (default
-``results/falsify/<shield>``): ``falsify.json``, ``falsify.md`` and ``falsify.png`` (the worst
-motion found, top and side views). A run takes seconds to a minute; it is not resumable (it is
-rerun whole, with the same numbers for the same seed). Bad arguments: a one-line error, exit
-code 2, nothing written.
+Random sampling draws the same number of motions uniformly
+(:mod:`~ttc_gym.benchmarks.falsify_search`). The worst motion of each (the closest while
+moving, and the search's fastest contact) is then played in the MuJoCo cell
+(:mod:`~ttc_gym.sim.adversarial_cell`: the Gen3 model on a 0.95 m segment under the same
+shield), which confirms or refutes it; ``--no-cell`` skips that.
+
+The work runs as units on a local pool of ``--workers`` processes (default: all cores) or, with
+``--ray ADDRESS``, as Ray tasks on a cluster; the numbers are the same either way, and the same
+for the same seed. Writes into ``--out`` (default ``results/falsify/<shield>``): ``units.jsonl``
+(each finished unit, as it finishes: a rerun into the same folder goes on from there; Ctrl-C
+keeps them, exit code 130), ``falsify.json``, ``falsify.md`` and ``falsify.png`` (the worst
+motion found, top and side views, the cell's replay dashed). Bad arguments: a one-line error,
+exit code 2, nothing written.
 """
 
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from ttc_gym.benchmarks.falsify_report import figure, markdown
+from ttc_gym.benchmarks.falsify_search import (
+    CMA_RUNS,
+    FalsifyRun,
+    UnitLog,
+    UnitLogError,
+    cma_units,
+    evaluate,
+    first_units,
+    merge,
+    run_falsify_unit,
+    screen_starts,
+)
+from ttc_gym.benchmarks.suite.runner import connect_ray, default_workers, run_units
 from ttc_gym.benchmarks.suite.sweep import parse_value
 
-from ttc_gym.humans.adversary import HandMotionSpace
+from ttc_gym.humans.adversary import HandMotion, HandMotionSpace
 from ttc_gym.safety import ALL_SHIELD_NAMES, make_shield
-from ttc_gym.sim.adversarial import AdversaryConfig, simulate_motions
+from ttc_gym.sim.adversarial import AdversaryConfig
 from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
 
-__all__ = ["cma_search", "evaluate", "main", "random_search"]
-
-
-def evaluate(shield, space: HandMotionSpace, x: np.ndarray, cfg: AdversaryConfig) -> dict:
-    """Run the motions ``x`` (points of the unit cube, (n, d)); per motion its min separation
-    while the robot moved, the robot's speed at contact and the search's objective."""
-    r = simulate_motions(shield, space.decode(x), cfg)
-    sep, speed = r.min_separation_moving_m, r.contact_speed_mps
-    sep_clean = np.where(np.isfinite(sep), sep, 10.0)  # never moved near the hand: far
-    # first faster at contact (the harm a contact does), then closer
-    return {"min_sep": sep_clean, "contact_speed": speed, "objective": sep_clean - 10.0 * speed}
-
-
-class _Best:
-    def __init__(self):
-        self.x_sep = self.x_speed = None
-        self.sep, self.speed = np.inf, 0.0
-        self.contacts, self.n = 0, 0
-
-    def update(self, x, out) -> None:
-        i = int(np.argmin(out["min_sep"]))
-        if out["min_sep"][i] < self.sep:
-            self.sep, self.x_sep = float(out["min_sep"][i]), x[i].copy()
-        j = int(np.argmax(out["contact_speed"]))
-        if out["contact_speed"][j] > self.speed:
-            self.speed, self.x_speed = float(out["contact_speed"][j]), x[j].copy()
-        self.contacts += int((out["contact_speed"] > 0).sum())
-        self.n += len(x)
-
-
-def random_search(shield, space, cfg, budget: int, seed: int, batch: int = 500, bar=None):
-    """``budget`` motions drawn uniformly from the cube."""
-    rng = np.random.default_rng([seed, 1])
-    best = _Best()
-    while best.n < budget:
-        x = rng.uniform(size=(min(batch, budget - best.n), space.dim))
-        best.update(x, evaluate(shield, space, x, cfg))
-        if bar is not None:
-            bar.update(len(x))
-    return best
-
-
-def cma_search(shield, space, cfg, budget: int, seed: int, popsize: int, bar=None):
-    """A fifth of the budget screens the cube at random; CMA-ES (bounds [0, 1]) then starts from
-    the best screened motions in turn, one restart each time it converges (a plateau of
-    harmless motions with rare dangerous ones defeats a search from the cube's centre)."""
-    import cma
-
-    rng = np.random.default_rng([seed, 2])
-    best = _Best()
-    screen = rng.uniform(size=(max(2 * popsize, budget // 5), space.dim))
-    out = evaluate(shield, space, screen, cfg)
-    best.update(screen, out)
-    if bar is not None:
-        bar.update(len(screen))
-    starts = screen[np.argsort(out["objective"], kind="stable")]
-    restarts = 0
-    while best.n < budget:
-        x0 = starts[restarts] if restarts < len(starts) else rng.uniform(size=space.dim)
-        opts = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": int(seed * 1000 + restarts + 1),
-                "verbose": -9, "tolfun": 1e-6}  # fmt: skip
-        es = cma.CMAEvolutionStrategy(x0, 0.1, opts)
-        while not es.stop() and best.n < budget:
-            xs = es.ask()
-            x = np.clip(np.array(xs), 0.0, 1.0)[: budget - best.n]
-            out = evaluate(shield, space, x, cfg)
-            best.update(x, out)
-            if bar is not None:
-                bar.update(len(x))
-            if len(x) < len(xs):
-                break
-            es.tell(xs, out["objective"].tolist())
-        restarts += 1
-    best.restarts = restarts
-    return best
-
-
-def _report_case(shield, space, cfg, x) -> dict | None:
-    if x is None:
-        return None
-    out = evaluate(shield, space, x[None, :], cfg)
-    return {
-        "min_separation_moving_m": float(out["min_sep"][0]),
-        "contact_speed_mps": float(out["contact_speed"][0]),
-        "params": space.decode(x[None, :]).at(0),
-    }
-
-
-def _figure(shield, space, cfg, x, title: str) -> bytes:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    r = simulate_motions(shield, space.decode(x[None, :]), cfg, record=0)
-    rob, hand = r.robot_path, r.hand_path
-    gap = np.linalg.norm(rob - hand, axis=1) - 2 * cfg.radius_m
-    k = int(np.argmin(gap))
-    stop = round(min(r.stop_time_s[0], cfg.horizon_s - cfg.dt_s) / cfg.dt_s)
-    end = min(len(gap), k + 30)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
-    for ax, (i, j, name) in zip(axes, ((0, 1, "top view, x-y"), (0, 2, "side view, x-z")),
-                                strict=True):  # fmt: skip
-        ax.plot(hand[:end, i], hand[:end, j], "-", color="#d95f02", lw=1.5, label="hand centre")
-        ax.plot(rob[:end, i], rob[:end, j], "-", color="#1b9e77", lw=3, label="robot centre")
-        ax.plot(hand[0, i], hand[0, j], "o", color="#d95f02", label="hand start")
-        if stop < len(rob):
-            ax.plot(rob[stop, i], rob[stop, j], "s", color="black", label="stop issued")
-        for c, colour in ((rob[k], "#1b9e77"), (hand[k], "#d95f02")):
-            ax.add_patch(plt.Circle((c[i], c[j]), cfg.radius_m, color=colour, alpha=0.3))
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel(f"{'xyz'[i]} (m)")
-        ax.set_ylabel(f"{'xyz'[j]} (m)")
-        ax.set_title(f"{name}; spheres at the closest tick ({k * cfg.dt_s:.2f} s)", fontsize=9)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.suptitle(title, fontsize=9)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
+__all__ = ["main"]
 
 
 def parse_args(argv):
@@ -185,13 +86,16 @@ def parse_args(argv):
     )
     p.add_argument("--sensor-latency-s", type=float, default=0.0,
                    help="the shield sees the hand this late, s (default 0, the env's)")  # fmt: skip
+    p.add_argument("--workers", type=int, metavar="N", help="local processes (default: all cores)")
+    p.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster: auto or HOST:PORT")
+    p.add_argument("--no-cell", action="store_true", help="no confirmation in the MuJoCo cell")
     p.add_argument("--out", type=Path, help="output folder (default results/falsify/<shield>)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p.parse_args(argv)
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
+def _check(args) -> FalsifyRun:
+    """Every argument checked before anything is written; the run they define."""
     if args.shield not in ALL_SHIELD_NAMES:
         fail(f"unknown shield {args.shield!r}: --shield takes {list(ALL_SHIELD_NAMES)}")
     params = {}
@@ -201,17 +105,17 @@ def main(argv: list[str] | None = None) -> int:
             fail(f"--shield-param takes NAME=V, got {text!r}")
         params[name.strip()] = parse_value(value.strip())
     try:
-        shield = make_shield(args.shield, **params)
+        make_shield(args.shield, **params)
     except ValueError as exc:
         fail(f"--shield-param: {exc}")
-    if args.budget < 2 * args.popsize:
-        fail(f"--budget must be at least 2 x --popsize ({2 * args.popsize}), got {args.budget}")
     if args.popsize < 4:
         fail(f"--popsize must be >= 4, got {args.popsize}")
+    if args.budget < 2 * args.popsize:
+        fail(f"--budget must be at least 2 x --popsize ({2 * args.popsize}), got {args.budget}")
     if args.seed < 0:
         fail(f"--seed must be >= 0, got {args.seed}")
     try:
-        space = HandMotionSpace(args.min_start_gap_m)
+        HandMotionSpace(args.min_start_gap_m)
     except ValueError as exc:
         fail(f"--{exc}".replace("min_start_gap_m", "min-start-gap-m", 1))
     try:
@@ -223,23 +127,124 @@ def main(argv: list[str] | None = None) -> int:
             )
     except ValueError as exc:
         fail(f"--sensor-latency-s: {exc}")
-    out = args.out or Path("results/falsify") / args.shield
-    if out.exists() and not out.is_dir():
-        fail(f"--out must be a folder, got the file {out}")
+    if args.workers is not None and args.ray is not None:
+        fail("--workers and --ray exclude each other (Ray schedules one CPU per unit)")
+    if args.workers is not None and args.workers < 1:
+        fail(f"--workers must be >= 1, got {args.workers}")
+    args.out = args.out or Path("results/falsify") / args.shield
+    if args.out.exists() and not args.out.is_dir():
+        fail(f"--out must be a folder, got the file {args.out}")
+    return FalsifyRun(
+        args.shield,
+        tuple(sorted(params.items())),
+        args.budget,
+        args.popsize,
+        args.seed,
+        args.min_start_gap_m,
+        args.sensor_latency_s,
+    )
+
+
+def _run_phase(units, log: UnitLog, bar, workers: int, ray: bool) -> bool:
+    """Run the units ``log`` lacks; False when interrupted (what finished is on disk)."""
+    todo = [u for u in units if u.key not in log.results]
+    bar.update(sum(u.size for u in units) - sum(u.size for u in todo))
+
+    def on_row(unit, result) -> None:
+        log.append(unit.key, result)
+        bar.update(unit.size)
+
+    report = run_units(todo, on_row, workers=workers, ray=ray, fn=run_falsify_unit)
+    if report.failures:
+        f = report.failures[0]
+        fail(f"unit {f.unit.key} failed twice: {f.error} (finished units kept in {log.path})")
+    return not report.interrupted
+
+
+def _report_case(shield, space, cfg, x) -> dict | None:
+    if x is None:
+        return None
+    out = evaluate(shield, space, np.asarray(x)[None, :], cfg)
+    return {
+        "min_separation_moving_m": float(out["min_sep"][0]),
+        "contact_speed_mps": float(out["contact_speed"][0]),
+        "params": space.decode(np.asarray(x)[None, :]).at(0),
+    }
+
+
+def _confirm(run: FalsifyRun, cases: dict[str, dict | None]) -> tuple[dict, dict]:
+    """Each case played in the cell: the JSON part and the cell runs (for the figure)."""
+    from ttc_gym.sim.adversarial_cell import SEGMENT_M, CellStage
+
+    shield, _, cfg = run.make()
+    stage = CellStage(shield, cfg)
+    doc, runs = {"segment_m": [list(p) for p in SEGMENT_M], "cases": {}}, {}
+    for name, case in cases.items():
+        if case is None:
+            continue
+        r = stage.run(HandMotion.one(case["params"]))
+        runs[name] = r
+        sim_contact = case["contact_speed_mps"] > 0.0
+        doc["cases"][name] = {
+            "simulator": {k: case[k] for k in ("min_separation_moving_m", "contact_speed_mps")},
+            "min_separation_moving_m": r.min_separation_moving_m,
+            "contact_speed_mps": r.contact_speed_mps,
+            "body_min_separation_moving_m": r.body_min_separation_moving_m,
+            "body_contact_speed_mps": r.body_contact_speed_mps,
+            "stop_time_s": r.stop_time_s,
+            "hand_below_table": r.hand_below_table,
+            "confirmed": sim_contact == (r.contact_speed_mps > 0.0),
+        }
+    return doc, runs
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    run = _check(args)
+    out = args.out
+    try:
+        log = UnitLog(out / "units.jsonl", run)
+    except UnitLogError as exc:
+        fail(f"--out {out}: {exc}")
+    ray = args.ray is not None
+    if ray:
+        try:
+            connect_ray(args.ray)
+        except (ConnectionError, ValueError) as exc:
+            fail(f"--ray {args.ray}: {exc}".splitlines()[0])
+    workers = args.workers or default_workers()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        log.open()
+    except OSError as exc:
+        fail(f"cannot write into --out {out}: {exc.strerror or exc}")
 
     from tqdm import tqdm
 
     t0 = time.perf_counter()
-    with tqdm(total=2 * args.budget, unit="motion", file=sys.stderr, disable=args.no_progress,
+    phase1 = first_units(run)
+    with tqdm(total=2 * run.budget, unit="motion", file=sys.stderr, disable=args.no_progress,
               dynamic_ncols=True) as bar:  # fmt: skip
-        searched = cma_search(shield, space, cfg, args.budget, args.seed, args.popsize, bar)
-        sampled = random_search(shield, space, cfg, args.budget, args.seed, bar=bar)
-    wall = time.perf_counter() - t0
+        try:
+            done = _run_phase(phase1, log, bar, workers, ray)
+            if done:
+                phase2 = cma_units(run, screen_starts(run, log.results))
+                done = _run_phase(phase2, log, bar, workers, ray)
+        finally:
+            log.close()
+    if not done:
+        print(f"interrupted: {len(log.results)} units on disk in {log.path}; run the same "
+              "command to go on", file=sys.stderr)  # fmt: skip
+        return 130
+    searched = merge(phase1 + phase2, log.results, ("screen", "cma"))
+    sampled = merge(phase1, log.results, ("random",))
+    shield, space, cfg = run.make()
     doc = {
-        "shield": args.shield,
-        "shield_params": params,
+        "shield": run.shield,
+        "shield_params": dict(run.shield_params),
         "evaluations": searched.n,
-        "search": "random screening (a fifth), then CMA-ES (cma) from the best screened",
+        "search": f"random screening (a fifth), then {CMA_RUNS} CMA-ES runs (cma) from the best "
+        "screened",
         "restarts": searched.restarts,
         "worst": _report_case(shield, space, cfg, searched.x_sep),
         "fastest_contact": _report_case(shield, space, cfg, searched.x_speed),
@@ -252,63 +257,45 @@ def main(argv: list[str] | None = None) -> int:
             "worst": _report_case(shield, space, cfg, sampled.x_sep),
         },
         "config": {
-            "budget": args.budget,
-            "popsize": args.popsize,
-            "seed": args.seed,
-            "min_start_gap_m": args.min_start_gap_m,
-            "sensor_latency_s": args.sensor_latency_s,
+            **{k: v for k, v in run.as_dict().items() if k not in ("shield", "shield_params")},
             "nominal_speed_mps": cfg.nominal_speed_mps,
             "stopping_time_s": cfg.stopping_time_s,
             "moving_threshold_mps": cfg.moving_threshold_mps,
             "horizon_s": cfg.horizon_s,
+            "cma": _version("cma"),
+            "numpy": np.__version__,
         },
         "cell_confirmation": None,
-        "wall_s": wall,
+        "backend": f"ray {args.ray}" if ray else f"local pool, {workers} workers",
+        "wall_s": None,
     }
+    cell_runs = {}
+    if not args.no_cell:
+        cases = {"worst": doc["worst"], "fastest_contact": doc["fastest_contact"],
+                 "random_worst": doc["random_baseline"]["worst"]}  # fmt: skip
+        doc["cell_confirmation"], cell_runs = _confirm(run, cases)
+    doc["wall_s"] = time.perf_counter() - t0
     text = markdown(doc)
-    title = f"worst motion found for {args.shield} {params or ''}: min separation while moving "
+    title = f"worst motion found for {run.shield} {doc['shield_params'] or ''}: min separation "
     title += (
-        f"{searched.sep:.3f} m, robot at {doc['worst']['contact_speed_mps']:.3f} m/s at contact"
+        f"while moving {searched.sep:.3f} m, robot at {doc['worst']['contact_speed_mps']:.3f} m/s "
+        "at contact"
     )
+    png = figure(shield, space, cfg, searched.x_sep, title, cell_runs.get("worst"))
     try:
-        out.mkdir(parents=True, exist_ok=True)
         atomic_write_text(out / "falsify.json", json.dumps(doc, indent=2) + "\n")
         atomic_write_text(out / "falsify.md", text)
-        atomic_write_bytes(out / "falsify.png", _figure(shield, space, cfg, searched.x_sep, title))
+        atomic_write_bytes(out / "falsify.png", png)
     except OSError as exc:
         fail(f"cannot write into --out {out}: {exc.strerror or exc}")
     sys.stdout.write(text)
     return 0
 
 
-def markdown(doc: dict) -> str:
-    w, f, r = doc["worst"], doc["fastest_contact"], doc["random_baseline"]
-    lines = [
-        f"# Falsifying `{doc['shield']}` {doc['shield_params'] or ''}",
-        "",
-        f"{doc['evaluations']} motions by the search (a fifth screened at random, then CMA-ES "
-        f"from the best, {doc['restarts']} runs) and "
-        f"{r['evaluations']} drawn at random; hand starts at least "
-        f"{doc['config']['min_start_gap_m']} m from the robot (surfaces), sensor latency "
-        f"{doc['config']['sensor_latency_s']} s, robot at {doc['config']['nominal_speed_mps']} m/s "
-        f"braking within {doc['config']['stopping_time_s']} s.",
-        "",
-        "| method | min separation while moving (m) | fastest robot at a contact (m/s) "
-        "| motions with a contact while moving |",
-        "|---|---|---|---|",
-        f"| CMA-ES | {w['min_separation_moving_m']:.4f} | "
-        f"{(f or {}).get('contact_speed_mps', 0.0):.4f} | {doc['contacts_found']} |",
-        f"| random | {r['min_separation_moving_m']:.4f} | {r['contact_speed_mps']:.4f} | "
-        f"{r['contacts_found']} |",
-        "",
-        "The worst motion found (closest while moving):",
-        "",
-        "| parameter | value |",
-        "|---|---|",
-        *(f"| {k} | {v:.3f} |" for k, v in w["params"].items()),
-        "",
-    ]
-    return "\n".join(lines)
+def _version(dist: str) -> str:
+    from importlib.metadata import version
+
+    return version(dist)
 
 
 if __name__ == "__main__":
