@@ -4,14 +4,17 @@ budget; then the worst motions found played in the MuJoCo cell.
 
     ttc-gym falsify --shield NAME [--shield-param NAME=V ...] [--budget N] [--popsize P]
                     [--seed S] [--min-start-gap-m G] [--sensor-latency-s L]
-                    [--workers N | --ray ADDRESS] [--no-cell] [--out DIR] [--no-progress]
+                    [--table-below-m T] [--workers N | --ray ADDRESS] [--no-cell]
+                    [--out DIR] [--no-progress]
 
 The motions are :class:`~ttc_gym.humans.adversary.HandMotionSpace` (a start, a velocity, a
 switch to a new velocity aimed at where the robot then is, within 2.0 m/s and 40 m/s^2); the
 simulator is :mod:`~ttc_gym.sim.adversarial` (the robot brakes within ``stopping_time_s``,
-vectorised over a population). The search screens a fifth of its budget at random, then runs
-four CMA-ES runs (Hansen's ``cma``) from the best screened motions, minimising ``min separation
-while moving - 10 x robot speed at contact``: once in contact, faster first, then deeper.
+vectorised over a population; the hand slides on a table ``--table-below-m`` under the robot,
+the cell's 0.10 m by default, never through it). The search screens a fifth of its budget at
+random, then runs four CMA-ES runs (Hansen's ``cma``) from the best screened motions,
+minimising ``min separation while moving - 10 x robot speed at contact``: once in contact,
+faster first, then deeper.
 Random sampling draws the same number of motions uniformly
 (:mod:`~ttc_gym.benchmarks.falsify_search`). The worst motion of each (the closest while
 moving, and the search's fastest contact) is then played in the MuJoCo cell
@@ -86,6 +89,13 @@ def parse_args(argv):
     )
     p.add_argument("--sensor-latency-s", type=float, default=0.0,
                    help="the shield sees the hand this late, s (default 0, the env's)")  # fmt: skip
+    p.add_argument(
+        "--table-below-m",
+        type=float,
+        default=0.10,
+        help="a table this far under the robot's centre, which the hand cannot pass, m (default "
+        "0.10, the cell's; inf: no table, the chapter's free space)",
+    )
     p.add_argument("--workers", type=int, metavar="N", help="local processes (default: all cores)")
     p.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster: auto or HOST:PORT")
     p.add_argument("--no-cell", action="store_true", help="no confirmation in the MuJoCo cell")
@@ -127,6 +137,8 @@ def _check(args) -> FalsifyRun:
             )
     except ValueError as exc:
         fail(f"--sensor-latency-s: {exc}")
+    if not args.table_below_m > 0:
+        fail(f"--table-below-m must be > 0 (inf: no table), got {args.table_below_m}")
     if args.workers is not None and args.ray is not None:
         fail("--workers and --ray exclude each other (Ray schedules one CPU per unit)")
     if args.workers is not None and args.workers < 1:
@@ -142,6 +154,7 @@ def _check(args) -> FalsifyRun:
         args.seed,
         args.min_start_gap_m,
         args.sensor_latency_s,
+        None if np.isinf(args.table_below_m) else args.table_below_m,
     )
 
 

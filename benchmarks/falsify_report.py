@@ -67,7 +67,12 @@ def markdown(doc: dict) -> str:
         f"{r['evaluations']} drawn at random; hand starts at least "
         f"{doc['config']['min_start_gap_m']} m from the robot (surfaces), sensor latency "
         f"{doc['config']['sensor_latency_s']} s, robot at {doc['config']['nominal_speed_mps']} m/s "
-        f"braking within {doc['config']['stopping_time_s']} s.",
+        f"braking within {doc['config']['stopping_time_s']} s; "
+        + (
+            "no table."
+            if doc["config"].get("table_below_m") is None
+            else f"a table {doc['config']['table_below_m']} m under the robot's centre."
+        ),
         "",
         "| method | min separation while moving (m) | fastest robot at a contact (m/s) "
         "| motions with a contact while moving |",

@@ -69,6 +69,8 @@ class FalsifyRun:
     seed: int = 0
     min_start_gap_m: float = 0.02
     sensor_latency_s: float = 0.0
+    table_below_m: float | None = 0.10
+    """A table this far under the robot's centre (the cell's); None: no table."""
 
     @property
     def screen_size(self) -> int:
@@ -80,7 +82,8 @@ class FalsifyRun:
         return shield, HandMotionSpace(self.min_start_gap_m), self.adversary_config()
 
     def adversary_config(self) -> AdversaryConfig:
-        return AdversaryConfig(sensor_latency_s=self.sensor_latency_s)
+        table = np.inf if self.table_below_m is None else self.table_below_m
+        return AdversaryConfig(sensor_latency_s=self.sensor_latency_s, table_below_m=table)
 
     def as_dict(self) -> dict:
         d = asdict(self)

@@ -4,12 +4,12 @@ shield and setting of :data:`CASES`, at two bounds on the hand's start, in one t
     python -m ttc_gym.benchmarks.falsify_study [--budget 4000] [--seed 0] [--workers N]
                                                [--out results/falsify_study] [--no-progress]
 
-Each case runs into its own folder, ``--out/gap<G>/<shield>[_<param>_<value>]/``, with every
-file of ``ttc-gym falsify`` (so a rerun goes on where it stopped, and a finished case is only
-reported again); the study writes ``--out/falsify_study.md``, the tables of
+Each case runs into a folder of its own, ``--out/gap<G>_table<T>/<shield>[_<param>_<value>]/``,
+with every file of ``ttc-gym falsify`` (so a rerun goes on where it stopped, and a finished
+case is only reported again); the study writes ``--out/falsify_study.md``, the tables of
 ``docs/results/falsify.md``. The README's figures ``docs/figures/falsify_ttc.png`` and
-``falsify_iso.png`` are the ``falsify.png`` of ``gap0.5/ttc`` and ``gap0.5/iso``. About five
-minutes on 2 cores at the default budget.
+``falsify_iso.png`` are the ``falsify.png`` of ``gap0.5_table0.1/ttc`` and ``.../iso``. About
+five minutes on 2 cores at the default budget.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ __all__ = ["CASES", "main", "markdown"]
 
 _STOP_ONLY = ("ttc", "iso", "fuzzy_iso")
 _SCALED = ("ttc_scaled", "iso_scaled", "fuzzy_iso_scaled")
-CASES: dict[float, tuple[tuple[str, tuple[tuple[str, float], ...]], ...]] = {
-    0.5: (
+CASES: dict[tuple[float, float | None], tuple[tuple[str, tuple[tuple[str, float], ...]], ...]] = {
+    (0.5, 0.10): (
         ("none", ()),
         ("ttc", ()),
         ("ttc", (("ttstop_s", 1.0),)),
@@ -44,20 +44,22 @@ CASES: dict[float, tuple[tuple[str, tuple[tuple[str, float], ...]], ...]] = {
         ("fuzzy_iso", ()),
         ("fuzzy_iso_scaled", ()),
     ),
-    0.02: (
+    (0.02, 0.10): (
         ("none", ()),
         *((name, ()) for name in _STOP_ONLY + _SCALED),
         ("iso", (("intrusion_m", 0.6),)),
         ("iso", (("reaction_time_s", 2.0),)),
         ("ttc", (("ttstop_s", 2.0),)),
     ),
+    (0.5, None): (("none", ()), *((name, ()) for name in _STOP_ONLY)),
 }
-"""Per bound on the hand's start (m, surfaces): the shields and their settings."""
+"""Per (bound on the hand's start (m, surfaces), the table under the robot's centre (m; None:
+none, the chapter's free space)): the shields and their settings."""
 
 
-def _folder(out: Path, gap: float, shield: str, params) -> Path:
+def _folder(out: Path, gap: float, table: float | None, shield: str, params) -> Path:
     tail = "".join(f"_{k}_{v}" for k, v in params)
-    return out / f"gap{gap}" / f"{shield}{tail}"
+    return out / f"gap{gap}_table{table or 'none'}" / f"{shield}{tail}"
 
 
 def _label(shield: str, params) -> str:
@@ -86,13 +88,14 @@ def main(argv: list[str] | None = None) -> int:
         fail(f"--workers must be >= 1, got {args.workers}")
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out must be a folder, got the file {args.out}")
-    docs: dict[float, list[tuple[str, dict]]] = {}
-    for gap, cases in CASES.items():
-        docs[gap] = []
+    docs: dict[tuple, list[tuple[str, dict]]] = {}
+    for (gap, table), cases in CASES.items():
+        docs[gap, table] = rows = []
         for shield, params in cases:
-            folder = _folder(args.out, gap, shield, params)
+            folder = _folder(args.out, gap, table, shield, params)
             argv_case = ["--shield", shield, "--budget", str(args.budget), "--seed", str(args.seed)]
             argv_case += ["--min-start-gap-m", str(gap), "--out", str(folder)]
+            argv_case += ["--table-below-m", "inf" if table is None else str(table)]
             argv_case += [f"--shield-param={k}={v}" for k, v in params]
             argv_case += ["--workers", str(args.workers)] if args.workers else []
             argv_case += ["--no-progress"] if args.no_progress else []
@@ -100,8 +103,7 @@ def main(argv: list[str] | None = None) -> int:
             code = _quiet(falsify.main, argv_case)
             if code != 0:
                 return code
-            docs[gap].append((_label(shield, params), json.loads((folder / "falsify.json")
-                                                                .read_text())))  # fmt: skip
+            rows.append((_label(shield, params), json.loads((folder / "falsify.json").read_text())))
     text = markdown(docs, args.budget, args.seed)
     atomic_write_text(args.out / "falsify_study.md", text)
     sys.stdout.write(text)
@@ -126,7 +128,7 @@ def _cell(doc: dict, case: str, key: str, fmt: str) -> str:
     return f"{c[key]:{fmt}}{flag}"
 
 
-def markdown(docs: dict[float, list[tuple[str, dict]]], budget: int, seed: int) -> str:
+def markdown(docs: dict[tuple, list[tuple[str, dict]]], budget: int, seed: int) -> str:
     lines = [
         "# Falsifying the shields: the worst hand motions found",
         "",
@@ -140,10 +142,15 @@ def markdown(docs: dict[float, list[tuple[str, dict]]], budget: int, seed: int) 
         "",
     ]
     first = next(iter(docs.values()))[0][1]["config"]
-    for gap, rows in docs.items():
+    for (gap, table), rows in docs.items():
         what = "the default bound" if gap == 0.02 else f"`--min-start-gap-m {gap}`"
+        where = (
+            "no table (`--table-below-m inf`: the chapter's free space)"
+            if table is None
+            else f"a table {table} m under the robot's centre (the cell's, the default)"
+        )
         lines += [
-            f"## A hand that starts at least {gap} m from the robot ({what})",
+            f"## A hand that starts at least {gap} m from the robot ({what}); {where}",
             "",
             "| shield | search: min separation moving (m) | search: fastest robot at contact "
             "(m/s) | search: motions with contact | random: min separation moving (m) | "

@@ -61,7 +61,8 @@ def test_writes_its_files_and_repeats_under_a_seed(tmp_path, capsys):
     # start bound of the run's own (the cube's coordinates depend on it)
     space = HandMotionSpace(0.02)
     x = space.encode(worst["params"])[None, :]
-    again_out = falsify.evaluate(make_shield("ttc"), space, x, AdversaryConfig())
+    cfg = AdversaryConfig(table_below_m=doc["config"]["table_below_m"])
+    again_out = falsify.evaluate(make_shield("ttc"), space, x, cfg)
     assert again_out["min_sep"][0] == pytest.approx(worst["min_separation_moving_m"], abs=1e-9)
 
 
@@ -111,7 +112,12 @@ def test_a_motion_reads_back_in_a_space_with_another_start_bound(tmp_path):
         if doc[case] is None:
             continue
         x = space.encode(doc[case]["params"])[None, :]
-        got = falsify.evaluate(make_shield("iso"), space, x, AdversaryConfig())
+        got = falsify.evaluate(
+            make_shield("iso"),
+            space,
+            x,
+            AdversaryConfig(table_below_m=doc["config"]["table_below_m"]),
+        )
         assert got["min_sep"][0] == pytest.approx(doc[case]["min_separation_moving_m"], abs=1e-9)
         assert got["contact_speed"][0] == pytest.approx(doc[case]["contact_speed_mps"], abs=1e-9)
         assert doc[case]["params"]["start_gap_m"] >= 0.5

@@ -4,7 +4,7 @@ the cell's verdict per row, and a rerun that reports the finished cases again un
 import pytest
 from ttc_gym.benchmarks import falsify_study
 
-SMALL_CASES = {0.5: (("none", ()), ("iso", (("intrusion_m", 0.5),)))}
+SMALL_CASES = {(0.5, 0.1): (("none", ()), ("iso", (("intrusion_m", 0.5),)))}
 
 
 def test_one_table_per_bound_one_row_per_case_and_a_rerun_is_the_same(tmp_path, monkeypatch):
@@ -16,14 +16,14 @@ def test_one_table_per_bound_one_row_per_case_and_a_rerun_is_the_same(tmp_path, 
     assert "## A hand that starts at least 0.5 m from the robot" in text
     rows = [line for line in text.splitlines() if line.startswith("| `")]
     assert [r.split(" | ")[0] for r in rows] == ["| `none`", "| `iso`, intrusion_m = 0.5"]
-    assert (out / "gap0.5" / "iso_intrusion_m_0.5" / "falsify.json").exists()
+    assert (out / "gap0.5_table0.1" / "iso_intrusion_m_0.5" / "falsify.json").exists()
     # no shield: the search finds contacts, and the cell plays the fastest one
     none = rows[0].split(" | ")
     assert int(none[3]) > 0 and none[-1].rstrip(" |") != "-"
-    log = (out / "gap0.5" / "none" / "units.jsonl").read_text()
+    log = (out / "gap0.5_table0.1" / "none" / "units.jsonl").read_text()
     assert falsify_study.main(args) == 0
     assert (out / "falsify_study.md").read_text() == text
-    assert (out / "gap0.5" / "none" / "units.jsonl").read_text() == log
+    assert (out / "gap0.5_table0.1" / "none" / "units.jsonl").read_text() == log
 
 
 @pytest.mark.parametrize(

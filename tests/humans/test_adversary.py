@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ttc_gym.humans.adversary import HandMotion, HandMotionSpace
+from ttc_gym.humans.adversary import HandDynamics, HandMotion, HandMotionSpace
 
 
 def test_one_motion_from_its_values_and_a_named_error_for_a_missing_one():
@@ -17,3 +17,21 @@ def test_one_motion_from_its_values_and_a_named_error_for_a_missing_one():
     del values["switch_s"]
     with pytest.raises(ValueError, match=r"needs \['switch_s'\]"):
         HandMotion.one(values)
+
+
+def test_the_hand_slides_on_the_table_and_never_passes_it():
+    # one hand diving at 45 degrees onto a table 0.05 m below it, one starting under it
+    values = dict.fromkeys(HandMotionSpace.names, 0.0) | {"accel_mps2": 2.0, "switch_s": 3.0}
+    motions = HandMotion.one(values).take(np.array([0, 0]))
+    p0 = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, -0.2]])
+    v0 = np.array([[1.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    hand = HandDynamics(motions, p0, v0, floor_z_m=-0.05)
+    assert hand.p[1, 2] == -0.05 and hand.p[0, 2] == 0.0  # lifted onto the table
+    for k in range(100):
+        p, v = hand.step(k * 0.01, np.zeros((2, 3)), 0.01)
+        assert (p[:, 2] >= -0.05).all()
+    # 5 ticks to reach the table, then along it at the hand's 1 m/s in x
+    np.testing.assert_allclose(p[0], [1.0, 0.0, -0.05], atol=1e-12)
+    np.testing.assert_allclose(p[1], [0.5, 1.0, -0.05], atol=1e-12)
+    with pytest.raises(ValueError, match="floor_z_m"):
+        HandDynamics(motions, p0, v0, floor_z_m=float("nan"))

@@ -85,3 +85,19 @@ def test_a_darting_hand_moves_relative_to_the_tcp_as_in_the_simulator(stages):
     sim_rel = sim.hand_path - sim.robot_path
     assert np.abs(cell_rel - sim_rel).max() < 1e-3
     assert np.linalg.norm(np.diff(cell_rel, axis=0), axis=1).max() > 0.01  # it moved
+
+
+def test_a_hand_diving_at_the_table_slides_on_it_in_the_cell_as_in_the_simulator():
+    cfg = AdversaryConfig(table_below_m=0.10)  # the cell's own table under the TCP
+    params = {**_still(0.3, 0.0), "start_elevation_rad": -0.5, "speed0_mps": 1.0,
+              "aim0_rad": 1.2, "roll0_rad": 0.0}  # fmt: skip
+    stage = CellStage(make_shield("none"), cfg)
+    r = stage.run(HandMotion.one(params))
+    sim = simulate_motions(make_shield("none"), HandMotion.one(params), cfg, record=0)
+    assert not r.hand_below_table
+    tcp_z = r.tcp_path_m[0, 2]
+    assert r.hand_path_m[:, 2].min() == pytest.approx(tcp_z - 0.10 + 0.05, abs=1e-9)
+    assert sim.hand_path[:, 2].min() == pytest.approx(-0.05, abs=1e-12)
+    np.testing.assert_allclose(
+        r.hand_path_m - r.tcp_path_m, sim.hand_path - sim.robot_path, atol=1e-3
+    )

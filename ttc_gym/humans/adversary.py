@@ -168,13 +168,28 @@ class HandDynamics:
     taxonomy's frame (the robot moving along +x; the cell maps its segment onto it): the roll
     reference of a direction is world z, or world x for a line within 26 degrees of vertical,
     so the law is not invariant to rotations about z for every motion.
+
+    ``floor_z_m``: the lowest the hand's centre may go (a table's top plus the hand's radius;
+    -inf: no table). The hand cannot pass it: a start below it is lifted onto it, and a hand
+    that reaches it stays on it, sliding along it while its target velocity points down.
     """
 
-    def __init__(self, motions: HandMotion, p_h: NDArray, v_h: NDArray):
+    def __init__(self, motions: HandMotion, p_h: NDArray, v_h: NDArray, floor_z_m: float = -np.inf):
         self.motions = motions
-        self.p, self.v = np.asarray(p_h, dtype=np.float64), np.asarray(v_h, dtype=np.float64)
+        self.floor = float(floor_z_m)
+        if np.isnan(self.floor):
+            raise ValueError("floor_z_m must be a number or -inf, got nan")
+        self.p = np.array(p_h, dtype=np.float64)
+        self.v = np.array(v_h, dtype=np.float64)
+        self._on_floor()
         self.target = self.v.copy()
         self.switched = np.zeros(len(self.p), dtype=bool)
+
+    def _on_floor(self) -> None:
+        below = self.p[:, 2] < self.floor
+        if below.any():
+            self.p[below, 2] = self.floor
+            self.v[below, 2] = np.maximum(self.v[below, 2], 0.0)
 
     def step(self, t_s: float, robot_m: NDArray, dt_s: float) -> tuple[NDArray, NDArray]:
         """Advance by ``dt_s`` from time ``t_s`` with the robot (sphere centres, (n, 3)) where
@@ -194,4 +209,5 @@ class HandDynamics:
         cap = HandMotionSpace.max_speed_mps
         self.v = v * np.where(sp > cap, cap / np.where(sp > 0, sp, 1.0), 1.0)[:, None]
         self.p = self.p + self.v * dt_s
+        self._on_floor()
         return self.p, self.v

@@ -12,6 +12,7 @@ with what a worst-case search needs that the chapter's does not model:
 - the shield sees the hand ``sensor_latency_s`` late (the env's ``sensor_latency_s``); a
   stop-only shield sees the robot's actual velocity, a scaling one its velocity at nominal speed
   (as in the cell);
+- a table ``table_below_m`` under the robot, if given: the hand slides on it, never through;
 - Algorithm 1 latches the stop: no resume within the horizon (the person would give it).
 
 The robot's sphere starts at the origin moving along +x at ``nominal_speed_mps`` (the taxonomy's
@@ -44,12 +45,24 @@ class AdversaryConfig:
     radius_m: float = 0.05
     dt_s: float = 0.01
     horizon_s: float = HORIZON_S
+    table_below_m: float = np.inf
+    """How far below the robot's centre a table's top is, m (the hand cannot pass through it;
+    inf: no table, the chapter's free space). The cell's TCP works 0.10 m above its table."""
 
     def __post_init__(self) -> None:
         for name in ("nominal_speed_mps", "stopping_time_s", "radius_m", "dt_s", "horizon_s"):
             _checks.positive(name, getattr(self, name))
         _checks.non_negative("moving_threshold_mps", self.moving_threshold_mps)
         _checks.non_negative("sensor_latency_s", self.sensor_latency_s)
+        if not (self.table_below_m > 0):
+            raise ValueError(
+                f"table_below_m must be > 0 (inf: no table), got {self.table_below_m!r}"
+            )
+
+    @property
+    def floor_z_m(self) -> float:
+        """The lowest the hand's centre goes, in the robot's frame (-inf without a table)."""
+        return -self.table_below_m + self.radius_m
 
     @property
     def latency_ticks(self) -> int:
@@ -81,7 +94,8 @@ def simulate_motions(
     p_r = np.zeros((n, 3))
     speed = np.full(n, cfg.nominal_speed_mps)  # the robot's actual speed
     p_h, v_h = HandMotionSpace.hand_start(motions, p_r, rsum)
-    hand = HandDynamics(motions, p_h, v_h)
+    hand = HandDynamics(motions, p_h, v_h, cfg.floor_z_m)
+    p_h, v_h = hand.p, hand.v  # lifted onto the table if it started under it
     monitor = BatchSafetyMonitor(shield, n=n, nominal_speed_mps=cfg.nominal_speed_mps)
     accel_r = cfg.nominal_speed_mps / cfg.stopping_time_s
     lag = cfg.latency_ticks

@@ -13,8 +13,9 @@ controller's braking and servo lag, and the measured TCP velocity the stop-only 
 (the TCP's actual path, not a perfect line at a perfect speed). The person's whole hand is
 counted too: its separation from every sphere of the robot's body while the TCP moves.
 
-The hand is a free sphere: the motion may take it through the table (``hand_below_table``
-says so), as it goes through no obstacle in the two-sphere simulator either.
+The hand meets the table the simulator was given (``AdversaryConfig.table_below_m`` under the
+TCP: 0.10 m is the cell's own table, which the segment runs 0.10 m above); without one it is a
+free sphere that the motion may take through the cell's table (``hand_below_table`` says so).
 """
 
 from __future__ import annotations
@@ -105,7 +106,8 @@ class CellStage:
         tcp, _ = cell.tcp()
         # the hand moves in the taxonomy's frame (HandDynamics), placed in the world each tick
         local_p, local_v = HandMotionSpace.hand_start(motion, np.zeros((1, 3)), RADIUS_SUM_M)
-        hand = HandDynamics(motion, (tcp - start) @ rot + local_p, local_v)
+        floor = cfg.floor_z_m + float(tcp[2] - start[2])  # the simulator's table, under the TCP
+        hand = HandDynamics(motion, (tcp - start) @ rot + local_p, local_v, floor)
 
         def world():
             return start + hand.p[0] @ rot.T, hand.v[0] @ rot.T
@@ -123,7 +125,7 @@ class CellStage:
             tick = cell.tick(p_h, v_h, seen[0][0], seen[0][1])
             tcps.append(tick.tcp_m)
             hands.append(p_h)
-            below |= bool(p_h[2] - HAND_RADIUS_M < TABLE_TOP_M)
+            below |= bool(p_h[2] - HAND_RADIUS_M < TABLE_TOP_M - 1e-9)
             if tick.tcp_speed_mps > cfg.moving_threshold_mps:
                 if tick.surface_distance_m < sep:
                     sep, below_before_closest = tick.surface_distance_m, below
