@@ -137,8 +137,10 @@ def _check(args) -> FalsifyRun:
             )
     except ValueError as exc:
         fail(f"--sensor-latency-s: {exc}")
-    if not args.table_below_m > 0:
-        fail(f"--table-below-m must be > 0 (inf: no table), got {args.table_below_m}")
+    try:
+        AdversaryConfig(table_below_m=args.table_below_m)
+    except ValueError as exc:
+        fail(f"--{exc}".replace("table_below_m", "table-below-m", 1))
     if args.workers is not None and args.ray is not None:
         fail("--workers and --ray exclude each other (Ray schedules one CPU per unit)")
     if args.workers is not None and args.workers < 1:

@@ -79,7 +79,9 @@ class FalsifyRun:
     def make(self):
         """(shield, space, simulator config); raises ``ValueError`` for bad settings."""
         shield = make_shield(self.shield, **dict(self.shield_params))
-        return shield, HandMotionSpace(self.min_start_gap_m), self.adversary_config()
+        cfg = self.adversary_config()
+        space = HandMotionSpace(self.min_start_gap_m, cfg.floor_z_m, 2.0 * cfg.radius_m)
+        return shield, space, cfg
 
     def adversary_config(self) -> AdversaryConfig:
         table = np.inf if self.table_below_m is None else self.table_below_m

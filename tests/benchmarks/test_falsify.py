@@ -12,10 +12,6 @@ import pytest
 from ttc_gym.benchmarks import falsify, falsify_search
 from ttc_gym.benchmarks.falsify_search import FalsifyRun
 
-from ttc_gym.humans.adversary import HandMotionSpace
-from ttc_gym.safety import make_shield
-from ttc_gym.sim.adversarial import AdversaryConfig
-
 SMALL = ["--budget", "160", "--popsize", "8", "--no-progress", "--workers", "1"]
 ROOT = Path(__file__).parents[2]
 
@@ -57,12 +53,12 @@ def test_writes_its_files_and_repeats_under_a_seed(tmp_path, capsys):
     assert falsify.main(args) == 0
     second = json.loads((again / "falsify.json").read_text())
     assert second["backend"] == "local pool, 2 workers" and _same(second, doc)
-    # the worst case reported is what the simulator gives for its parameters, also with a
-    # start bound of the run's own (the cube's coordinates depend on it)
-    space = HandMotionSpace(0.02)
+    # the worst case reported is what the simulator gives for its parameters, in a space with
+    # the run's start bound and table (the cube's coordinates depend on both)
+    assert doc["config"]["table_below_m"] == 0.10
+    shield, space, cfg = FalsifyRun("ttc").make()
     x = space.encode(worst["params"])[None, :]
-    cfg = AdversaryConfig(table_below_m=doc["config"]["table_below_m"])
-    again_out = falsify.evaluate(make_shield("ttc"), space, x, cfg)
+    again_out = falsify_search.evaluate(shield, space, x, cfg)
     assert again_out["min_sep"][0] == pytest.approx(worst["min_separation_moving_m"], abs=1e-9)
 
 
@@ -88,6 +84,7 @@ def test_the_search_finds_contacts_with_no_shield_and_gets_closer_than_random():
         (["--shield", "ttc", "--sensor-latency-s", "0.015"], "whole number of 0.01 s ticks"),
         (["--shield", "ttc", "--seed", "-1"], "--seed must be >= 0"),
         (["--shield", "ttc", "--workers", "0"], "--workers must be >= 1"),
+        (["--shield", "ttc", "--table-below-m", "0.04"], "--table-below-m must be > radius_m"),
         (["--shield", "ttc", "--workers", "2", "--ray", "auto"], "exclude each other"),
         (["--shield", "ttc", "--ray", "nowhere"], "--ray must be 'auto' or HOST:PORT"),
         (["--shield", "ttc", "--ray", "127.0.0.1:1"], "no Ray cluster answers"),
@@ -107,17 +104,12 @@ def test_a_motion_reads_back_in_a_space_with_another_start_bound(tmp_path):
     args = ["--shield", "iso", *SMALL, "--min-start-gap-m", "0.5", "--no-cell", "--out", str(out)]
     assert falsify.main(args) == 0
     doc = json.loads((out / "falsify.json").read_text())
-    space = HandMotionSpace(0.5)
+    shield, space, cfg = FalsifyRun("iso", min_start_gap_m=0.5).make()
     for case in ("worst", "fastest_contact"):
         if doc[case] is None:
             continue
         x = space.encode(doc[case]["params"])[None, :]
-        got = falsify.evaluate(
-            make_shield("iso"),
-            space,
-            x,
-            AdversaryConfig(table_below_m=doc["config"]["table_below_m"]),
-        )
+        got = falsify_search.evaluate(shield, space, x, cfg)
         assert got["min_sep"][0] == pytest.approx(doc[case]["min_separation_moving_m"], abs=1e-9)
         assert got["contact_speed"][0] == pytest.approx(doc[case]["contact_speed_mps"], abs=1e-9)
         assert doc[case]["params"]["start_gap_m"] >= 0.5

@@ -35,3 +35,21 @@ def test_the_hand_slides_on_the_table_and_never_passes_it():
     np.testing.assert_allclose(p[1], [0.5, 1.0, -0.05], atol=1e-12)
     with pytest.raises(ValueError, match="floor_z_m"):
         HandDynamics(motions, p0, v0, floor_z_m=float("nan"))
+
+
+@pytest.mark.parametrize("gap_bound", [0.02, 0.5])
+def test_with_a_table_every_start_is_above_it_and_encode_inverts_decode(gap_bound):
+    space = HandMotionSpace(gap_bound, floor_z_m=-0.05, radius_sum_m=0.1)
+    x = np.random.default_rng(3).uniform(size=(2000, space.dim))
+    m = space.decode(x)
+    p, _ = HandMotionSpace.hand_start(m, np.zeros((2000, 3)), 0.1)
+    assert p[:, 2].min() >= -0.05 - 1e-12
+    assert p[:, 2].min() < -0.049  # the lowest elevation reaches the table
+    assert m.start_elevation_rad.max() <= np.pi / 3 + 1e-12
+    for i in (0, 7, 1999):
+        np.testing.assert_allclose(space.encode(m.at(i)), x[i], atol=1e-12)
+    # at the largest gap too, the lowest start lies on the table
+    far = space.decode(np.array([[1.0, 0.5, 0.0, *[0.5] * 8]]))
+    assert far.start_elevation_rad[0] == pytest.approx(np.arcsin(-0.05 / 1.1))
+    with pytest.raises(ValueError, match="floor_z_m must be < 0"):
+        HandMotionSpace(floor_z_m=0.01)

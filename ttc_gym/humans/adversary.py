@@ -46,6 +46,7 @@ PARAMETERS: tuple[tuple[str, float, float, str], ...] = (
     ("accel_mps2", 2.0, 40.0, "the acceleration of the change, m/s^2 (startle peak: 40)"),
 )
 """(name, low, high, meaning) of each coordinate of the space, in order."""
+_ELEVATION = 2  # the start elevation's coordinate, whose lower bound a table raises
 
 
 @dataclass(frozen=True)
@@ -98,9 +99,20 @@ class HandMotionSpace:
     names = tuple(name for name, *_ in PARAMETERS)
     max_speed_mps = 2.0
 
-    def __init__(self, min_start_gap_m: float | None = None):
+    def __init__(
+        self,
+        min_start_gap_m: float | None = None,
+        floor_z_m: float = -np.inf,
+        radius_sum_m: float = 0.1,
+    ):
         """``min_start_gap_m``: a closer bound on the start than :data:`PARAMETERS`' (a hand
-        that starts that far away at least), in [0.02, 1.0)."""
+        that starts that far away at least), in [0.02, 1.0).
+
+        ``floor_z_m``: a table's top plus the hand's radius, relative to the robot's centre
+        (-inf: no table), with ``radius_sum_m`` the two spheres' radii summed: the start's
+        elevation then ranges from the lowest that keeps the hand above the table at its start
+        gap (``asin(floor / (gap + radius sum))``, if that is above -60 degrees) to +60 degrees,
+        so that every motion of the space starts where a hand can be."""
         self.low = np.array([lo for _, lo, _, _ in PARAMETERS])
         self.high = np.array([hi for _, _, hi, _ in PARAMETERS])
         if min_start_gap_m is not None:
@@ -111,10 +123,23 @@ class HandMotionSpace:
                     f"got {min_start_gap_m!r}"
                 )
             self.low[0] = float(min_start_gap_m)
+        if np.isnan(floor_z_m) or floor_z_m >= 0.0:
+            raise ValueError(f"floor_z_m must be < 0 (below the robot) or -inf, got {floor_z_m!r}")
+        if not radius_sum_m > 0.0:
+            raise ValueError(f"radius_sum_m must be > 0, got {radius_sum_m!r}")
+        self.floor_z_m, self.radius_sum_m = float(floor_z_m), float(radius_sum_m)
 
     @property
     def dim(self) -> int:
         return len(PARAMETERS)
+
+    def _elevation_low(self, gap: NDArray) -> NDArray:
+        """The lowest start elevation at each start gap (the table's, or the space's bound)."""
+        low = self.low[_ELEVATION]
+        if not np.isfinite(self.floor_z_m):
+            return np.full_like(gap, low)
+        return np.maximum(low, np.arcsin(np.clip(self.floor_z_m / (gap + self.radius_sum_m),
+                                                 -1.0, 1.0)))  # fmt: skip
 
     def decode(self, x: NDArray) -> HandMotion:
         """Points of ``[0, 1]^d`` (shape (n, d); clipped into the cube) as motions."""
@@ -123,16 +148,23 @@ class HandMotionSpace:
             raise ValueError(f"x must have shape (n, {self.dim}), got {x.shape}")
         if not np.isfinite(x).all():
             raise ValueError("x must be finite")
-        v = self.low + np.clip(x, 0.0, 1.0) * (self.high - self.low)
+        u = np.clip(x, 0.0, 1.0)
+        v = self.low + u * (self.high - self.low)
+        el_low = self._elevation_low(v[:, 0])
+        v[:, _ELEVATION] = el_low + u[:, _ELEVATION] * (self.high[_ELEVATION] - el_low)
         return HandMotion(*(v[:, j].copy() for j in range(self.dim)))
 
     def encode(self, values: dict[str, float]) -> NDArray:
         """One motion in physical units as a point of the cube (the inverse of decode)."""
-        return np.array(
+        out = np.array(
             [(values[n] - lo) / (hi - lo) for n, lo, hi in zip(self.names, self.low, self.high,
                                                                 strict=True)],
             dtype=np.float64,
         )  # fmt: skip
+        el_low = float(self._elevation_low(np.array([values["start_gap_m"]]))[0])
+        span = self.high[_ELEVATION] - el_low
+        out[_ELEVATION] = (values["start_elevation_rad"] - el_low) / span
+        return out
 
     @staticmethod
     def hand_start(m: HandMotion, robot_m: NDArray, radius_sum_m: float):

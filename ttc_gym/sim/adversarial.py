@@ -54,9 +54,10 @@ class AdversaryConfig:
             _checks.positive(name, getattr(self, name))
         _checks.non_negative("moving_threshold_mps", self.moving_threshold_mps)
         _checks.non_negative("sensor_latency_s", self.sensor_latency_s)
-        if not (self.table_below_m > 0):
+        if not (self.table_below_m > self.radius_m):
             raise ValueError(
-                f"table_below_m must be > 0 (inf: no table), got {self.table_below_m!r}"
+                f"table_below_m must be > radius_m ({self.radius_m}: the hand fits under the "
+                f"robot; inf: no table), got {self.table_below_m!r}"
             )
 
     @property
