@@ -291,10 +291,12 @@ def main(argv: list[str] | None = None) -> int:
         doc["cell_confirmation"], cell_runs = _confirm(run, cases)
     doc["wall_s"] = time.perf_counter() - t0
     text = markdown(doc)
-    title = f"worst motion found for {run.shield} {doc['shield_params'] or ''}: min separation "
-    title += (
-        f"while moving {searched.sep:.3f} m, robot at {doc['worst']['contact_speed_mps']:.3f} m/s "
-        "at contact"
+    setting = "".join(f", {k} = {v}" for k, v in run.shield_params)
+    table = "no table" if run.table_below_m is None else f"table {run.table_below_m} m below"
+    title = (
+        f"worst motion found for {run.shield}{setting} (start >= {run.min_start_gap_m} m, "
+        f"{table}): min separation while moving {searched.sep:.3f} m, robot at "
+        f"{doc['worst']['contact_speed_mps']:.3f} m/s at contact"
     )
     png = figure(shield, space, cfg, searched.x_sep, title, cell_runs.get("worst"))
     try:
