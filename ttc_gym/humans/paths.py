@@ -190,7 +190,8 @@ class PathFollower:
 
     def at(self, tau: float) -> tuple[list[float], list[float]]:
         """Position (m) and unit tangent of the path at phase ``tau``, lists of floats."""
-        s = self._s(tau)
+        t = min(max(tau, 0.0), 1.0)  # _s, inlined: this runs every tick
+        s = self.length * t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
         cum, pts = self.cum, self.points
         i = min(max(bisect.bisect_right(cum, s) - 1, 0), len(pts) - 2)
         seg = cum[i + 1] - cum[i]
@@ -198,7 +199,7 @@ class PathFollower:
         a, b = pts[i], pts[i + 1]
         d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
         n = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) or 1.0
-        return [a[0] + d[0] * f, a[1] + d[1] * f, a[2] + d[2] * f], [c / n for c in d]
+        return [a[0] + d[0] * f, a[1] + d[1] * f, a[2] + d[2] * f], [d[0] / n, d[1] / n, d[2] / n]
 
     def advance(self, factor: float) -> tuple[list[float], list[float]]:
         """One tick at the speed factor ``factor`` in [0, 1]: the new position and velocity."""
@@ -206,4 +207,4 @@ class PathFollower:
         p, u = self.at(self.tau)
         t = self.tau
         speed = self.length * 30.0 * t * t * (1.0 - t) * (1.0 - t) * factor / self.duration_s
-        return p, [c * speed for c in u]
+        return p, [u[0] * speed, u[1] * speed, u[2] * speed]

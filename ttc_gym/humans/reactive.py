@@ -186,7 +186,7 @@ class ReactiveCoWorker(HumanModel):
             comfort *= p.caution_gain
         # a moving part is avoided by its pause distance (40 % of the comfort distance) more
         bubble = np.where(speeds > MOVING_MPS, r + PAUSE_FRACTION * comfort, r)
-        both = np.vstack((c, c + v * LOOKAHEAD_S))
+        both = np.concatenate((c, c + v * LOOKAHEAD_S))  # (2m, 3): now and 0.3 s ahead
         self.obstacles = (both, np.concatenate((bubble, bubble)))
         self.bodies = (both, np.concatenate((r, r)))
         hand = np.array(self._hand())
@@ -253,22 +253,23 @@ class ReactiveCoWorker(HumanModel):
                 return
         # 1. avoidance: give up a path the robot moved into (by more than the clearance the
         # path was planned with: one that leaves a hand near the robot stays taken)
-        if self.follower is not None and not self.blocked:
+        rem = None if self.follower is None else self.follower.remaining  # the path ahead
+        if rem is not None and not self.blocked:
             need = min(self.layout.hand_radius_m + 0.5 * p.margin_m, self.path_clear - 0.005)
-            if clearance(self.follower.remaining, *self.obstacles) < need:
+            if clearance(rem, *self.obstacles) < need:
                 self.blocked = True
         # 2. comfort: slow while a moving robot is within the comfort distance, approaching it
         near = self.robot_speed > MOVING_MPS and gap < comfort  # cheap tests first
-        if near and self.follower is not None and self._heading_to(c[i]):
+        if near and rem is not None and self._heading_to(c[i], rem):
             pause = PAUSE_FRACTION * comfort
             self.factor_goal = min(max((gap - pause) / (comfort - pause), 0.0), 1.0)
         else:
             self.factor_goal = 1.0
         self.slowed = self.factor_goal < 1.0
 
-    def _heading_to(self, centre: NDArray) -> bool:
-        """Whether the hand's path ahead closes in on ``centre``."""
-        rem = self.follower.remaining
+    @staticmethod
+    def _heading_to(centre: NDArray, rem: NDArray) -> bool:
+        """Whether the hand's path ahead (``rem``, from the hand on) closes in on ``centre``."""
         if len(rem) < 2:
             return False
         return float((rem[1] - rem[0]) @ (centre - rem[0])) > 0.0
@@ -514,5 +515,9 @@ class ReactiveCoWorker(HumanModel):
         n = self._noise[self._noise_k]
         self._noise_k += 1
         o, leak, dt = self.offset, self.noise_leak_per_s, self.dt_s
-        self.offset = [o[k] + (n[k] - leak * o[k]) * dt for k in range(3)]
+        self.offset = [
+            o[0] + (n[0] - leak * o[0]) * dt,
+            o[1] + (n[1] - leak * o[1]) * dt,
+            o[2] + (n[2] - leak * o[2]) * dt,
+        ]
         return n
