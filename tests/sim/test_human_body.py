@@ -1,5 +1,7 @@
 """The kinematic human arm: two-link IK from shoulder and hand, and the mocap placement."""
 
+import functools
+
 import mujoco
 import numpy as np
 import pytest
@@ -65,3 +67,20 @@ def test_place_moves_the_segments_between_shoulder_elbow_and_hand():
     spheres = cell.human.spheres(hand, elbow)
     assert spheres.shape == (5, 3)
     np.testing.assert_allclose(spheres[0], hand)
+
+
+@functools.cache
+def _body():
+    return Cell("none").human
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.tuples(*[st.floats(-1.5, 1.5, allow_nan=False)] * 3),
+)
+def test_the_arm_spheres_of_the_tick_are_the_spheres_to_the_bit(offset):
+    body = _body()
+    hand = [SHOULDER[i] + offset[i] for i in range(3)]  # in reach, folded, or stretched
+    expected = body.spheres(hand, elbow_position(body.shoulder, hand))[1:]
+    got = body.arm_spheres(hand)
+    assert got.shape == (4, 3) and np.array_equal(got, expected)

@@ -33,7 +33,7 @@ from ttc_gym.sim.controller import (
     ControllerConfig,
     Gen3Controller,
 )
-from ttc_gym.sim.human_body import FOREARM_M, UPPER_ARM_M, HumanBody, elbow_position
+from ttc_gym.sim.human_body import FOREARM_M, UPPER_ARM_M, HumanBody
 from ttc_gym.sim.scene import HOME, CellConfig, build_model
 from ttc_gym.sim.sensing import (
     HUMAN_SPHERE_RADII,
@@ -271,7 +271,7 @@ class Cell:
         separation = float((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - self._body_radii).min())
         arm_sep = math.inf
         if valid and separation < self._arm_reach:
-            arm = self.human.spheres(hand, elbow_position(self.human.shoulder, hand))[1:]
+            arm = self.human.arm_spheres(hand)
             rel = body_xpos[None, :, :] - arm[:, None, :]
             arm_sep = float((np.sqrt(np.einsum("aij,aij->ai", rel, rel)) - self._arm_radii).min())
         return Tick(

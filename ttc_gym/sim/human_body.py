@@ -36,9 +36,9 @@ def elbow_position(
     """The elbow of a two-link arm with its ends at ``shoulder`` and ``hand`` (m), bent toward
     ``pole`` (a unit vector). A shoulder-hand distance outside ``[|upper - fore|, upper + fore]``
     is clamped to the nearest reachable one (the arm stretches, or folds, toward the hand)."""
-    sx, sy, sz = (float(c) for c in shoulder)
+    sx, sy, sz = float(shoulder[0]), float(shoulder[1]), float(shoulder[2])
     dx, dy, dz = float(hand[0]) - sx, float(hand[1]) - sy, float(hand[2]) - sz
-    px, py, pz = (float(c) for c in pole)
+    px, py, pz = float(pole[0]), float(pole[1]), float(pole[2])
     dist = math.sqrt(dx * dx + dy * dy + dz * dz)
     if dist > 1e-9:
         ux, uy, uz = dx / dist, dy / dist, dz / dist
@@ -100,6 +100,24 @@ class HumanBody:
         d.mocap_quat[k] = quat_z_to(hx - ex, hy - ey, hz - ez)
         d.mocap_pos[self.mocap["hand"]] = (hx, hy, hz)
         return elbow
+
+    def arm_spheres(self, hand: list[float]) -> NDArray[np.float64]:
+        """Centres of the arm's four spheres behind the hand at ``hand`` (3 floats), (4, 3):
+        :meth:`spheres` without the hand, to the bit, in plain floats (every tick counts the
+        arm's contacts)."""
+        hx, hy, hz = hand
+        ex, ey, ez = elbow_position(self._s, hand)
+        sx, sy, sz = self._s
+        fx, fy, fz = ex - hx, ey - hy, ez - hz
+        ux, uy, uz = ex - sx, ey - sy, ez - sz
+        return np.array(
+            [
+                [hx + fx * 0.4, hy + fy * 0.4, hz + fz * 0.4],
+                [hx + fx * 0.8, hy + fy * 0.8, hz + fz * 0.8],
+                [sx + ux * 0.75, sy + uy * 0.75, sz + uz * 0.75],
+                [sx + ux * 0.3, sy + uy * 0.3, sz + uz * 0.3],
+            ]
+        )
 
     def spheres(self, hand: ArrayLike, elbow: ArrayLike) -> NDArray[np.float64]:
         """Centres of the whole-arm sphere set, (5, 3): the hand, two on the forearm, two on
