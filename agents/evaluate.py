@@ -1,7 +1,8 @@
 """Evaluate a task planner on ``TrayCollab-v0`` over seeded episodes.
 
     ttc-gym evaluate --planner NAME_OR_MODEL_PATH [--shield ttc] [--interaction high]
-                              [--episodes 50] [--seed 100000] [--workers 2] [--out DIR]
+                              [--population train] [--episodes 50] [--seed 100000]
+                              [--workers 2] [--out DIR]
 
 ``--planner`` is a scripted planner's name (``random``, ``nearest``, ``human_aware``) or the path
 of a saved MaskablePPO ``model.zip`` (acting deterministically, with the action mask). Episode
@@ -9,10 +10,15 @@ of a saved MaskablePPO ``model.zip`` (acting deterministically, with the action 
 from training's). Prints a table and writes ``DIR/evaluation.json``: the settings and, per
 metric, the mean and its 95 % confidence interval (Student's t), plus the per-episode values.
 
-Metrics per episode: ``targets_per_min`` (compartments filled by the team per simulated
-minute), ``robot_targets_per_min``, ``time_moving_frac`` (share of the episode the TCP moved),
-``n_stops``, ``episode_min_separation_m``, ``contacts_moving``, ``completion_time_s`` (null
-when the tray was not filled in time).
+``--population`` picks the reactive co-worker's population (``train``, the default, or the
+held-out ``test``: people a planner never met). Metrics per episode: ``targets_per_min``
+(compartments filled by the team per simulated minute), ``robot_targets_per_min``,
+``time_moving_frac`` (share of the episode the TCP moved), ``n_stops``,
+``episode_min_separation_m``, ``min_separation_moving_m`` (null if the robot never moved),
+``contacts_moving`` (the hand's) and ``arm_contacts_moving``, ``completion_time_s`` (null when
+the tray was not filled in time), and Hoffman's fluency metrics ``robot_idle_frac``,
+``human_idle_frac``, ``concurrent_activity_frac``, ``functional_delay_s`` and ``human_wait_s``.
+``python -m ttc_gym.benchmarks.planners_report`` pairs evaluations on their common seeds.
 """
 
 from __future__ import annotations
@@ -25,19 +31,31 @@ from pathlib import Path
 
 import numpy as np
 
+from ttc_gym.humans.population import POPULATIONS
 from ttc_gym.utils.resources import data_path
 from ttc_gym.utils.stats import mean_ci95
 
+FLUENCY = (
+    "robot_idle_frac",
+    "human_idle_frac",
+    "concurrent_activity_frac",
+    "functional_delay_s",
+    "human_wait_s",
+)
 METRICS = (
     "targets_per_min",
     "robot_targets_per_min",
     "time_moving_frac",
     "n_stops",
     "episode_min_separation_m",
+    "min_separation_moving_m",
     "contacts_moving",
+    "arm_contacts_moving",
     "completion_time_s",
+    *FLUENCY,
 )
 DEFAULT_SEED = 100_000
+POPULATION_NAMES = tuple(POPULATIONS)
 
 
 class ModelPlanner:
@@ -126,6 +144,20 @@ def episode_metrics(info: dict, sim_time_s: float) -> dict[str, float]:
     }
 
 
+def _finite_or_none(x) -> float | None:
+    return float(x) if x is not None and np.isfinite(x) else None
+
+
+def evaluation_metrics(info: dict, sim_time_s: float) -> dict[str, float | None]:
+    """:func:`episode_metrics` and what an evaluation adds (module docstring)."""
+    return {
+        **episode_metrics(info, sim_time_s),
+        "min_separation_moving_m": _finite_or_none(info["min_separation_moving_m"]),
+        "arm_contacts_moving": float(info["arm_contacts_moving"]),
+        **{k: float(info[k]) for k in FLUENCY},
+    }
+
+
 def _env(shield: str, interaction: str, env_kwargs: dict):
     import gymnasium as gym
 
@@ -145,7 +177,7 @@ def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
         if hasattr(planner, "rng"):
             planner.reset(seed)
         info = run_episode(env, planner, seed=seed)
-        rows.append({"seed": seed, **episode_metrics(info, float(env.unwrapped.data.time))})
+        rows.append({"seed": seed, **evaluation_metrics(info, float(env.unwrapped.data.time))})
     env.close()
     return rows
 
@@ -174,6 +206,7 @@ def evaluate(
         "planner": planner,
         "shield": shield,
         "interaction": interaction,
+        "population": (env_kwargs or {}).get("population", "train"),
         "episodes": episodes,
         "seed": seed,
         "metrics": {k: mean_ci95([r[k] for r in rows]) for k in METRICS},
@@ -184,7 +217,8 @@ def evaluate(
 def table(doc: dict) -> str:
     lines = [
         f"planner {doc['planner']}, shield {doc['shield']}, {doc['interaction']} interaction, "
-        f"{doc['episodes']} episodes from seed {doc['seed']}",
+        f"{doc.get('population', 'train')} population, {doc['episodes']} episodes from seed "
+        f"{doc['seed']}",
         "",
         "| metric | mean | 95 % CI |",
         "|---|---|---|",
@@ -209,6 +243,9 @@ def main(argv: list[str] | None = None) -> dict:
     )
     parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
     parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")
+    parser.add_argument(
+        "--population", choices=POPULATION_NAMES, default="train", help="people (default train)"
+    )
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument(
         "--seed", type=int, default=DEFAULT_SEED, help=f"first seed (default {DEFAULT_SEED})"
@@ -225,7 +262,8 @@ def main(argv: list[str] | None = None) -> dict:
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         fail(f"--out must be a folder, got the file {args.out}")
     try:  # everything an episode needs, once here: a bad model ends in one line, not N workers
-        env = _env(args.shield, args.interaction, {"max_episode_s": args.max_episode_s})
+        env_kwargs = {"max_episode_s": args.max_episode_s, "population": args.population}
+        env = _env(args.shield, args.interaction, env_kwargs)
         try:
             obs, _ = env.reset(seed=args.seed)
             make(args.planner, env, args.seed).act(obs, env.unwrapped.action_masks())
@@ -240,7 +278,7 @@ def main(argv: list[str] | None = None) -> dict:
         args.episodes,
         args.seed,
         args.workers,
-        {"max_episode_s": args.max_episode_s},
+        env_kwargs,
     )
     sys.stdout.write(table(doc))
     if args.out is not None:

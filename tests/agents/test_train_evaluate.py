@@ -105,11 +105,26 @@ def test_evaluate_writes_metrics_with_confidence_intervals(tmp_path):
         "time_moving_frac",
         "n_stops",
         "episode_min_separation_m",
+        "min_separation_moving_m",
         "contacts_moving",
+        "arm_contacts_moving",
+        *evaluate.FLUENCY,
     ):
         m = data["metrics"][key]
-        assert m["ci95"][0] <= m["mean"] <= m["ci95"][1]
-    assert doc["metrics"] == data["metrics"]
+        assert m["ci95"][0] <= m["mean"] <= m["ci95"][1], key
+    assert doc["metrics"] == data["metrics"] and data["population"] == "train"
+    # the fractions of the fluency metrics are fractions of the episode
+    for row in data["per_episode"]:
+        assert 0.0 <= row["robot_idle_frac"] <= 1.0 and 0.0 <= row["human_idle_frac"] <= 1.0
+
+
+def test_evaluate_on_the_held_out_population_meets_other_people(tmp_path):
+    common = ["--planner", "nearest", "--episodes", "2", "--workers", "1", "--max-episode-s", "15"]
+    train = evaluate.main(common)
+    test = evaluate.main([*common, "--population", "test"])
+    assert test["population"] == "test"
+    # the same seeds, other people: the episodes differ
+    assert train["per_episode"] != test["per_episode"]
 
 
 @pytest.mark.parametrize(
@@ -117,6 +132,7 @@ def test_evaluate_writes_metrics_with_confidence_intervals(tmp_path):
     [
         ("evaluate", ["--planner", "greedy"], "--planner greedy: planner must be one of"),
         ("evaluate", ["--planner", "nearest", "--episodes", "0"], "--episodes"),
+        ("evaluate", ["--planner", "nearest", "--population", "x"], "argument --population"),
         ("evaluate", ["--shield", "laser", "--planner", "nearest"], "argument --shield"),
         ("evaluate", ["--planner", "{zip}"], "cannot be loaded as a MaskablePPO model"),
         ("evaluate", ["--planner", "{csv}"], "cannot be loaded as a MaskablePPO model"),
