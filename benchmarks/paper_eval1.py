@@ -36,7 +36,6 @@ from ttc_gym.sim.two_spheres import (
     TwoSphereConfig,
     draw_noise,
     make_method_shields,
-    make_scaled_shields,
     simulate,
     simulate_loop,
 )
@@ -80,7 +79,7 @@ def run_case(
     sc = scenario(key)
     speeds = sc.human_speeds(rng, runs)
     noise = draw_noise(rng, runs, cfg)
-    shields = make_scaled_shields(cfg) if scaled else make_method_shields(cfg)
+    shields = make_method_shields(cfg, scaled=scaled)
     return {
         m: simulate(sc, shields[m], speeds, noise, cfg, record=0 if record and m == "ttc" else None)
         for m in shields

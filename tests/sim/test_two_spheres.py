@@ -13,7 +13,6 @@ from ttc_gym.sim.two_spheres import (
     TwoSphereConfig,
     draw_noise,
     make_method_shields,
-    make_scaled_shields,
     simulate,
     simulate_loop,
 )
@@ -67,7 +66,7 @@ def test_vectorised_simulator_equals_the_per_run_loop(preset, key):
     rng = np.random.default_rng(9)
     speeds = sc.human_speeds(rng, 12)
     noise = draw_noise(rng, 12, cfg)
-    for name, shield in (make_method_shields(cfg) | make_scaled_shields(cfg)).items():
+    for name, shield in (make_method_shields(cfg) | make_method_shields(cfg, scaled=True)).items():
         a = simulate(sc, shield, speeds, noise, cfg)
         b = simulate_loop(sc, shield, speeds, noise, cfg)
         np.testing.assert_allclose(a.travelled_m, b.travelled_m, atol=1e-12, err_msg=name)
@@ -151,7 +150,8 @@ def test_a_stop_only_robot_travels_at_full_speed_and_a_scaled_one_slower():
     v = NOISE_FREE.robot_speed_mps
     stop = simulate(sc, make_method_shields(NOISE_FREE)["ttc"], speeds, noise, NOISE_FREE)
     np.testing.assert_allclose(stop.travelled_m, v * stop.time_moving_s, atol=1e-12)
-    scaled = simulate(sc, make_scaled_shields(NOISE_FREE)["ttc_scaled"], speeds, noise, NOISE_FREE)
+    ttc_scaled = make_method_shields(NOISE_FREE, scaled=True)["ttc_scaled"]
+    scaled = simulate(sc, ttc_scaled, speeds, noise, NOISE_FREE)
     assert (scaled.time_moving_s >= stop.time_moving_s).all()
     assert (scaled.travelled_m < v * scaled.time_moving_s - 1e-6).all()
     assert scaled.stopped.all() and not scaled.collided.any()

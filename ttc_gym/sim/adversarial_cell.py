@@ -112,8 +112,8 @@ class CellStage:
         def world():
             return start + hand.p[0] @ rot.T, hand.v[0] @ rot.T
 
-        lag = cfg.latency_ticks
-        seen = [world()] * (lag + 1)
+        now = world()  # the hand's pose this tick, in the world
+        seen = [now] * (cfg.latency_ticks + 1)
         sep = body_sep = np.inf
         speed_at = body_speed_at = 0.0
         stop_time = cfg.horizon_s
@@ -121,7 +121,7 @@ class CellStage:
         tcps, hands = [], []
         for k in range(round(cfg.horizon_s / cfg.dt_s)):
             t = k * cfg.dt_s
-            p_h, v_h = world()
+            p_h, v_h = now
             tick = cell.tick(p_h, v_h, seen[0][0], seen[0][1])
             tcps.append(tick.tcp_m)
             hands.append(p_h)
@@ -138,7 +138,8 @@ class CellStage:
                 stop_time = t
             tcp_after, _ = cell.tcp()
             hand.step(t, ((tcp_after - start) @ rot)[None, :], cfg.dt_s)
-            seen = [*seen[1:], world()]
+            now = world()
+            seen = [*seen[1:], now]
         to_local = (np.array(tcps) - self.start) @ rot, (np.array(hands) - self.start) @ rot
         return CellRun(
             float(sep),

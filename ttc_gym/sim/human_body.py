@@ -101,29 +101,30 @@ class HumanBody:
         d.mocap_pos[self.mocap["hand"]] = (hx, hy, hz)
         return elbow
 
-    def arm_spheres(self, hand: list[float]) -> NDArray[np.float64]:
-        """Centres of the arm's four spheres behind the hand at ``hand`` (3 floats), (4, 3):
-        :meth:`spheres` without the hand, to the bit, in plain floats (every tick counts the
-        arm's contacts)."""
+    def _arm_rows(self, hand, elbow) -> list[list[float]]:
+        """The arm's four sphere centres behind the hand: two on the forearm (0.4 and 0.8 of
+        the way from the hand to the elbow), two on the upper arm (0.75 and 0.3 of the way from
+        the shoulder to the elbow); plain floats (this runs every tick)."""
         hx, hy, hz = hand
-        ex, ey, ez = elbow_position(self._s, hand)
+        ex, ey, ez = elbow
         sx, sy, sz = self._s
         fx, fy, fz = ex - hx, ey - hy, ez - hz
         ux, uy, uz = ex - sx, ey - sy, ez - sz
-        return np.array(
-            [
-                [hx + fx * 0.4, hy + fy * 0.4, hz + fz * 0.4],
-                [hx + fx * 0.8, hy + fy * 0.8, hz + fz * 0.8],
-                [sx + ux * 0.75, sy + uy * 0.75, sz + uz * 0.75],
-                [sx + ux * 0.3, sy + uy * 0.3, sz + uz * 0.3],
-            ]
-        )
+        return [
+            [hx + fx * 0.4, hy + fy * 0.4, hz + fz * 0.4],
+            [hx + fx * 0.8, hy + fy * 0.8, hz + fz * 0.8],
+            [sx + ux * 0.75, sy + uy * 0.75, sz + uz * 0.75],
+            [sx + ux * 0.3, sy + uy * 0.3, sz + uz * 0.3],
+        ]
+
+    def arm_spheres(self, hand: list[float]) -> NDArray[np.float64]:
+        """Centres of the arm's four spheres behind the hand at ``hand`` (3 floats), the elbow
+        placed by :func:`elbow_position`: :meth:`spheres` without the hand, (4, 3)."""
+        return np.array(self._arm_rows(hand, elbow_position(self._s, hand)))
 
     def spheres(self, hand: ArrayLike, elbow: ArrayLike) -> NDArray[np.float64]:
         """Centres of the whole-arm sphere set, (5, 3): the hand, two on the forearm, two on
         the upper arm (radii: :data:`ttc_gym.sim.sensing.HUMAN_SPHERE_RADII`)."""
-        hand, elbow, s = np.asarray(hand, float), np.asarray(elbow, float), self.shoulder
-        t = np.array([[0.0], [0.4], [0.8]])
-        fore = hand + (elbow - hand) * t
-        upper = s + (elbow - s) * np.array([[0.75], [0.3]])
-        return np.vstack((fore, upper))
+        h = [float(hand[0]), float(hand[1]), float(hand[2])]
+        e = (float(elbow[0]), float(elbow[1]), float(elbow[2]))
+        return np.array([h, *self._arm_rows(h, e)])

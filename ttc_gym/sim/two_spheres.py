@@ -43,7 +43,6 @@ __all__ = [
     "TwoSphereConfig",
     "draw_noise",
     "make_method_shields",
-    "make_scaled_shields",
     "simulate",
     "simulate_loop",
 ]
@@ -134,14 +133,6 @@ def make_method_shields(
     }
     suffix = "_scaled" if scaled else ""
     return {m + suffix: make_shield(m + suffix, **kw, **common) for m, kw in params.items()}
-
-
-def make_scaled_shields(
-    cfg: TwoSphereConfig, fuzzy: MamdaniSystem | None = None
-) -> dict[str, Shield]:
-    """:func:`make_method_shields` with ``scaled=True``: the chapter's future work, in its own
-    simulation."""
-    return make_method_shields(cfg, fuzzy, scaled=True)
 
 
 def draw_noise(rng: np.random.Generator, n: int, cfg: TwoSphereConfig) -> tuple[NDArray, NDArray]:
