@@ -4,11 +4,12 @@
                               [--population train] [--episodes 50] [--seed 100000]
                               [--workers 2] [--out DIR]
 
-``--planner`` is a scripted planner's name (``random``, ``nearest``, ``human_aware``) or the path
-of a saved MaskablePPO ``model.zip`` (acting deterministically, with the action mask). Episode
-``i`` uses seed ``seed + i`` for the env and the planner (the default seeds start at 100000, away
-from training's). Prints a table and writes ``DIR/evaluation.json``: the settings and, per
-metric, the mean and its 95 % confidence interval (Student's t), plus the per-episode values.
+``--planner`` is a scripted planner's name (``random``, ``nearest``, ``human_aware``,
+``predictive``) or the path of a saved MaskablePPO ``model.zip`` (acting deterministically,
+with the action mask). Episode ``i`` uses seed ``seed + i`` for the env and the planner (the
+default seeds start at 100000, away from training's). Prints a table and writes
+``DIR/evaluation.json``: the settings and, per metric, the mean and its 95 % confidence
+interval (Student's t), plus the per-episode values.
 
 ``--population`` picks the reactive co-worker's population (``train``, the default, or the
 held-out ``test``: people a planner never met). Metrics per episode: ``targets_per_min``
@@ -82,12 +83,30 @@ class ModelPlanner:
                 f"({type(exc).__name__}: {first})"
             ) from None
 
+        self.obs_size = int(self.model.observation_space.shape[0])
+
     def reset(self, seed=None) -> None:
         pass
 
     def act(self, obs, mask) -> int:
+        obs = np.asarray(obs)
+        if obs.shape[-1] != self.obs_size:
+            obs = self._prefix(obs)
         action, _ = self.model.predict(obs, action_masks=mask, deterministic=True)
         return int(action)
+
+    def _prefix(self, obs):
+        """A model trained before the ``partner_*`` elements were added sees the observation's
+        first ``18 + 4 n`` elements (``ObsLayout.base_size``), which are unchanged."""
+        from ttc_gym.envs.layout import ObsLayout
+
+        n = (len(obs) - 24) // 5
+        if len(obs) == ObsLayout(n).size and ObsLayout(n).base_size == self.obs_size:
+            return obs[: self.obs_size]
+        raise ValueError(
+            f"planner model {self.path} takes observations of {self.obs_size} elements, the env "
+            f"gives {len(obs)}: it was trained on another tray or observation"
+        )
 
 
 @functools.cache
@@ -239,7 +258,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument(
         "--planner",
         required=True,
-        help="random | nearest | human_aware | a shipped model (ppo_ttc_high) | path/to/model.zip",
+        help="random | nearest | human_aware | predictive | a shipped model | a model.zip",
     )
     parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
     parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")

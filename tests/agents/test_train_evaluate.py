@@ -169,3 +169,37 @@ def test_the_shipped_model_by_name_in_a_pool_of_two(tmp_path):
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((tmp_path / "evaluation.json").read_text())
     assert doc["planner"] == "ppo_ttc_high" and len(doc["per_episode"]) == 2
+
+
+def test_a_model_of_the_observation_before_the_partner_block_sees_its_prefix(tmp_path):
+    import gymnasium as gym
+    from sb3_contrib import MaskablePPO
+
+    import ttc_gym  # noqa: F401
+
+    class Before(gym.Env):  # the observation of 18 + 4 n elements, before the partner_* ones
+        observation_space = gym.spaces.Box(-5, 5, (66,), np.float32)
+        action_space = gym.spaces.Discrete(13)
+
+        def reset(self, seed=None, options=None):
+            return np.zeros(66, np.float32), {}
+
+        def step(self, action):
+            return np.zeros(66, np.float32), 0.0, True, False, {}
+
+        def action_masks(self):
+            return np.ones(13, dtype=bool)
+
+    model = MaskablePPO("MlpPolicy", Before(), n_steps=16, batch_size=16, seed=0, device="cpu")
+    model.save(tmp_path / "before.zip")
+    planner = evaluate.ModelPlanner(tmp_path / "before.zip")
+    env = gym.make("TrayCollab-v0", interaction="high")
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (84,)
+    for _ in range(3):
+        mask = env.unwrapped.action_masks()
+        expected, _ = model.predict(obs[:66], action_masks=mask, deterministic=True)
+        assert planner.act(obs, mask) == int(expected)
+        obs, *_ = env.step(int(expected))
+    with pytest.raises(ValueError, match="takes observations of 66 elements, the env gives 50"):
+        planner.act(np.zeros(50, np.float32), mask)

@@ -45,15 +45,17 @@ def test_model_and_data_are_mujoco_objects_and_obs_names_fit():
     u = env.unwrapped
     assert isinstance(u.model, mujoco.MjModel) and isinstance(u.data, mujoco.MjData)
     obs, info = env.reset(seed=0)
-    assert obs.shape == (18 + 4 * 12,) == (len(u.obs_names),)
+    assert obs.shape == (24 + 5 * 12,) == (len(u.obs_names),)
     assert env.action_space == gym.spaces.Discrete(13)
     tcp = u.data.site_xpos[u.model.site("tcp").id]
     L = u.obs_layout
     np.testing.assert_allclose(obs[L.tcp], tcp, atol=1e-5)  # starts at the safe pose
     np.testing.assert_allclose(obs[L.tcp], (0.32, -0.22, 0.22), atol=2e-3)
-    assert u.obs_names[14] == "filled_0" and u.obs_names[-1] == "time_left"
+    assert u.obs_names[14] == "filled_0" and u.obs_names[65] == "time_left"
+    assert u.obs_names[-1] == "partner_closing_11" and L.base_size == 18 + 4 * 12
     # the layout is the one source of indices: its blocks tile the observation, in order
     assert (L.hand, L.human_target, L.stopped, L.time_left) == (slice(8, 11), slice(50, 62), 62, 65)
+    assert (L.partner_speed, L.partner_tcp_closing, L.partner_closing) == (66, 71, slice(72, 84))
     assert u.obs_names[L.filled][0] == "filled_0" and u.obs_names[L.margin] == "margin"
     # medium: the robot may fill its own and the shared compartments (all free), and wait
     np.testing.assert_array_equal(info["action_mask"], np.append(u.owner != 1, True))
@@ -201,7 +203,7 @@ def test_bad_kwargs_name_themselves(kwargs, match):
 def test_whole_body_sphere_set_and_a_small_tray():
     env = gym.make("TrayCollab-v0", sphere_set="whole_body", tray_rows=2, tray_cols=2)
     obs, info = env.reset(seed=0)
-    assert obs.shape == (18 + 4 * 4,) and env.action_space.n == 5
+    assert obs.shape == (24 + 5 * 4,) and env.action_space.n == 5
     obs, r, term, trunc, info = env.step(int(np.flatnonzero(info["action_mask"][:-1])[0]))
     assert info["outcome"] in ("placed", "taken", "resumed")
 
@@ -217,7 +219,7 @@ def test_rgb_array_render_shows_the_cell():
 def test_async_vector_env():
     envs = gym.make_vec("TrayCollab-v0", num_envs=2, vectorization_mode="async", max_episode_s=10.0)
     obs, info = envs.reset(seed=0)
-    assert obs.shape == (2, 66) and info["action_mask"].shape == (2, 13)
+    assert obs.shape == (2, 84) and info["action_mask"].shape == (2, 13)
     obs, r, term, trunc, info = envs.step(np.array([12, 12]))  # both wait
     np.testing.assert_allclose(info["sim_time_s"], 1.0, atol=0.011)
     envs.close()

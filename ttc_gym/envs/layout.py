@@ -11,7 +11,14 @@ from numpy.typing import NDArray
 __all__ = ["ObsLayout"]
 
 _XYZ = ("x", "y", "z")
-_SCALARS = ("gripper_opening", "holding", "stopped", "criterion", "margin", "time_left")
+_SCALARS = (
+    "gripper_opening", "holding", "stopped", "criterion", "margin", "time_left",
+    "partner_speed", "partner_peak_speed", "partner_still", "partner_pace",
+    "partner_since_stop", "partner_tcp_closing",
+)  # fmt: skip
+BASE_BLOCKS = 14
+"""The first blocks, up to ``time_left``: the observation before the ``partner_*`` blocks were
+added after them (models trained on it see this prefix)."""
 
 
 def _blocks(n: int) -> tuple[tuple[str, int, float, float, tuple[str, ...]], ...]:
@@ -32,6 +39,14 @@ def _blocks(n: int) -> tuple[tuple[str, int, float, float, tuple[str, ...]], ...
         ("criterion", 1, 0.0, 1.0, ("criterion",)),
         ("margin", 1, -1.0, 1.0, ("margin",)),
         ("time_left", 1, 0.0, 1.0, ("time_left",)),
+        # what the robot knows of its partner (:mod:`ttc_gym.envs.partner`)
+        ("partner_speed", 1, 0.0, 5.0, ("partner_speed",)),
+        ("partner_peak_speed", 1, 0.0, 5.0, ("partner_peak_speed",)),
+        ("partner_still", 1, 0.0, 1.0, ("partner_still",)),
+        ("partner_pace", 1, 0.0, 1.0, ("partner_pace",)),
+        ("partner_since_stop", 1, 0.0, 1.0, ("partner_since_stop",)),
+        ("partner_tcp_closing", 1, -5.0, 5.0, ("partner_tcp_closing",)),
+        ("partner_closing", n, -5.0, 5.0, tuple(f"partner_closing_{k}" for k in per)),
     )
 
 
@@ -42,18 +57,23 @@ class ObsLayout:
     Each block is an attribute: a ``slice`` for vectors (``tcp``, ``tcp_velocity``, ``hand``,
     ``hand_velocity``, ``filled``, ``robot_may_fill``, ``robot_target``, ``human_target``), an
     ``int`` index for single elements (``gripper_opening``, ``holding``, ``stopped``,
-    ``criterion``, ``margin``, ``time_left``). The env's class docstring says what each means.
+    ``criterion``, ``margin``, ``time_left`` and the ``partner_*`` scalars), and
+    ``partner_closing`` a slice again. The env's class docstring says what each means.
+    ``base_size`` is the length of the prefix before the ``partner_*`` blocks (``18 + 4 n``).
     """
 
     n: int
     size: int = field(init=False)
+    base_size: int = field(init=False)
     names: tuple[str, ...] = field(init=False)
     low: NDArray[np.float32] = field(init=False, repr=False, compare=False)
     high: NDArray[np.float32] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         start, names, low, high = 0, [], [], []
-        for block, width, lo, hi, element_names in _blocks(self.n):
+        for i, (block, width, lo, hi, element_names) in enumerate(_blocks(self.n)):
+            if i == BASE_BLOCKS:
+                object.__setattr__(self, "base_size", start)
             scalar = block in _SCALARS  # a vector block stays a slice, one element or more
             where = start if scalar else slice(start, start + width)
             object.__setattr__(self, block, where)

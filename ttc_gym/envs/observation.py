@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ttc_gym.envs.layout import ObsLayout
+from ttc_gym.envs.partner import PartnerHistory
 from ttc_gym.envs.task import Tray
 from ttc_gym.sim.cell import Cell, Tick
 
@@ -41,9 +42,11 @@ class Observer:
         reading: tuple[NDArray[np.float64], NDArray[np.float64]],
         robot_target: int,
         human_target: int,
+        partner: PartnerHistory,
     ) -> NDArray[np.float32]:
         """The observation now: ``tick`` the last control tick (None right after a reset),
-        ``reading`` the tracker's, the robot's and the human's targets (-1: none)."""
+        ``reading`` the tracker's, the robot's and the human's targets (-1: none), the
+        partner's last seconds."""
         L, unit = self.layout, self.unit
         obs = np.empty(L.size, dtype=np.float64)
         if tick is None:
@@ -69,6 +72,9 @@ class Observer:
         obs[L.criterion] = min(max(value, 0.0), unit) / unit
         obs[L.margin] = min(max(margin, -unit), unit) / unit
         obs[L.time_left] = max(0.0, 1.0 - float(cell.data.time) / self.max_episode_s)
+        scalars, closing = partner.features(obs[L.tcp])
+        obs[L.partner_speed : L.partner_tcp_closing + 1] = scalars
+        obs[L.partner_closing] = closing
         return np.clip(obs, L.low, L.high).astype(np.float32)
 
     def _finite(self, reading):

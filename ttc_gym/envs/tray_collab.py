@@ -24,6 +24,7 @@ from ttc_gym.envs import config
 from ttc_gym.envs.layout import ObsLayout
 from ttc_gym.envs.metrics import EpisodeMetrics, StepTotals
 from ttc_gym.envs.observation import Observer
+from ttc_gym.envs.partner import PartnerHistory
 from ttc_gym.envs.plan import READY, PlanExecutor
 from ttc_gym.envs.task import Tray, owners, reward_terms
 from ttc_gym.humans.base import TaskLayout, WorldView
@@ -76,7 +77,7 @@ class TrayCollabEnv(gym.Env):
     wait, flagged in ``info["masked_action"]`` and weighted by ``reward_weights.masked_action``.
 
     ## Observation Space
-    ``Box(float32)`` of ``18 + 4 n`` elements (all positions in m in the cell's frame, velocities
+    ``Box(float32)`` of ``24 + 5 n`` elements (all positions in m in the cell's frame, velocities
     in m/s; names in :attr:`obs_names`; the blocks by name in :attr:`obs_layout`, an
     :class:`~ttc_gym.envs.layout.ObsLayout`: ``obs[env.obs_layout.hand]``):
 
@@ -96,6 +97,18 @@ class TrayCollabEnv(gym.Env):
     | 15+4n | the shield's criterion, scaled to [0, 1]: TTC / 10 s, or distance / 2 m, capped |
     | 16+4n | the margin to the threshold, same scale, in [-1, 1] |
     | 17+4n | fraction of the episode's time left |
+    | 18+4n | partner: the hand's mean speed over the last second |
+    | 19+4n | partner: its peak speed over the last 3 s |
+    | 20+4n | partner: how long the hand has been still, / 3 s, capped at 1 |
+    | 21+4n | partner: compartments the person filled in the last 20 s, / 5, capped at 1 |
+    | 22+4n | partner: time since the last safety stop began, / 10 s, capped at 1 |
+    | 23+4n | partner: the hand's closing speed on the TCP over the last 0.5 s |
+    | 24+4n .. 24+5n-1 | partner: its closing speed on each compartment (the likely target) |
+
+    The ``partner_*`` elements (:mod:`~ttc_gym.envs.partner`) summarise what the robot senses
+    of its partner over the last seconds: the tracker's readings of the hand, the tray's
+    changes, its own stops; nothing from inside the human model. They follow the first
+    ``18 + 4 n`` elements (``obs_layout.base_size``), which a model trained before them sees.
 
     ## Rewards
     ``robot_fill`` per token the robot placed + ``completion`` once when the tray is full +
@@ -235,6 +248,8 @@ class TrayCollabEnv(gym.Env):
             self.cell, self.tray, self._robot_tokens, self.max_episode_s, self.wait_s
         )
         self._ready_q = _ready_pose(self.cell_cfg)
+        self.partner = PartnerHistory(self.compartments, self.dt_s)
+        """The partner's last seconds as the robot senses them (the ``partner_*`` elements)."""
 
     @property
     def latency_ticks(self) -> int:
@@ -265,6 +280,7 @@ class TrayCollabEnv(gym.Env):
         self.human_target = -1
         self.next_human_token = 0
         self.observer.reset(self.tracker.reset(hand, self.np_random))
+        self.partner.reset(hand, float(self.data.time))
         self._last_tick: Tick | None = None
         self._completion_time: float | None = None
         self._ended: str | None = None  # "terminated" or "been truncated" once it is over
@@ -284,6 +300,7 @@ class TrayCollabEnv(gym.Env):
         p, v = self.tracker.read(hs.position, hs.velocity)
         t = cell.tick(hs.position, hs.velocity, p, v)
         self._last_tick = t
+        self.partner.update(p, t.stopped, float(self.data.time))
         self.metrics.record(t, t.tcp_speed_mps > self.moving_threshold_mps, self.dt_s, step)
         self.metrics.record_team(
             self.plan.busy and not t.stopped, hs.active, hs.waiting, hs.event, self.dt_s, step
@@ -312,6 +329,7 @@ class TrayCollabEnv(gym.Env):
         """The human placed a token in compartment k: it appears there."""
         self.tray.fill(k)
         self.metrics.targets_filled_human += 1
+        self.partner.filled(float(self.data.time))
         if self.next_human_token < self.n:
             token = self._human_tokens[self.next_human_token]
             self.next_human_token += 1
@@ -380,6 +398,7 @@ class TrayCollabEnv(gym.Env):
             self.tracker.reading,
             self.plan.target,
             self.human_target,
+            self.partner,
         )
 
     # ------------------------------------------------------------------ pictures
