@@ -10,22 +10,31 @@ env documents it (:attr:`TrayCollabEnv.obs_names`) and the tray's fixed geometry
 - ``human_aware``: never the human's current target or a compartment within ``keep_out_m`` of
   the hand, and among the rest the one farthest from the hand (the tray's far side from the
   human first), the path length breaking ties; waits when everything allowed is near the hand.
+- ``predictive``: reads its partner from the ``partner_*`` elements (:mod:`ttc_gym.envs.partner`)
+  and predicts where the person goes and how soon: never the person's target or likely target
+  (the compartment the hand closes on fastest) nor a compartment within ``keep_out_m`` of it or
+  of the hand; among the rest the shortest robot path first; and, with few compartments left,
+  only one the robot reaches before the person would (at the person's own observed speed),
+  else it leaves them to the person and waits.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ttc_gym.envs.plan import ABOVE_Z
+from ttc_gym.humans.coworker import HOVER_M
 
 __all__ = [
     "PLANNERS",
     "HumanAwarePlanner",
     "NearestPlanner",
     "Planner",
+    "PredictivePlanner",
     "RandomPlanner",
     "make_planner",
     "run_episode",
@@ -64,6 +73,9 @@ class _Geometric:
         self.n, self.layout = u.n, u.obs_layout
         self.centres = u.compartments + (0.0, 0.0, ABOVE_Z)
         self.feeder = u.robot_feeder + (0.0, 0.0, ABOVE_Z)
+        self.speed_mps = u.cell.controller.cfg.nominal_speed_mps
+        self.human_feeder = u.layout.feeder + (0.0, 0.0, HOVER_M)
+        self.human_rest = np.asarray(u.layout.rest, dtype=np.float64)
 
     def reset(self, seed: int | None = None) -> None:
         pass
@@ -111,7 +123,92 @@ class HumanAwarePlanner(_Geometric):
         return int(np.argmax(score))
 
 
-PLANNERS = {"random": RandomPlanner, "nearest": NearestPlanner, "human_aware": HumanAwarePlanner}
+class PredictivePlanner(_Geometric):
+    """Predicts where its partner goes and how soon, and keeps out of it (module docstring).
+
+    Args:
+        keep_out_m: compartments this close (on the table) to the hand or to the person's
+            (likely) target are left to the person, m.
+        closing_mps: a hand closing on a compartment this fast makes it the likely target, m/s.
+        race: with few compartments left the robot goes for one only if its time there is
+            below ``race`` times the person's expected time until it would fill it.
+        overhead_s: the robot's time per token besides travel (grasp, release, settling), s.
+    """
+
+    def __init__(
+        self,
+        seed: int | None = None,
+        env=None,
+        keep_out_m: float = 0.09,
+        closing_mps: float = 0.15,
+        race: float = 1.5,
+        overhead_s: float = 3.0,
+    ):
+        super().__init__(seed, env)
+        for name, value in (
+            ("keep_out_m", keep_out_m),
+            ("closing_mps", closing_mps),
+            ("race", race),
+            ("overhead_s", overhead_s),
+        ):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        self.keep_out_m, self.closing_mps = float(keep_out_m), float(closing_mps)
+        self.race, self.overhead_s = float(race), float(overhead_s)
+
+    def likely_targets(self, obs) -> NDArray[np.bool_]:
+        """The person's target, or else the compartment its hand closes on fastest (if it closes
+        on one at ``closing_mps`` or more)."""
+        L = self.layout
+        likely = obs[L.human_target] > 0.5
+        if not likely.any():
+            closing = obs[L.partner_closing]
+            k = int(np.argmax(closing))
+            if closing[k] >= self.closing_mps:
+                likely[k] = True
+        return likely
+
+    def person_s(self, obs) -> NDArray[np.float64]:
+        """The person's expected time until it would fill each compartment, s: its cycle (rest,
+        feeder, compartment, rest, at its observed reach speed; minimum-jerk reaches average
+        1/1.875 of their peak) times the expected number of cycles before it picks that one
+        among the free ones."""
+        L = self.layout
+        mean_speed = max(float(obs[L.partner_peak_speed]), 0.3) / 1.875
+        to_feeder = np.linalg.norm(self.human_feeder - self.human_rest)
+        hover = self.centres - (0.0, 0.0, ABOVE_Z - HOVER_M)  # where the hand places
+        leg = np.linalg.norm(hover - self.human_feeder, axis=1)
+        back = np.linalg.norm(hover - self.human_rest, axis=1)
+        cycle = (to_feeder + leg + back) / mean_speed + 2 * 0.3 + 1.0  # two dwells, a pause
+        free = int((obs[L.filled] < 0.5).sum())
+        return cycle * (free + 1) / 2.0
+
+    def act(self, obs, mask) -> int:
+        n, L = self.n, self.layout
+        allowed = mask[:n].copy()
+        if not allowed.any():
+            return n
+        likely = self.likely_targets(obs)
+        hand = obs[L.hand].astype(np.float64)
+        xy = self.centres[:, :2]
+        d_hand = np.linalg.norm(xy - hand[:2], axis=1)
+        d_likely = np.full(n, np.inf)
+        for j in np.flatnonzero(likely):
+            d_likely = np.minimum(d_likely, np.linalg.norm(xy - xy[j], axis=1))
+        clear = allowed & ~likely & (d_hand > self.keep_out_m) & (d_likely > self.keep_out_m)
+        robot_s = self.path_lengths(obs) / self.speed_mps + self.overhead_s
+        ahead = clear & (robot_s < self.race * self.person_s(obs))
+        if not ahead.any():
+            return n  # whatever is left the person fills sooner, or it is where the person works
+        return int(np.argmin(np.where(ahead, robot_s, np.inf)))
+
+
+PLANNERS = {
+    "random": RandomPlanner,
+    "nearest": NearestPlanner,
+    "human_aware": HumanAwarePlanner,
+    "predictive": PredictivePlanner,
+}
 
 
 def make_planner(name: str, env=None, seed: int | None = None) -> Planner:

@@ -1,12 +1,21 @@
 """How many targets per minute can any planner reach in ``TrayCollab-v0``? An upper bound.
 
     python -m ttc_gym.benchmarks.planner_ceiling [--episodes 3] [--interaction high]
+                                                 [--population train] [--shield ttc]
 
 Measures the robot's time per token working alone (nearest-first, a still hand far away that
 fills nothing) and the co-worker's time per token working alone (the robot only waits), and
 prints the team's ceiling, ``60 / t_robot + 60 / t_human`` targets per minute: both agents busy
 all the time, never in each other's way, no stop, no end effect. A planner only chooses the
 robot's order, so it cannot beat this rate; planner comparisons should be read against it.
+
+The co-worker is the reactive one, drawn from ``--population`` (``train`` or the held-out
+``test``) on seeds 0.. (one person per seed). While it works alone the robot waits at its safe
+pose beside its feeder; that robot never moves, so no shield is needed to keep the person safe,
+and the co-worker's time is measured without one (``shield="none"``: "no stop" as the bound
+says). Under a shield a parked robot is still stopped by a hand that reaches fast toward it
+(TTC uses the relative velocity), and a person who resumes it and reaches again is stopped
+again: 107 stops in one test episode, which would make the ceiling the person's livelock.
 """
 
 from __future__ import annotations
@@ -19,6 +28,8 @@ import numpy as np
 from ttc_gym.agents.scripted import NearestPlanner, run_episode
 
 import ttc_gym  # noqa: F401
+from ttc_gym.humans.population import POPULATIONS
+from ttc_gym.safety import SHIELD_NAMES
 from ttc_gym.utils.cli import Parser
 
 
@@ -30,7 +41,11 @@ class _Wait:
         return len(mask) - 1
 
 
-def ceiling(episodes: int = 3, interaction: str = "high", shield: str = "ttc") -> dict[str, float]:
+def ceiling(
+    episodes: int = 3, interaction: str = "high", shield: str = "ttc", population: str = "train"
+) -> dict[str, float]:
+    """The robot's and the co-worker's seconds per token alone, and the team's ceiling
+    (module docstring); ``shield`` is the robot's while it works alone."""
     with tempfile.TemporaryDirectory() as tmp:
         still = Path(tmp) / "still.csv"
         still.write_text("t_s,x_m,y_m,z_m\n0,1.1,0.4,0.3\n1,1.1,0.4,0.3\n")
@@ -43,14 +58,21 @@ def ceiling(episodes: int = 3, interaction: str = "high", shield: str = "ttc") -
             for s in range(episodes)
         ]
         env.close()
-    env = gym.make("TrayCollab-v0", interaction=interaction, shield=shield)
-    human = [run_episode(env, _Wait(), seed=s)["completion_time_s"] / n for s in range(episodes)]
+    env = gym.make("TrayCollab-v0", interaction=interaction, shield="none", population=population)
+    human = []
+    for s in range(episodes):
+        run = run_episode(env, _Wait(), seed=s)
+        if not run["terminated"]:
+            raise RuntimeError(f"the co-worker alone did not fill the tray (seed {s})")
+        human.append(run["completion_time_s"] / n)
     env.close()
     r, h = float(np.mean(robot)), float(np.mean(human))
     return {
         "robot_s_per_token": r,
         "human_s_per_token": h,
         "ceiling_targets_per_min": 60 / r + 60 / h,
+        "population": population,
+        "episodes": episodes,
     }
 
 
@@ -60,12 +82,14 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     )
     parser.add_argument("--episodes", type=int, default=3)
     parser.add_argument("--interaction", choices=("low", "medium", "high"), default="high")
+    parser.add_argument("--population", choices=tuple(POPULATIONS), default="train")
+    parser.add_argument("--shield", choices=SHIELD_NAMES, default="ttc")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
-    c = ceiling(args.episodes, args.interaction)
+    c = ceiling(args.episodes, args.interaction, args.shield, args.population)
     print(
-        f"robot alone {c['robot_s_per_token']:.2f} s/token, co-worker alone "
+        f"robot alone {c['robot_s_per_token']:.2f} s/token, co-worker ({args.population}) alone "
         f"{c['human_s_per_token']:.2f} s/token: ceiling {c['ceiling_targets_per_min']:.2f} "
         "targets/min"
     )

@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> Path:
     )
     parser.add_argument(
         "--planner",
-        choices=("random", "nearest", "human_aware"),
+        choices=("random", "nearest", "human_aware", "predictive"),
         default="nearest",
         help="MP4: task planner (default nearest)",
     )

@@ -9,6 +9,7 @@ from ttc_gym.agents.scripted import (
     PLANNERS,
     HumanAwarePlanner,
     NearestPlanner,
+    PredictivePlanner,
     RandomPlanner,
     make_planner,
 )
@@ -85,3 +86,52 @@ def test_unknown_planner_and_missing_env_are_errors():
         make_planner("greedy")
     with pytest.raises(ValueError, match="env"):
         NearestPlanner()
+
+
+def test_predictive_leaves_the_persons_likely_target_and_its_neighbours(env):
+    u = env.unwrapped
+    L = u.obs_layout
+    obs, _ = env.reset(seed=0)
+    mask = np.ones(13, dtype=bool)
+    p = PredictivePlanner(env=env, keep_out_m=0.09, race=100.0)
+    nearest = NearestPlanner(env=env).act(obs, mask)
+    assert p.act(obs, mask) == nearest  # the hand at rest far away: nearest-first
+    # the hand closes on the nearest compartment (no announced target): its likely target
+    obs = obs.copy()
+    obs[L.partner_closing] = -0.1
+    obs[L.partner_closing.start + nearest] = 0.4
+    np.testing.assert_array_equal(np.flatnonzero(p.likely_targets(obs)), [nearest])
+    choice = p.act(obs, mask)
+    gap = np.linalg.norm(u.compartments[choice, :2] - u.compartments[nearest, :2])
+    assert choice != nearest and gap > 0.09
+    # among the compartments clear of it, the shortest robot path
+    lengths = p.path_lengths(obs)
+    gaps = np.linalg.norm(u.compartments[:, :2] - u.compartments[nearest, :2], axis=1)
+    far = np.flatnonzero(gaps > 0.09)
+    assert lengths[choice] == min(lengths[k] for k in far)
+    # closing slower than closing_mps is no intention
+    obs[L.partner_closing.start + nearest] = 0.1
+    assert not p.likely_targets(obs).any() and p.act(obs, mask) == nearest
+
+
+def test_predictive_leaves_the_last_compartment_to_a_faster_person(env):
+    u = env.unwrapped
+    L = u.obs_layout
+    obs, _ = env.reset(seed=0)
+    p = PredictivePlanner(env=env, keep_out_m=0.0, race=1.0)
+    obs = obs.copy()
+    obs[L.filled] = 1.0
+    obs[L.filled.start + 0] = 0.0  # one compartment left, the nearest to the robot
+    only = np.zeros(13, dtype=bool)
+    only[[0, 12]] = True
+    robot_s = p.path_lengths(obs)[0] / p.speed_mps + p.overhead_s
+    obs[L.partner_peak_speed] = 2.0  # a fast person gets there sooner: leave it
+    assert p.person_s(obs)[0] < robot_s and p.act(obs, only) == 12
+    obs[L.partner_peak_speed] = 0.3  # a slow one: the robot goes
+    assert p.person_s(obs)[0] > robot_s and p.act(obs, only) == 0
+
+
+@pytest.mark.parametrize("bad", [{"keep_out_m": -1}, {"race": float("nan")}, {"overhead_s": "3"}])
+def test_predictive_rejects_bad_parameters_by_name(env, bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        PredictivePlanner(env=env, **bad)

@@ -49,3 +49,8 @@ def test_ceiling_is_the_sum_of_the_two_rates():
     assert c["ceiling_targets_per_min"] == pytest.approx(
         60 / c["robot_s_per_token"] + 60 / c["human_s_per_token"]
     )
+    assert c["population"] == "train"
+    # the held-out population's person of seed 0 is another person: another time per token
+    other = planner_ceiling.ceiling(episodes=1, population="test")
+    assert other["population"] == "test" and other["robot_s_per_token"] == c["robot_s_per_token"]
+    assert other["human_s_per_token"] != c["human_s_per_token"]
