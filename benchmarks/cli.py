@@ -10,7 +10,7 @@
     ttc-gym perf safety           speed of the safety core        (ttc_gym.benchmarks.perf_safety)
     ttc-gym perf cell             the cell's tick vs raw physics  (ttc_gym.benchmarks.perf_cell)
     ttc-gym perf env              the env's tick vs raw physics   (ttc_gym.benchmarks.perf_env)
-    ttc-gym train [...]           train a MaskablePPO planner     (ttc_gym.agents.train)
+    ttc-gym train [...]           train MaskablePPO planners      (ttc_gym.benchmarks.train_grid)
     ttc-gym evaluate [...]        evaluate a planner              (ttc_gym.agents.evaluate)
 
 Each subcommand takes the options of the module it runs (``ttc-gym paper eval2 --help``).
@@ -35,7 +35,7 @@ COMMANDS = {
     ("perf", "safety"): "ttc_gym.benchmarks.perf_safety",
     ("perf", "cell"): "ttc_gym.benchmarks.perf_cell",
     ("perf", "env"): "ttc_gym.benchmarks.perf_env",
-    ("train",): "ttc_gym.agents.train",
+    ("train",): "ttc_gym.benchmarks.train_grid",
     ("evaluate",): "ttc_gym.agents.evaluate",
 }
 
