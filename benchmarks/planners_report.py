@@ -52,18 +52,22 @@ def paired_difference(doc: dict, ref: dict) -> dict | None:
 
 def markdown(docs: list[dict]) -> str:
     lines = []
-    for shield in sorted(
-        {d["shield"] for d in docs}, key=("ttc", "iso", "fuzzy_iso", "none").index
-    ):
-        rows = [d for d in docs if d["shield"] == shield]
+    groups = sorted(
+        {(d["shield"], d.get("population", "train")) for d in docs},
+        key=lambda g: (("ttc", "iso", "fuzzy_iso", "none").index(g[0]), g[1] != "test"),
+    )
+    for shield, population in groups:
+        rows = [
+            d for d in docs if d["shield"] == shield and d.get("population", "train") == population
+        ]
         ref = next((d for d in rows if d["planner"] == "nearest"), None)
         lines += [
-            f"### Shield `{shield}`, {rows[0]['interaction']} interaction, "
-            f"{rows[0]['episodes']} episodes (seeds from {rows[0]['seed']})",
+            f"### Shield `{shield}`, {rows[0]['interaction']} interaction, {population} "
+            f"population, {rows[0]['episodes']} episodes (seeds from {rows[0]['seed']})",
             "",
             "| planner | targets / min | vs nearest | robot targets / min | time moving "
-            "| stops | min separation (m) | contacts moving |",
-            "|---|---|---|---|---|---|---|---|",
+            "| stops | min separation (m) | contacts moving | human idle | human wait (s) |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for d in rows:
             m = d["metrics"]
@@ -84,10 +88,19 @@ def markdown(docs: list[dict]) -> str:
                 f"| {label(d)} | {cell('targets_per_min')} | {rel} | "
                 f"{cell('robot_targets_per_min')} | {cell('time_moving_frac', '{:.3f}')} | "
                 f"{cell('n_stops')} | {cell('episode_min_separation_m', '{:.3f}')} | "
-                f"{m['contacts_moving']['mean']:.2f} |"
+                f"{m['contacts_moving']['mean']:.2f} | {_fluency(m, 'human_idle_frac', '{:.3f}')} "
+                f"| {_fluency(m, 'human_wait_s', '{:.1f}')} |"
             )
         lines.append("")
     return "\n".join(lines)
+
+
+def _fluency(m: dict, key: str, fmt: str) -> str:
+    """A fluency metric's mean and CI, or "-" for an evaluation made before it was reported."""
+    if key not in m or m[key]["mean"] is None:
+        return "-"
+    lo, hi = m[key]["ci95"]
+    return f"{fmt.format(m[key]['mean'])} [{fmt.format(lo)}, {fmt.format(hi)}]"
 
 
 def figure(docs: list[dict], ceiling: float | None) -> bytes:
