@@ -55,7 +55,7 @@ from pathlib import Path
 from ttc_gym.benchmarks.suite import report
 from ttc_gym.benchmarks.suite.runner import (
     Failure,
-    connect_ray,
+    connect_ray_or_exit,
     default_workers,
     interrupts_ignored,
     run_units,
@@ -309,11 +309,7 @@ def _main(argv: list[str] | None) -> int:
     args = parse_args(argv)
     args.argv = sys.argv[1:] if argv is None else list(argv)
     units = validate(args)
-    if args.ray is not None:
-        try:
-            connect_ray(args.ray)
-        except (ConnectionError, ValueError) as exc:
-            fail(f"--ray {args.ray}: {exc}".splitlines()[0])
+    connect_ray_or_exit(args.ray)
     preflight(units)
     lock, created = _open_out(args.out)
     try:

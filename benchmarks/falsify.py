@@ -52,7 +52,7 @@ from ttc_gym.benchmarks.falsify_search import (
     run_falsify_unit,
     screen_starts,
 )
-from ttc_gym.benchmarks.suite.runner import connect_ray, default_workers, run_units
+from ttc_gym.benchmarks.suite.runner import connect_ray_or_exit, default_workers, run_units
 from ttc_gym.benchmarks.suite.sweep import parse_value
 
 from ttc_gym.humans.adversary import HandMotion, HandMotionSpace
@@ -221,12 +221,7 @@ def main(argv: list[str] | None = None) -> int:
         log = UnitLog(out / "units.jsonl", run)
     except UnitLogError as exc:
         fail(f"--out {out}: {exc}")
-    ray = args.ray is not None
-    if ray:
-        try:
-            connect_ray(args.ray)
-        except (ConnectionError, ValueError) as exc:
-            fail(f"--ray {args.ray}: {exc}".splitlines()[0])
+    ray = connect_ray_or_exit(args.ray)
     workers = args.workers or default_workers()
     try:
         out.mkdir(parents=True, exist_ok=True)

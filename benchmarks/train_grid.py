@@ -253,7 +253,7 @@ def main(argv: list[str] | None = None):
     argv = list(sys.argv[1:] if argv is None else argv)
     if not any(a.split("=")[0] in GRID_FLAGS for a in argv):
         return single.main(argv)
-    from ttc_gym.benchmarks.suite.runner import connect_ray, run_units
+    from ttc_gym.benchmarks.suite.runner import connect_ray_or_exit, run_units
 
     args = parse(argv)
     try:
@@ -264,12 +264,7 @@ def main(argv: list[str] | None = None):
     todo = trials(args, text)
     names = [t.name for t in todo]
     pending = [t for t in todo if not (args.out / t.name / "config.yml").exists()]
-    ray = args.ray is not None
-    if ray:
-        try:
-            connect_ray(args.ray)
-        except (ConnectionError, ValueError) as exc:
-            fail(f"--ray {args.ray}: {exc}".splitlines()[0])
+    ray = connect_ray_or_exit(args.ray)
     print(f"{len(todo)} trials, {len(todo) - len(pending)} done before", flush=True)
     t0 = time.perf_counter()
 

@@ -27,6 +27,7 @@ __all__ = [
     "RunReport",
     "check_ray_address",
     "connect_ray",
+    "connect_ray_or_exit",
     "default_workers",
     "interrupts_ignored",
     "run_units",
@@ -224,6 +225,20 @@ def connect_ray(address: str) -> None:
         ray.init(address=address, log_to_driver=False, logging_level="ERROR")
     except Exception as exc:
         raise ConnectionError(f"cannot connect to Ray at {address}: {exc}") from None
+
+
+def connect_ray_or_exit(address: str | None) -> bool:
+    """For a command's ``--ray ADDRESS``: connect when an address is given, or end the run with
+    a one-line error (exit 2); whether the run uses Ray."""
+    if address is None:
+        return False
+    from ttc_gym.utils.cli import fail
+
+    try:
+        connect_ray(address)
+    except (ConnectionError, ValueError) as exc:
+        fail(f"--ray {address}: {exc}".splitlines()[0])
+    return True
 
 
 def run_units(
