@@ -151,7 +151,12 @@ def _list(kind, allowed=None):
 
 
 def parse(argv: list[str]):
-    p = Parser(prog="ttc-gym train", description=__doc__.split("\n\n")[0])
+    p = Parser(
+        prog="ttc-gym train",
+        description=__doc__.split("\n\n")[0],
+        epilog="Without --shields, --seeds, --grid, --workers or --ray: one run, with the options "
+        "of 'python -m ttc_gym.agents.train --help' (--shield, --seed, --n-envs, --out, ...).",
+    )
     p.add_argument("--shields", type=_arg(_list(str, SHIELDS)), default=["ttc"])
     p.add_argument("--seeds", type=_arg(_list(int)), default=[0])
     p.add_argument("--grid", type=_arg(_grid_value), action="append", default=[])
@@ -251,7 +256,8 @@ def curves_png(rows: list[dict]) -> bytes:
 
 def main(argv: list[str] | None = None):
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not any(a.split("=")[0] in GRID_FLAGS for a in argv):
+    grid = any(a.split("=")[0] in GRID_FLAGS for a in argv)
+    if not grid and not {"-h", "--help"} & set(argv):
         return single.main(argv)
     from ttc_gym.benchmarks.suite.runner import connect_ray_or_exit, run_units
 
