@@ -2,7 +2,7 @@
 # n_timesteps counts decisions (env steps), each a whole pick-and-place in simulated time.
 TrayCollab-v0:
   n_envs: 2
-  n_timesteps: 12000
+  n_timesteps: 45000      # about 50 minutes on 2 cores (15 decisions per second)
   policy: MlpPolicy
   n_steps: 256            # per env: 512 decisions per update
   batch_size: 64
@@ -16,3 +16,8 @@ TrayCollab-v0:
     net_arch: [64, 64]
   env_kwargs:
     interaction: high
+    population: train     # evaluation is on the held-out "test" population
+    reward_weights:       # the team's time weighs more than the robot's own tokens
+      robot_fill: 0.5
+      time_per_s: -0.1
+      safety_stop: -0.5

@@ -75,9 +75,11 @@ def test_a_saved_model_acts_within_the_mask(tiny_run):
 def test_the_shipped_planner_loads_is_small_and_acts():
     assert SHIPPED.is_file() and SHIPPED.stat().st_size < 1_000_000
     cfg = yaml.safe_load((SHIPPED.parent / "config.yml").read_text())
-    assert cfg["env_kwargs"]["shield"] == "ttc"
+    assert cfg["env_kwargs"]["shield"] == "ttc" and cfg["env_kwargs"]["population"] == "train"
+    assert "python -m ttc_gym.agents.train" in cfg["command"]  # how to retrain it
     planner = evaluate.ModelPlanner(SHIPPED)
-    obs = np.zeros(66, dtype=np.float32)
+    assert planner.obs_size == 84  # trained with the partner_* elements
+    obs = np.zeros(84, dtype=np.float32)
     mask = np.zeros(13, dtype=bool)
     mask[[2, 12]] = True
     assert planner.act(obs, mask) in (2, 12)

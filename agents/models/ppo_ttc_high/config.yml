@@ -1,6 +1,11 @@
 env_id: TrayCollab-v0
 env_kwargs:
   interaction: high
+  population: train
+  reward_weights:
+    robot_fill: 0.5
+    time_per_s: -0.1
+    safety_stop: -0.5
   shield: ttc
 algo: MaskablePPO
 policy: MlpPolicy
@@ -18,9 +23,9 @@ hyperparams:
     - 64
     - 64
 n_envs: 2
-n_timesteps: 12000
+n_timesteps: 45000
 seed: 0
 eval_seed_offset: 10000
-command: python -m ttc_gym.agents.train --shield ttc --interaction high --seed 0 --out runs/ppo_ttc_high
-  --eval-freq 2000 --eval-episodes 5 --no-progress
-wall_s: 1652.109064918
+command: python -m ttc_gym.agents.train --shield ttc --interaction high --seed 0 --out
+  runs/ppo_ttc_high --eval-freq 5000 --eval-episodes 10 --no-progress
+wall_s: 3569.6520414339993
