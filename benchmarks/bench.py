@@ -89,7 +89,9 @@ PRESETS = {
         "shields": list(SHIELD_NAMES),
         "humans": ["coworker"],
         "interaction": list(INTERACTIONS),
-        "planners": list(SCRIPTED_PLANNERS),
+        # the three of the published full preset (docs/results/bench_full.md); add predictive
+        # with --planners
+        "planners": ["random", "nearest", "human_aware"],
         "episodes": 30,
     },
 }
