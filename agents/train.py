@@ -99,8 +99,10 @@ def train(
     progress: bool = True,
     subproc: bool = True,
     tensorboard: bool = True,
+    verbose: int = 1,
 ) -> Path:
-    """Train and save; returns the path of ``model.zip``."""
+    """Train and save; returns the path of ``model.zip`` (``verbose=0``: no line per
+    evaluation)."""
     from sb3_contrib import MaskablePPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
     from stable_baselines3.common.callbacks import CheckpointCallback
@@ -148,6 +150,7 @@ def train(
             log_path=str(out / "eval"),
             best_model_save_path=str(out / "best"),
             deterministic=True,
+            verbose=verbose,
         ),
         CheckpointCallback(save_freq=max(1, 5000 // n_envs), save_path=str(out / "checkpoints")),
     ]

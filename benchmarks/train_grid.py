@@ -77,7 +77,7 @@ def run_trial(trial: Trial) -> dict:
         single.train(
             trial.shield, trial.interaction, tmp / "run", trial.timesteps, None, trial.seed, hp,
             trial.eval_freq, trial.eval_episodes, progress=False, subproc=False,
-            tensorboard=False,
+            tensorboard=False, verbose=0,
         )  # fmt: skip
         run = tmp / "run"
         files = {name: (run / name).read_bytes() for name in RETURNED if (run / name).exists()}
