@@ -73,9 +73,6 @@ class _Geometric:
         self.n, self.layout = u.n, u.obs_layout
         self.centres = u.compartments + (0.0, 0.0, ABOVE_Z)
         self.feeder = u.robot_feeder + (0.0, 0.0, ABOVE_Z)
-        self.speed_mps = u.cell.controller.cfg.nominal_speed_mps
-        self.human_feeder = u.layout.feeder + (0.0, 0.0, HOVER_M)
-        self.human_rest = np.asarray(u.layout.rest, dtype=np.float64)
 
     def reset(self, seed: int | None = None) -> None:
         pass
@@ -155,6 +152,18 @@ class PredictivePlanner(_Geometric):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         self.keep_out_m, self.closing_mps = float(keep_out_m), float(closing_mps)
         self.race, self.overhead_s = float(race), float(overhead_s)
+        u = env.unwrapped
+        self.speed_mps = u.cell.controller.cfg.nominal_speed_mps
+        # the person's cycle through each compartment: rest, feeder, the compartment (where
+        # the hand places, HOVER_M above it), rest; fixed by the cell, m
+        feeder = u.layout.feeder + (0.0, 0.0, HOVER_M)
+        rest = np.asarray(u.layout.rest, dtype=np.float64)
+        hover = u.compartments + (0.0, 0.0, HOVER_M)
+        self.cycle_m = (
+            np.linalg.norm(feeder - rest)
+            + np.linalg.norm(hover - feeder, axis=1)
+            + np.linalg.norm(hover - rest, axis=1)
+        )
 
     def likely_targets(self, obs) -> NDArray[np.bool_]:
         """The person's target, or else the compartment its hand closes on fastest (if it closes
@@ -175,11 +184,7 @@ class PredictivePlanner(_Geometric):
         among the free ones."""
         L = self.layout
         mean_speed = max(float(obs[L.partner_peak_speed]), 0.3) / 1.875
-        to_feeder = np.linalg.norm(self.human_feeder - self.human_rest)
-        hover = self.centres - (0.0, 0.0, ABOVE_Z - HOVER_M)  # where the hand places
-        leg = np.linalg.norm(hover - self.human_feeder, axis=1)
-        back = np.linalg.norm(hover - self.human_rest, axis=1)
-        cycle = (to_feeder + leg + back) / mean_speed + 2 * 0.3 + 1.0  # two dwells, a pause
+        cycle = self.cycle_m / mean_speed + 2 * 0.3 + 1.0  # two dwells, a pause
         free = int((obs[L.filled] < 0.5).sum())
         return cycle * (free + 1) / 2.0
 

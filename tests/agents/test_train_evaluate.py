@@ -10,6 +10,8 @@ import pytest
 import yaml
 from ttc_gym.agents import evaluate, train
 
+from tests.agents.tiny import TINY_HYPERPARAMS
+
 ROOT = Path(__file__).parents[2]
 SHIPPED = ROOT / "agents" / "models" / "ppo_ttc_high" / "model.zip"
 
@@ -18,22 +20,7 @@ SHIPPED = ROOT / "agents" / "models" / "ppo_ttc_high" / "model.zip"
 def tiny_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("ppo")
     hp = out / "hp.yml"
-    hp.write_text(
-        yaml.safe_dump(
-            {
-                "TrayCollab-v0": {
-                    "n_envs": 1,
-                    "n_timesteps": 32,
-                    "policy": "MlpPolicy",
-                    "n_steps": 16,
-                    "batch_size": 16,
-                    "n_epochs": 2,
-                    "policy_kwargs": {"net_arch": [16]},
-                    "env_kwargs": {"max_episode_s": 20.0},
-                }
-            }
-        )
-    )
+    hp.write_text(yaml.safe_dump(TINY_HYPERPARAMS))
     path = train.train(
         "ttc",
         "high",

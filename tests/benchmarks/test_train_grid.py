@@ -11,20 +11,9 @@ import pytest
 import yaml
 from ttc_gym.benchmarks import train_grid
 
+from tests.agents.tiny import TINY_HYPERPARAMS
+
 ROOT = Path(__file__).parents[2]
-TINY = {
-    "TrayCollab-v0": {
-        "n_envs": 1,
-        "n_timesteps": 32,
-        "policy": "MlpPolicy",
-        "n_steps": 16,
-        "batch_size": 16,
-        "n_epochs": 2,
-        "learning_rate": 3.0e-4,
-        "policy_kwargs": {"net_arch": [16]},
-        "env_kwargs": {"max_episode_s": 20.0},
-    }
-}
 
 
 def cmd(hp, out, *extra):
@@ -38,7 +27,7 @@ def cmd(hp, out, *extra):
 @pytest.fixture(scope="module")
 def hp(tmp_path_factory):
     path = tmp_path_factory.mktemp("hp") / "hp.yml"
-    path.write_text(yaml.safe_dump(TINY))
+    path.write_text(yaml.safe_dump(TINY_HYPERPARAMS))
     return path
 
 

@@ -16,9 +16,9 @@ _SCALARS = (
     "partner_speed", "partner_peak_speed", "partner_still", "partner_pace",
     "partner_since_stop", "partner_tcp_closing",
 )  # fmt: skip
-BASE_BLOCKS = 14
-"""The first blocks, up to ``time_left``: the observation before the ``partner_*`` blocks were
-added after them (models trained on it see this prefix)."""
+BASE_END = "time_left"
+"""The last block of the observation before the ``partner_*`` blocks were added after it
+(models trained on it see this prefix, ``ObsLayout.base_size`` long)."""
 
 
 def _blocks(n: int) -> tuple[tuple[str, int, float, float, tuple[str, ...]], ...]:
@@ -71,13 +71,13 @@ class ObsLayout:
 
     def __post_init__(self) -> None:
         start, names, low, high = 0, [], [], []
-        for i, (block, width, lo, hi, element_names) in enumerate(_blocks(self.n)):
-            if i == BASE_BLOCKS:
-                object.__setattr__(self, "base_size", start)
+        for block, width, lo, hi, element_names in _blocks(self.n):
             scalar = block in _SCALARS  # a vector block stays a slice, one element or more
             where = start if scalar else slice(start, start + width)
             object.__setattr__(self, block, where)
             start += width
+            if block == BASE_END:
+                object.__setattr__(self, "base_size", start)
             names += element_names
             low += [lo] * width
             high += [hi] * width

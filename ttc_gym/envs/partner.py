@@ -26,9 +26,12 @@ The hand's position is sampled at 10 Hz into a 3 s ring (speeds from position di
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ttc_gym.humans.coworker import HOVER_M
 
 __all__ = ["PartnerHistory"]
 
@@ -40,7 +43,6 @@ PACE_WINDOW_S = 20.0
 PACE_FULL = 5.0  # fills in PACE_WINDOW_S shown as 1
 STOP_CAP_S = 10.0
 CLOSING_SAMPLES = 5  # closing speeds over the last 0.5 s
-HOVER_M = 0.07  # the hand's height above a compartment when it places there, m
 
 
 class PartnerHistory:
@@ -52,6 +54,7 @@ class PartnerHistory:
     """
 
     def __init__(self, compartments: NDArray[np.float64], dt_s: float):
+        # where the hand places: HOVER_M above each compartment
         self.targets = np.asarray(compartments, dtype=np.float64) + (0.0, 0.0, HOVER_M)
         self.dt_s = float(dt_s)
         self.sample_dt_s = SAMPLE_TICKS * self.dt_s
@@ -60,7 +63,7 @@ class PartnerHistory:
     def reset(self, hand_m: NDArray[np.float64], time_s: float) -> None:
         """A new run with the hand sensed at ``hand_m`` at ``time_s``."""
         hand = [float(x) for x in hand_m]
-        self._ring = [hand] * RING  # oldest first
+        self._ring = deque([hand] * RING, maxlen=RING)  # oldest first
         self._tick = 0
         self._last = hand
         self._fills: list[float] = []
@@ -81,7 +84,6 @@ class PartnerHistory:
             x, y, z = hand_m[0], hand_m[1], hand_m[2]
             if math.isfinite(x) and math.isfinite(y) and math.isfinite(z):
                 self._last = [float(x), float(y), float(z)]
-            self._ring.pop(0)
             self._ring.append(self._last)
 
     def filled(self, time_s: float) -> None:
