@@ -4,7 +4,8 @@
 
 Prints: microseconds per pair for a batch of TTC pairs through ``time_to_contact`` (validation
 included) against a bare NumPy evaluation of the same formula; the cost of one end-effector-and-
-hand decision of each shield (the 100 Hz control loop's call); and the speed-up of the batch
+hand decision of each shield (the 100 Hz control loop's call), for one closing state and on
+average over varied states; and the speed-up of the batch
 over a plain Python loop of the single-pair function. Each timing is the best of ``--repeat``
 interleaved rounds, so that a burst of load elsewhere hits all contenders alike.
 """
@@ -20,6 +21,7 @@ from ttc_gym.utils.cli import Parser
 
 GOAL_BATCH_RATIO = 1.5
 GOAL_DECISION_US = 10.0
+VARIED = 256  # states of the batch (uniform positions in a 2 m cube, N(0, 0.3) m/s velocities)
 
 
 def bare_numpy_ttc(p_r, v_r, p_h, v_h, radius_sum):
@@ -89,6 +91,15 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     single = best_of(
         {name: (lambda s=s: s.decide(*state)) for name, s in shields.items()}, args.repeat, 20_000
     )
+    # the same calls over varied states (closing, parting, crossing; near and far), so that no
+    # single branch of a criterion or of the fuzzy rules sets the figure
+    states = [tuple(np.array(x) for x in row) for row in rows[:VARIED]]
+    varied = best_of(
+        {name: (lambda s=s: [s.decide(*x) for x in states]) for name, s in shields.items()},
+        args.repeat,
+        max(1, 20_000 // len(states)),
+    )
+    varied = {k: v / len(states) for k, v in varied.items()}
 
     us_pair = {k: v / n * 1e6 for k, v in batch.items()}
     ratio = batch["time_to_contact"] / batch["bare numpy"]
@@ -104,13 +115,18 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         f"{loop / (batch['time_to_contact'] / n):.0f}x faster"
     )
     print("One end-effector-and-hand decision (Shield.decide, 3-vectors from numpy)")
+    print(f"  {'':10s} {'one state':>9s}  {f'{len(states)} varied':>10s}")
     for name, sec in single.items():
-        us = sec * 1e6
+        us, us_varied = sec * 1e6, varied[name] * 1e6
         print(
-            f"  {name:10s} {us:7.2f} us/call   (goal <= {GOAL_DECISION_US:.0f} us)  "
-            f"{'OK' if us <= GOAL_DECISION_US else 'MISSED'}"
+            f"  {name:10s} {us:6.2f} us  {us_varied:7.2f} us   (goal <= {GOAL_DECISION_US:.0f} us)"
+            f"  {'OK' if max(us, us_varied) <= GOAL_DECISION_US else 'MISSED'}"
         )
-    return {"ratio": ratio, **{f"{k}_us": v * 1e6 for k, v in single.items()}}
+    return {
+        "ratio": ratio,
+        **{f"{k}_us": v * 1e6 for k, v in single.items()},
+        **{f"{k}_varied_us": v * 1e6 for k, v in varied.items()},
+    }
 
 
 if __name__ == "__main__":

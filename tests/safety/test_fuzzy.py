@@ -125,3 +125,60 @@ def test_agrees_with_scikit_fuzzy():
             ours.append(fuzzy_alpha(d_dot, v_dot))
     np.testing.assert_allclose(ours, theirs, atol=1e-3)
     assert np.ptp(ours) > 0.3  # the grid exercises more than one rule
+
+
+@st.composite
+def _systems(draw):
+    """Random systems: one or two inputs of 1-3 terms, 1-8 output terms that overlap on a
+    universe inside [0, 1] (beyond 6 terms the single path builds its tables on first use),
+    and random rules, some with an input left out."""
+
+    def tri(lo, hi):
+        a, b, c, d = sorted(draw(st.floats(lo, hi)) for _ in range(4))
+        return Trapezoid(a, b, c, d)
+
+    n_in = draw(st.integers(1, 2))
+    inputs = tuple(
+        FuzzyVariable(f"x{i}", {f"t{j}": tri(-1.0, 1.0) for j in range(draw(st.integers(1, 3)))})
+        for i in range(n_in)
+    )
+    n_out = draw(st.integers(1, 8))
+    output = FuzzyVariable("y", {f"o{j}": tri(0.0, 1.0) for j in range(n_out)})
+    rules = tuple(
+        FuzzyRule(
+            tuple(draw(st.sampled_from([None, *v.terms])) for v in inputs),
+            draw(st.sampled_from(list(output.terms))),
+        )
+        for _ in range(draw(st.integers(1, 6)))
+    )
+    return MamdaniSystem(inputs, output, rules, resolution=draw(st.integers(3, 101)))
+
+
+@settings(max_examples=150, deadline=None)
+@given(_systems(), st.lists(st.tuples(st.floats(-1.2, 1.2), st.floats(-1.2, 1.2)), min_size=1,
+                            max_size=8))  # fmt: skip
+def test_single_path_agrees_with_the_aggregate_for_any_system(system, points):
+    """The single path's level-set sums against the batch path's sampled aggregate (the
+    oracle: clip, max, trapezoid centroid), on random systems and inputs."""
+    for x in points:
+        x = x[: len(system.inputs)]
+        want = system.evaluate(*x)
+        assert system.evaluate_one(*x) == pytest.approx(want, rel=1e-12, abs=1e-12), x
+
+
+def test_single_path_hand_computed_centroid():
+    """Universe sampled at y = 0, 0.25, 0.5, 0.75, 1; 'lo' = triangle (0, 0.25, 0.75) has the
+    samples (0, 1, 0.5, 0, 0), 'hi' = (0.25, 0.75, 1) has (0, 0, 0.5, 1, 0). At x = 1/3 'lo'
+    fires at 2/3 and 'hi' at 1/3: the aggregate's samples are (0, 2/3, max(1/2, 1/3), 1/3, 0).
+    Its interpolant is a sum of hats of width 0.25 each side: area 0.25 (2/3 + 1/2 + 1/3) =
+    3/8, moment 0.25 (2/3 0.25 + 1/2 0.5 + 1/3 0.75) = 1/6, centroid 4/9."""
+    out = FuzzyVariable(
+        "y", {"lo": Trapezoid(0, 0.25, 0.25, 0.75), "hi": Trapezoid(0.25, 0.75, 0.75, 1)}
+    )
+    x = FuzzyVariable("x", {"a": Trapezoid(-INF, -INF, 0, 1), "b": Trapezoid(0, 1, INF, INF)})
+    rules = (FuzzyRule(("a",), "lo"), FuzzyRule(("b",), "hi"))
+    system = MamdaniSystem((x,), out, rules, resolution=5)
+    assert system.evaluate_one(1 / 3) == pytest.approx(4 / 9, rel=1e-14)
+    assert system.evaluate(1 / 3) == pytest.approx(4 / 9, rel=1e-14)
+    # 'lo' alone at 1 (x <= 0), samples (0, 1, 0.5, 0, 0): moment 0.25 (0.25 + 0.25) over 3/8
+    assert system.evaluate_one(-1.0) == pytest.approx(1 / 3, rel=1e-14)

@@ -22,7 +22,7 @@ LAYERS = (
 )
 STDLIB_AND_NUMPY = {
     "numpy", "math", "dataclasses", "typing", "abc", "enum", "__future__", "functools",
-    "collections", "itertools", "numbers",
+    "collections", "itertools", "numbers", "bisect",
 }  # fmt: skip
 
 

@@ -8,6 +8,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ttc_gym.safety import (
+    DEFAULT_FUZZY_ISO,
     SHIELD_NAMES,
     FuzzyISOShield,
     ISOParams,
@@ -224,3 +225,100 @@ def test_a_shield_never_clears_on_anything_it_could_not_compute(p_r, v_r, p_h, v
         if any(map(math.isnan, numbers)):
             assert d.stop and d.reason == "invalid_input"
     assert (single.reason == "invalid_input") == (batch.reason == "invalid_input"), (single, batch)
+
+
+# -- whole-body sets at one instant: the control loop's path (decide_sets_one) ---------------
+
+ALL_SHIELDS = (*SHIELD_NAMES, "ttc_scaled", "iso_scaled", "fuzzy_iso_scaled")
+
+
+def _random_sets(rng, n=12, m=5, spread=0.5):
+    robot = SphereSet(
+        rng.uniform(-spread, spread, (n, 3)), rng.normal(0, 0.3, (n, 3)), rng.uniform(0.04, 0.08, n)
+    )
+    human = SphereSet(
+        rng.uniform(-spread, spread, (m, 3)) + (0.2, 0, 0),
+        rng.normal(0, 0.4, (m, 3)),
+        rng.uniform(0.04, 0.06, m),
+    )
+    return robot, human
+
+
+@pytest.mark.parametrize("name", ALL_SHIELDS)
+def test_instant_path_is_the_general_path(name):
+    """decide_sets_one against decide_sets(...).at() on random 12 x 5 sets (near and far, so
+    that some stop and some do not): bit for bit, but Fuzzy ISO's alpha (the single-pair
+    engine), which may differ in its last bits; then the pair, the stop and the reason agree."""
+    shield, rng = make_shield(name), np.random.default_rng(7)
+    stops = 0
+    for spread in (0.3, 1.0) * 100:
+        robot, human = _random_sets(rng, spread=spread)
+        want, got = shield.decide_sets(robot, human).at(), shield.decide_sets_one(robot, human)
+        stops += got.stop
+        if name != "fuzzy_iso":
+            assert got == want
+        else:
+            assert got[:1] + got[4:] == want[:1] + want[4:]  # stop, reason, pair, scale
+            assert got[1:4] == pytest.approx(want[1:4], rel=1e-12, abs=1e-15)
+    assert (0 < stops < 200) if shield.enforcing else stops == 0
+
+
+def test_fuzzy_instant_path_is_its_worst_pair_decided_alone():
+    """The brute-force oracle: Fuzzy ISO's decision on each pair alone (decide, the same
+    single-pair engine), the smallest margin first, the lowest index on a tie. The branch and
+    bound must give that pair and its very numbers."""
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        robot, human = _random_sets(rng, spread=0.6)
+        got = make_shield("fuzzy_iso").decide_sets_one(robot, human)
+        pairs = [
+            (
+                i,
+                j,
+                make_shield(
+                    "fuzzy_iso", robot_radius_m=robot.radii[i], human_radius_m=human.radii[j]
+                ),
+            )
+            for i in range(12)
+            for j in range(5)
+        ]
+        alone = [
+            (
+                s.decide(
+                    robot.positions[i], robot.velocities[i], human.positions[j], human.velocities[j]
+                ),
+                i,
+                j,
+            )
+            for i, j, s in pairs
+        ]
+        worst, i, j = min(alone, key=lambda x: (x[0].margin, x[1], x[2]))
+        assert (got.robot_index, got.human_index, got.stop) == (i, j, worst.stop)
+        assert got.margin == pytest.approx(worst.margin, rel=1e-12, abs=1e-15)
+
+
+def test_instant_path_bad_data_and_batches_take_the_general_path():
+    shield = make_shield("fuzzy_iso")
+    robot = SphereSet(np.array([[0, 0, 0], [0.3, 0, 0.0]]), np.zeros((2, 3)), 0.05)
+    human = SphereSet(np.array([[2.0, 0, 0], [2.0, np.nan, 0]]), np.zeros((2, 3)), 0.05)
+    d = shield.decide_sets_one(robot, human)
+    assert d.stop and d.reason == "invalid_input" and d.human_index == 1
+    huge = SphereSet(np.array([[0, 0, 0.0]]), np.array([[2e300, 0, 0]]), 0.05)
+    far = SphereSet(np.array([[1e10, 0, 0.0]]), np.array([[1e300, 0, 0]]), 0.05)
+    assert shield.decide_sets_one(huge, far).reason == "invalid_input"
+    rng = np.random.default_rng(0)
+    batch = SphereSet(rng.normal(size=(2, 4, 3)), rng.normal(size=(2, 4, 3)), 0.05)
+    one = SphereSet(rng.normal(size=(2, 3, 3)), rng.normal(size=(2, 3, 3)), 0.05)
+    with pytest.raises(
+        ValueError, match=r"one instant \(centres of shape \(n, 3\)\), got \(2, 4, 3\)"
+    ):
+        shield.decide_sets_one(batch, one)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-2, 2), st.floats(-2, 2))
+def test_fuzzy_output_range_bounds_every_alpha(d_dot, v_dot):
+    low, high = DEFAULT_FUZZY_ISO.output_range
+    assert low <= DEFAULT_FUZZY_ISO.evaluate_one(d_dot, v_dot) <= high
+    assert low <= DEFAULT_FUZZY_ISO.evaluate(d_dot, v_dot) <= high
+    assert 0.2 < low < 0.26 and high == pytest.approx(1.0)  # the low set's foot, no relaxation

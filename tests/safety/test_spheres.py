@@ -76,3 +76,13 @@ def test_validation():
         SphereSet(np.zeros((2, 3)), np.zeros((2, 3)), 0.05, names=("a",))
     with pytest.raises(ValueError, match="velocities of shape"):
         SphereSet(np.zeros((2, 3)), np.zeros((3, 3)), 0.05)
+
+
+def test_moved_keeps_the_spheres_and_checks_the_shapes():
+    s = SphereSet(np.zeros((2, 3)), np.ones((2, 3)), [0.05, 0.06], ("a", "b"))
+    m = s.moved(np.full((2, 3), 0.5), np.zeros((2, 3)))
+    assert m.radii is s.radii and m.names == ("a", "b") and len(m) == 2
+    np.testing.assert_array_equal(m.positions, 0.5)
+    np.testing.assert_array_equal(s.positions, 0.0)  # the original is untouched
+    with pytest.raises(ValueError, match=r"positions of shape \(2, 3\).*got \(3, 3\)"):
+        s.moved(np.zeros((3, 3)), np.zeros((2, 3)))

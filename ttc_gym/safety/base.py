@@ -134,6 +134,28 @@ def _finite12(p_r, v_r, p_h, v_h) -> bool:
     return all(math.isfinite(x) for vec in (p_r, v_r, p_h, v_h) for x in vec)
 
 
+def _verdict(value: float, threshold: float, clear_scale: float, r: int, h: int) -> ShieldDecision:
+    """The decision for one pair's value and threshold (the rule of the module docstring of
+    :mod:`~ttc_gym.safety.shields`). Built with ``tuple.__new__``: a NamedTuple's own
+    constructor is Python code, a third of a single decision's cost."""
+    margin = value - threshold
+    if margin > 0.0:
+        fields = (False, value, threshold, margin, CLEAR, r, h, clear_scale)
+    elif margin <= 0.0:
+        fields = (True, value, threshold, margin, THRESHOLD, r, h, 0.0)
+    else:
+        fields = (True, value, threshold, math.nan, INVALID, r, h, 0.0)
+    return _new_tuple(ShieldDecision, fields)
+
+
+_new_tuple = tuple.__new__
+
+
+def _item(x, k: int) -> float:
+    """Entry k (flat) of a criterion's grid, or the criterion's scalar (a fixed threshold)."""
+    return x.item(k) if type(x) is np.ndarray and x.ndim else float(x)
+
+
 def _dot(a, b):
     return np.einsum("...i,...i->...", a, b)
 
@@ -171,14 +193,7 @@ class Shield(ABC):
             # the sum is the fast test, each difference is looked at only if it overflows
             return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
         value, threshold = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
-        margin = value - threshold
-        if margin > 0.0:
-            return ShieldDecision(
-                False, value, threshold, margin, CLEAR, speed_scale=self._clear_scale(value)
-            )
-        if margin <= 0.0:
-            return ShieldDecision(True, value, threshold, margin, THRESHOLD, speed_scale=0.0)
-        return ShieldDecision(True, value, threshold, math.nan, INVALID, speed_scale=0.0)
+        return _verdict(value, threshold, self._clear_scale(value), 0, 0)
 
     def _clear_scale(self, value: float) -> float:
         """The speed scale of a clear decision: 1 (a stop-only shield); a speed-scaling
@@ -257,6 +272,49 @@ class Shield(ABC):
             human_index=h,
             speed_scale=scale,
         )
+
+    def decide_sets_one(self, robot: SphereSet, human: SphereSet) -> ShieldDecision:
+        """:meth:`decide_sets` for sets at one instant (centres of shape (n, 3)), as a
+        :class:`ShieldDecision`: the control loop's call, several times faster on small sets
+        (the whole-body cell's 12 x 5 pairs). The same decision as ``decide_sets(robot,
+        human).at()``, bit for bit, but for Fuzzy ISO, whose alpha comes from the single-pair
+        engine (:meth:`~.mamdani.MamdaniSystem.evaluate_one`, as :meth:`decide` uses) on the
+        pairs that can decide. Data that is not finite, or sets with a batch axis, take the
+        general path."""
+        p_r, v_r, p_h, v_h = robot.positions, robot.velocities, human.positions, human.velocities
+        n_h = len(p_h)
+        if p_r.ndim != 2 or p_h.ndim != 2:
+            raise ValueError(
+                "decide_sets_one takes sets at one instant (centres of shape (n, 3)), got "
+                f"{p_r.shape} and {p_h.shape}; decide_sets takes batches"
+            )
+        if v_r.shape != p_r.shape or v_h.shape != p_h.shape:  # velocities that broadcast
+            return self.decide_sets(robot, human).at()
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            p = p_r[:, None, :] - p_h[None, :, :]
+            v = v_r[:, None, :] - v_h[None, :, :]
+            # finite sums only if every reading and difference is (a non-finite velocity makes
+            # v non-finite): else, or on an overflow, the general path looks closer
+            if not math.isfinite(p.sum() + v.sum()):
+                return self.decide_sets(robot, human).at()
+            radius = robot.radii[:, None] + human.radii[None, :]
+            value, threshold = self._instant(p, v, v_r[:, None, :], v_h[None, :, :], radius)
+            margin = np.subtract(value, threshold)
+        k = int(margin.argmin())  # the first NaN if there is one: invalid, as decide_sets says
+        value, threshold = _item(value, k), _item(threshold, k)
+        scale = 1.0
+        if self.scales:  # the batch rule's scale, for the very same number
+            scale = float(self._clear_scale_batch(np.array([value]))[0])
+        r, h = divmod(k, n_h)
+        return _verdict(value, threshold, scale, r, h)
+
+    def _instant(self, p, v, v_r, v_h, radius):
+        """(value, threshold) on a grid of pairs at one instant, for :meth:`decide_sets_one`:
+        exact for the pair with the smallest margin and for every pair that ties it; the others'
+        margins may be bounds below their own but above that smallest one. Finite input only;
+        ``v_r`` (n, 1, 3) and ``v_h`` (1, m, 3) broadcast with p and v (n, m, 3).
+        Default: :meth:`_batch`, exact everywhere."""
+        return self._batch(p, v, v_r, v_h, radius)
 
     # -- what each criterion computes --------------------------------------------------------
     @abstractmethod

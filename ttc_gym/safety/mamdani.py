@@ -1,11 +1,20 @@
 """A small Mamdani fuzzy inference engine, as data: trapezoidal sets, rules of AND-ed
 antecedents, max aggregation and the exact centroid of the clipped output; a vectorised path
 for batches and a compiled straight-line path for one input (a 100 Hz control loop).
-The Fuzzy ISO system built on it is in :mod:`ttc_gym.safety.fuzzy`."""
+The Fuzzy ISO system built on it is in :mod:`ttc_gym.safety.fuzzy`.
+
+The single path never builds the aggregate. The aggregate's integral against a weight w is
+sum_m w_m max_j min(mu_jm, s_j); cutting it at the sorted strengths s_(1) >= s_(2) >= ...
+gives sum_k [G_k(s_(k)) - G_k(s_(k+1))] with G_k(t) = sum_m w_m min(M_km, t), M_km the largest
+membership at sample m among the k strongest terms (the level sets of a max of clipped sets).
+Each G_k is a prefix sum over its sorted M_k, read with one bisection: a few operations per
+firing term instead of a pass over the sampled universe. It is the same integral as the batch
+path's, summed in another order (they agree to about 1e-15)."""
 
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -48,16 +57,17 @@ class Trapezoid:
     def __call__(self, x: ArrayLike) -> NDArray[np.float64]:
         """Membership degrees in [0, 1], elementwise."""
         x = np.asarray(x, dtype=np.float64)
-        rise = (
-            (x >= self.b).astype(np.float64)
-            if self.a == self.b
-            else (x - self.a) / (self.b - self.a)
-        )
-        fall = (
-            (x <= self.c).astype(np.float64)
-            if self.c == self.d
-            else (self.d - x) / (self.d - self.c)
-        )
+        with np.errstate(over="ignore"):  # a steep edge: the ratio overflows to inf, clipped to 1
+            rise = (
+                (x >= self.b).astype(np.float64)
+                if self.a == self.b
+                else (x - self.a) / (self.b - self.a)
+            )
+            fall = (
+                (x <= self.c).astype(np.float64)
+                if self.c == self.d
+                else (self.d - x) / (self.d - self.c)
+            )
         return np.clip(np.minimum(rise, fall), 0.0, 1.0)
 
     def one(self, x: float) -> float:
@@ -173,9 +183,29 @@ class MamdaniSystem:
             )
             for r in self.rules
         )
-        weights = np.stack([w_den, w_num], axis=1)  # (M, 2): den and num in one product
-        fast = (_compile_strengths(self.inputs, self.rules, out_terms), mu_out.T, weights)
-        object.__setattr__(self, "_tables", (mu_out, w_num, w_den, groups, compiled, fast))
+        firing = _compile_strengths(self.inputs, self.rules, out_terms)
+        fast = (firing, _LevelTables(mu_out, w_den, w_num))
+        # every centroid lies where the sampled output sets' interpolants can be non-zero: from
+        # the sample before the first non-zero one to the sample after the last
+        nonzero = np.flatnonzero(mu_out.max(axis=0) > 0.0)
+        if nonzero.size:
+            low = float(y[max(nonzero[0] - 1, 0)])
+            high = float(y[min(nonzero[-1] + 1, len(y) - 1)])
+        else:
+            low = high = self.no_fire_value
+        slack = 1e-9 * (1.0 + abs(lo) + abs(hi))  # room for the rounding of num / den
+        span = (
+            min(low, self.no_fire_value) - slack,
+            max(high, self.no_fire_value) + slack,
+        )
+        object.__setattr__(self, "_tables", (mu_out, w_num, w_den, groups, compiled, fast, span))
+
+    @property
+    def output_range(self) -> tuple[float, float]:
+        """(low, high) that bound every output of this system, the no-fire value included (with
+        a margin of 1e-9 for rounding): the span of the sampled output sets' support. The Fuzzy
+        ISO shield uses it to skip the pairs that cannot decide a whole-body tick."""
+        return self._tables[6]
 
     # Pickling (a process pool, Ray, a saved env): the tables hold a function compiled with exec,
     # which pickle cannot name; they are derived data, so they are dropped and rebuilt.
@@ -193,7 +223,7 @@ class MamdaniSystem:
         arrays = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in x))
         shape = arrays[0].shape
         flat = [a.reshape(-1) for a in arrays]
-        mu_out, w_num, w_den, groups, compiled, _ = self._tables
+        mu_out, w_num, w_den, groups, compiled = self._tables[:5]
         ones = np.ones_like(flat[0])
         strength = []
         for antecedents in compiled:
@@ -222,10 +252,28 @@ class MamdaniSystem:
 
     def _evaluate_finite(self, x: tuple[float, ...]) -> float:
         """:meth:`evaluate_one` for inputs known to be finite (the shields check them first)."""
-        strengths, mu_t, weights = self._tables[5]
-        # (M, n_out) view of the output sets: each clipped at its consequent's strength, max
-        agg = _max_reduce(np.minimum(mu_t, strengths(*x)), axis=1)
-        den, num = (agg @ weights).tolist()
+        firing, levels = self._tables[5]
+        fired = firing(*x)  # [(strength, term)] of the terms that fire
+        if not fired:
+            return self.no_fire_value
+        if len(fired) > 1:
+            fired.sort(reverse=True)  # strongest first (the order of ties does not matter)
+        tables = levels.tables
+        t, j = fired[0]
+        mask = 1 << j
+        values, m_den, m_num, w_den, w_num = tables[mask] or levels.build(mask)
+        i = bisect_right(values, t)
+        den = m_den[i] + t * w_den[i]
+        num = m_num[i] + t * w_num[i]
+        for t, j in fired[1:]:
+            i = bisect_right(values, t)  # the band of the terms so far ends at this level
+            den -= m_den[i] + t * w_den[i]
+            num -= m_num[i] + t * w_num[i]
+            mask |= 1 << j
+            values, m_den, m_num, w_den, w_num = tables[mask] or levels.build(mask)
+            i = bisect_right(values, t)
+            den += m_den[i] + t * w_den[i]
+            num += m_num[i] + t * w_num[i]
         return num / den if den > 0.0 else self.no_fire_value
 
 
@@ -242,10 +290,11 @@ def _membership_source(mf: Trapezoid, x: str, const) -> str:
 
 
 def _compile_strengths(inputs, rules, out_terms):
-    """Compile the rule base into one straight-line function: inputs -> the strength of each
-    output term (max over its rules of the min over their antecedents). Same result as the
-    vectorised path of :meth:`MamdaniSystem.evaluate`, several times faster than loops over
-    the rule objects, which a 100 Hz control loop notices."""
+    """Compile the rule base into one straight-line function: inputs -> [(strength, term
+    index)] of the output terms that fire (strength: max over the term's rules of the min over
+    their antecedents, > 0). Same strengths as the vectorised path of
+    :meth:`MamdaniSystem.evaluate`, several times faster than loops over the rule objects,
+    which a 100 Hz control loop notices."""
     consts: dict[str, float] = {}
 
     def const(value: float) -> str:
@@ -264,17 +313,54 @@ def _compile_strengths(inputs, rules, out_terms):
         lines.append(f"    r{k} = {names[0] if names else '1.0'}")
         for n in names[1:]:
             lines.append(f"    r{k} = {n} if {n} < r{k} else r{k}")
-    outs = []
+    lines.append("    fired = []")
     for j, term in enumerate(out_terms):
         lines.append(f"    o{j} = 0.0")
         for k, rule in enumerate(rules):
             if rule.then == term:
                 lines.append(f"    o{j} = r{k} if r{k} > o{j} else o{j}")
-        outs.append(f"o{j}")
-    lines.append(f"    return [{', '.join(outs)}]")
+        lines.append(f"    if o{j} > 0.0:")
+        lines.append(f"        fired.append((o{j}, {j}))")
+    lines.append("    return fired")
     namespace = dict(consts)
     exec("\n".join(lines), namespace)  # generated from validated numbers only
     return namespace["strengths"]
 
 
-_max_reduce = np.maximum.reduce  # skips ndarray.max's Python wrapper: the hot path calls it
+class _LevelTables:
+    """For each set of output terms (a bit mask), G(t) = sum_m w_m min(M_m, t) as prefix sums
+    over the sorted M_m = max over the set of the sampled memberships (see the module
+    docstring): ``values`` (sorted M > 0), the prefix sums of M w and the suffix sums of w, for
+    the centroid's denominator and numerator weights, as Python lists for :func:`bisect_right`.
+    Built up front for up to 6 output terms (63 sets), on first use beyond."""
+
+    EAGER_TERMS = 6
+
+    def __init__(self, mu_out: NDArray[np.float64], w_den, w_num) -> None:
+        self.mu_out, self.w_den, self.w_num = mu_out, w_den, w_num
+        n = len(mu_out)
+        self.tables: list | dict = [None] * (1 << n) if n <= self.EAGER_TERMS else _Lazy()
+        if n <= self.EAGER_TERMS:
+            for mask in range(1, 1 << n):
+                self.build(mask)
+
+    def build(self, mask: int) -> tuple[list[float], ...]:
+        rows = [j for j in range(len(self.mu_out)) if mask >> j & 1]
+        m = self.mu_out[rows].max(axis=0)
+        order = np.argsort(m, kind="stable")
+        order = order[m[order] > 0.0]
+        m, out = m[order], [m[order].tolist()]
+        for w in (self.w_den[order], self.w_num[order]):
+            out.append(np.concatenate(([0.0], np.cumsum(m * w))).tolist())
+        for w in (self.w_den[order], self.w_num[order]):
+            out.append(np.concatenate((np.cumsum(w[::-1])[::-1], [0.0])).tolist())
+        table = (out[0], out[1], out[2], out[3], out[4])
+        self.tables[mask] = table
+        return table
+
+
+class _Lazy(dict):
+    """A dict that answers None for a set not built yet (:meth:`_LevelTables.build`)."""
+
+    def __getitem__(self, key):
+        return self.get(key)

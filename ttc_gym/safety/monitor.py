@@ -102,7 +102,7 @@ class SafetyMonitor:
 
     def step_sets(self, robot: SphereSet, human: SphereSet) -> MonitorOutput:
         """One tick over whole-body sphere sets (the pair with the smallest margin decides)."""
-        return self._advance(self.shield.decide_sets(robot, human).at())
+        return self._advance(self.shield.decide_sets_one(robot, human))
 
     def _advance(self, decision: ShieldDecision) -> MonitorOutput:
         event = MonitorEvent.NONE

@@ -204,12 +204,60 @@ class FuzzyISOShield(ISOShield):
         )
         v_dot = vr0 * vh0 + vr1 * vh1 + vr2 * vh2
         # finite inputs can still overflow d_dot or v_dot: then alpha, and so S, is NaN (a stop)
-        return self.fuzzy.evaluate_one(d_dot, v_dot)
+        if math.isfinite(d_dot + v_dot):  # NaN when one is inf: one test for both
+            return self.fuzzy._evaluate_finite((d_dot, v_dot))
+        return math.nan
 
     def _scale_batch(self, p, v, v_r, v_h):
         norm = np.sqrt(_dot(p, p))
         d_dot = np.where(norm > 0.0, _dot(p, v) / np.where(norm > 0.0, norm, 1.0), 0.0)
         return self.fuzzy.evaluate(d_dot, _dot(v_r, v_h))
+
+    def _instant(self, p, v, v_r, v_h, radius):
+        """Branch and bound over the pairs: S with alpha at either end of the system's
+        :attr:`~.mamdani.MamdaniSystem.output_range` bounds each pair's margin from below (the
+        rounding of every step is monotonic, so the bound holds for the computed numbers too);
+        pairs are visited by increasing bound, alpha is evaluated (the single-pair engine) until
+        the next bound exceeds the smallest margin found. Usually one to three evaluations
+        instead of a batch inference over every pair."""
+        if type(self)._batch is not ISOShield._batch:  # a criterion of its own (speed scaling)
+            return self._batch(p, v, v_r, v_h, radius)
+        centre = np.sqrt(_dot(p, p))
+        value, floor = (centre - radius, 0.0) if self.surface_distance else (centre, radius)
+        vh, vr = self._speeds_batch(p, v_r, v_h, centre)
+        part = self.params.speed_part(vh, vr)
+        c = self.params.constant_m
+        low, high = self.fuzzy.output_range
+        threshold = np.maximum(
+            np.maximum(high * part + c, floor), np.maximum(low * part + c, floor)
+        )
+        bound = value - threshold
+        if not math.isfinite(bound.sum()):  # an overflow somewhere: the batch path decides
+            return self._batch(p, v, v_r, v_h, radius)
+        pv, vv = _dot(p, v).ravel().tolist(), _dot(v_r, v_h).ravel().tolist()
+        centres, values, parts = (
+            centre.ravel().tolist(),
+            value.ravel().tolist(),
+            part.ravel().tolist(),
+        )
+        floors = np.broadcast_to(floor, centre.shape).ravel().tolist()
+        bounds = bound.ravel()
+        threshold = threshold.ravel()  # a copy: the visited pairs get their exact threshold
+        evaluate, best = self.fuzzy._evaluate_finite, math.inf
+        for k in np.argsort(bounds, kind="stable").tolist():
+            if bounds[k] > best:
+                break
+            d_dot = pv[k] / centres[k] if centres[k] > 0.0 else 0.0
+            alpha = evaluate((d_dot, vv[k])) if math.isfinite(d_dot + vv[k]) else math.nan
+            s = alpha * parts[k] + c
+            s = s if s > floors[k] else (floors[k] if s <= floors[k] else math.nan)
+            threshold[k] = s
+            margin = values[k] - s
+            if margin < best:
+                best = margin
+            elif math.isnan(margin):  # invalid: the batch path names the first such pair
+                return self._batch(p, v, v_r, v_h, radius)
+        return value, threshold.reshape(centre.shape)
 
     def alpha(self, p_r, v_r, p_h, v_h) -> float:
         """The alpha this shield applies for one pair (for plots and logs)."""

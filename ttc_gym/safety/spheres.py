@@ -66,6 +66,27 @@ class SphereSet:
         vel = _checks.vec3("velocity", velocity)[..., None, :]
         return cls(pos, vel, np.array([radius], dtype=np.float64), (name,) if name else ())
 
+    def moved(self, positions: NDArray[np.float64], velocities: NDArray[np.float64]) -> SphereSet:
+        """The same spheres (radii, names) at new centres (m) and velocities (m/s) of this set's
+        shapes: the control loop's per-tick update, which checks the shapes only (the radii were
+        checked once, when this set was built; values are the shields' business)."""
+        pos = np.asarray(positions, dtype=np.float64)
+        vel = np.asarray(velocities, dtype=np.float64)
+        if pos.shape != self.positions.shape or vel.shape != self.velocities.shape:
+            raise ValueError(
+                f"moved() needs positions of shape {self.positions.shape} and velocities of "
+                f"shape {self.velocities.shape}, got {pos.shape} and {vel.shape}"
+            )
+        new = object.__new__(SphereSet)
+        for name, value in (
+            ("positions", pos),
+            ("velocities", vel),
+            ("radii", self.radii),
+            ("names", self.names),
+        ):
+            object.__setattr__(new, name, value)
+        return new
+
     def __len__(self) -> int:
         return self.positions.shape[-2]
 

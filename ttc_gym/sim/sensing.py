@@ -88,6 +88,7 @@ class Sensing:
         self.root_ids = model.body_rootid[self.body_ids]
         self.robot_radii = ROBOT_SPHERE_RADII[:n_robot].copy()
         self.human_radii = HUMAN_SPHERE_RADII[:n_human].copy()
+        self._robot_set: SphereSet | None = None
         self._tcp = self.site_ids[0]
         self._tcp_body = self.body_ids[0]
         self._tcp_root = self.root_ids[0]
@@ -116,12 +117,17 @@ class Sensing:
         p = d.site_xpos[self.site_ids]
         cvel = d.cvel[self.body_ids]
         w, r = cvel[:, :3], p - d.subtree_com[self.root_ids]
-        v = cvel[:, 3:] + w[:, [1, 2, 0]] * r[:, [2, 0, 1]] - w[:, [2, 0, 1]] * r[:, [1, 2, 0]]
-        return p, v
+        # v + w x r, the cross product by precomputed column permutations (np.cross is slower)
+        a, b = _YZX, _ZXY
+        return p, cvel[:, 3:] + w[:, a] * r[:, b] - w[:, b] * r[:, a]
 
     def robot_set(self) -> SphereSet:
         p, v = self.robot()
-        return SphereSet(p, v, self.robot_radii, ROBOT_SPHERE_NAMES[: len(self.robot_radii)])
+        if self._robot_set is None:
+            names = ROBOT_SPHERE_NAMES[: len(self.robot_radii)]
+            self._robot_set = SphereSet(p, v, self.robot_radii, names)
+            return self._robot_set
+        return self._robot_set.moved(p, v)  # the radii and names were checked once
 
     def decide(
         self, monitor: SafetyMonitor, tcp: tuple, hand: list[float], hand_v: list[float], ok=True
@@ -156,6 +162,7 @@ class WholeBodySensing(Sensing):
         super().__init__(model, data, n_robot=len(ROBOT_SPHERES), n_human=5)
         self.body, self.dt_s = body, dt_s
         self._arm_prev: NDArray[np.float64] | None = None
+        self._human_set: SphereSet | None = None
 
     def reset(self) -> None:
         """Forget the arm's previous centres (the next tick's arm velocities are 0)."""
@@ -178,7 +185,14 @@ class WholeBodySensing(Sensing):
             v = (arm - self._arm_prev) / self.dt_s
         v[0] = hand_velocity
         self._arm_prev = arm.copy()
-        return SphereSet(arm, v, self.human_radii, HUMAN_SPHERE_NAMES[: len(self.human_radii)])
+        if self._human_set is None or self._human_set.positions.shape != arm.shape:
+            names = HUMAN_SPHERE_NAMES[: len(self.human_radii)]
+            self._human_set = SphereSet(arm, v, self.human_radii, names)
+            return self._human_set
+        return self._human_set.moved(arm, v)
+
+
+_YZX, _ZXY = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 def make_sensing(
