@@ -8,7 +8,8 @@ and its physics substeps), and the ratio of the tick to its substeps of raw phys
 moves along a 0.5 m segment and the human's hand moves, so that no work is skipped; the raw
 physics replays the same commands, so both do the same physical work. Each
 timing is the best of ``--repeat`` interleaved rounds (the machine is shared and noisy).
-Goal: the tick costs at most 1.3 times its raw substeps.
+Goal: the tick costs at most 1.3 times its raw substeps. With both sets, it also prints each
+shield's whole-body tick against its effector tick (goal: at most 1.3 times).
 """
 
 from __future__ import annotations
@@ -112,6 +113,14 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
                 f"{r['tick_s'] * 1e6:>9.1f} "
                 f"{r['ratio']:>19.2f}x{flag}"
             )
+    if len(sets) == 2:  # the whole-body sets against the effector pair, tick for tick
+        print("whole-body tick / effector tick (goal <= 1.3):")
+        for shield in ("ttc", "iso", "fuzzy_iso"):
+            ratio = (
+                results[f"{shield}/whole_body"]["tick_s"] / results[f"{shield}/effector"]["tick_s"]
+            )
+            results[f"{shield}/whole_body"]["vs_effector"] = ratio
+            print(f"  {shield:<10} {ratio:.2f}x")
     return results
 
 

@@ -13,7 +13,8 @@ Prints, all measured in this process:
   and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick);
 - Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
   ``mj_step`` calls (Gymnasium's own MuJoCo overhead, for scale);
-- the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1 and 2 envs.
+- the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1, 2 and 4 envs,
+  and the speed-up two envs can reach in lockstep given the spread of one env's step times.
 """
 
 from __future__ import annotations
@@ -156,21 +157,35 @@ def pusher_overhead(steps: int, repeat: int) -> float:
     return best_step / best_raw
 
 
-def async_throughput(n_envs: int, steps: int) -> float:
-    """Decisions per second of an async vector env (random allowed actions)."""
+def async_throughput(n_envs: int, steps: int) -> tuple[float, list[float]]:
+    """Decisions per second of an async vector env (random allowed actions), and the wall time
+    of each of its steps."""
     envs = gym.make_vec("TrayCollab-v0", num_envs=n_envs, vectorization_mode="async")
     _, info = envs.reset(seed=0)
     rng = np.random.default_rng(0)
+    durations = []
     t0 = time.perf_counter()
     for _ in range(steps):
         masks = info["action_mask"]
         actions = np.array(
             [rng.choice(np.flatnonzero(mk[:-1])) if mk[:-1].any() else len(mk) - 1 for mk in masks]
         )
+        t1 = time.perf_counter()
         _, _, _, _, info = envs.step(actions)
+        durations.append(time.perf_counter() - t1)
     rate = steps * n_envs / (time.perf_counter() - t0)
     envs.close()
-    return rate
+    return rate, durations
+
+
+def lockstep_bound(durations: list[float], n_envs: int) -> float:
+    """The speed-up over one env that ``n_envs`` envs on as many cores can reach in lockstep
+    (a vector env's step waits for its slowest env): n E[X] / E[max of n draws of X], for the
+    step times X of one env, from their empirical distribution (its CDF to the n-th power)."""
+    x = np.sort(np.asarray(durations, dtype=float))
+    k = np.arange(1, len(x) + 1) / len(x)
+    e_max = float(np.sum(x * (k**n_envs - (k - 1 / len(x)) ** n_envs)))
+    return n_envs * float(x.mean()) / e_max
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -183,7 +198,11 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--repeat", type=int, default=3, help="rounds, best kept (default 3)")
     parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
     parser.add_argument(
-        "--async-steps", type=int, default=20, help="steps per async measurement (0: skip)"
+        "--async-steps",
+        type=int,
+        default=200,
+        help="steps per async measurement (default 200: decisions vary in length, fewer "
+        "steps leave the ratios to chance; 0: skip)",
     )
     args = parser.parse_args(argv)
     if args.decisions < 1 or args.repeat < 1 or args.async_steps < 0:
@@ -217,12 +236,18 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"Pusher-v5 step / its raw physics: {pusher:.2f}x")
     out = {**r, "pusher_ratio": pusher, "awake": awake, "blind": blind}
     if args.async_steps:
-        one, two = async_throughput(1, args.async_steps), async_throughput(2, args.async_steps)
+        (one, durations), (two, _) = (async_throughput(n, args.async_steps) for n in (1, 2))
+        four, _ = async_throughput(4, args.async_steps)
+        bound = lockstep_bound(durations, 2)
         print(
-            f"async vector env: 1 env {one:.1f} decisions/s, "
-            f"2 envs {two:.1f} decisions/s ({two / one:.2f}x)"
+            f"async vector env on this machine's cores: 1 env {one:.1f} decisions/s, "
+            f"2 envs {two:.1f} ({two / one:.2f}x), 4 envs {four:.1f} ({four / one:.2f}x)"
         )
-        out |= {"async_1": one, "async_2": two}
+        print(
+            f"  lockstep bound for 2 envs from the 1-env step times: {bound:.2f}x (a step waits "
+            "for the slower env's decision; decisions last from one tick to a whole move)"
+        )
+        out |= {"async_1": one, "async_2": two, "async_4": four, "lockstep_bound_2": bound}
     return out
 
 

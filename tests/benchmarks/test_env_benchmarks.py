@@ -17,6 +17,15 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     assert "Pusher-v5" in out and "the human model:" in out and "coworker:blind" in out
 
 
+def test_lockstep_bound_by_hand():
+    """Steps of 1 or 3 s, half each: two envs in lockstep wait max(X1, X2), 1 s with
+    probability 1/4 and 3 s with 3/4, E = 2.5 s, for 2 E[X] = 4 s of work: 1.6x. Equal steps
+    lose nothing (2x)."""
+    assert perf_env.lockstep_bound([1.0, 3.0], 2) == pytest.approx(1.6)
+    assert perf_env.lockstep_bound([2.0, 2.0, 2.0], 2) == pytest.approx(2.0)
+    assert perf_env.lockstep_bound([1.0, 3.0], 1) == pytest.approx(1.0)
+
+
 def test_contacts_eval_writes_json_and_table(tmp_path):
     doc = contacts_eval.main(
         ["--episodes", "1", "--workers", "1", "--max-episode-s", "8", "--out", str(tmp_path)]

@@ -11,3 +11,11 @@ def test_reports_step_tick_and_ratio(capsys):
         assert r["step_s"] > 0 and r["tick_s"] > 0
         assert r["ratio"] == r["tick_s"] / (5 * r["step_s"])
     assert "tick / raw substeps" in capsys.readouterr().out
+
+
+def test_both_sets_report_the_whole_body_ratio(capsys):
+    results = perf_cell.main(["--ticks", "10", "--repeat", "1"])
+    for shield in ("ttc", "iso", "fuzzy_iso"):
+        whole, effector = results[f"{shield}/whole_body"], results[f"{shield}/effector"]
+        assert whole["vs_effector"] == whole["tick_s"] / effector["tick_s"]
+    assert "whole-body tick / effector tick" in capsys.readouterr().out

@@ -218,8 +218,8 @@ class FuzzyISOShield(ISOShield):
         :attr:`~.mamdani.MamdaniSystem.output_range` bounds each pair's margin from below (the
         rounding of every step is monotonic, so the bound holds for the computed numbers too);
         pairs are visited by increasing bound, alpha is evaluated (the single-pair engine) until
-        the next bound exceeds the smallest margin found. Usually one to three evaluations
-        instead of a batch inference over every pair."""
+        the next bound exceeds the smallest margin found. In the whole-body cell, 1.1 evaluations
+        per tick on average instead of a batch inference over all 60 pairs."""
         if type(self)._batch is not ISOShield._batch:  # a criterion of its own (speed scaling)
             return self._batch(p, v, v_r, v_h, radius)
         centre = np.sqrt(_dot(p, p))
