@@ -59,12 +59,14 @@ def test_a_saved_model_acts_within_the_mask(tiny_run):
         obs, *_ = env.step(a)
 
 
-def test_the_shipped_planner_loads_is_small_and_acts():
-    assert SHIPPED.is_file() and SHIPPED.stat().st_size < 1_000_000
-    cfg = yaml.safe_load((SHIPPED.parent / "config.yml").read_text())
-    assert cfg["env_kwargs"]["shield"] == "ttc" and cfg["env_kwargs"]["population"] == "train"
-    assert "python -m ttc_gym.agents.train" in cfg["command"]  # how to retrain it
-    planner = evaluate.ModelPlanner(SHIPPED)
+@pytest.mark.parametrize(("name", "shield"), [("ppo_ttc_high", "ttc"), ("ppo_iso_high", "iso")])
+def test_the_shipped_planners_load_are_small_and_act(name, shield):
+    path = evaluate.shipped_models()[name]
+    assert path.is_file() and path.stat().st_size < 1_000_000
+    cfg = yaml.safe_load((path.parent / "config.yml").read_text())
+    assert cfg["env_kwargs"]["shield"] == shield and cfg["env_kwargs"]["population"] == "train"
+    assert f"python -m ttc_gym.agents.train --shield {shield}" in cfg["command"]  # to retrain it
+    planner = evaluate.ModelPlanner(path)
     assert planner.obs_size == 84  # trained with the partner_* elements
     obs = np.zeros(84, dtype=np.float32)
     mask = np.zeros(13, dtype=bool)

@@ -1,0 +1,34 @@
+env_id: TrayCollab-v0
+env_kwargs:
+  interaction: high
+  population: train
+  reward_weights:
+    robot_fill: 0.5
+    time_per_s: -0.1
+    safety_stop: -0.5
+  shield: iso
+algo: MaskablePPO
+policy: MlpPolicy
+hyperparams:
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.97
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  ent_coef: 0.01
+  clip_range: 0.2
+  policy_kwargs:
+    net_arch:
+    - 64
+    - 64
+n_envs: 2
+n_timesteps: 45000
+seed: 0
+eval_seed_offset: 10000
+command: python -m ttc_gym.agents.train --shield iso --interaction high --seed 0 --out
+  runs/ppo_iso_high --eval-freq 5000 --eval-episodes 10 --no-progress
+wall_s: 3530.264007642003
+model: 'the callback''s best, at 35000 decisions (runs/ppo_iso_high/best/best_model.zip):
+  it beat the final model on 40 train-population episodes under ISO, seeds 20000-20039,
+  15.09 against 14.76 targets per minute (nearest-first 14.90)'
