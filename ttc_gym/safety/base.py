@@ -279,8 +279,9 @@ class Shield(ABC):
         (the whole-body cell's 12 x 5 pairs). The same decision as ``decide_sets(robot,
         human).at()``, bit for bit, but for Fuzzy ISO, whose alpha comes from the single-pair
         engine (:meth:`~.mamdani.MamdaniSystem.evaluate_one`, as :meth:`decide` uses) on the
-        pairs that can decide. Data that is not finite, or sets with a batch axis, take the
-        general path."""
+        pairs that can decide. Data that is not finite (or that overflows) takes the general
+        path; sets with a batch axis are refused with a ``ValueError`` (``decide_sets`` takes
+        those)."""
         p_r, v_r, p_h, v_h = robot.positions, robot.velocities, human.positions, human.velocities
         n_h = len(p_h)
         if p_r.ndim != 2 or p_h.ndim != 2:
