@@ -2,7 +2,7 @@
 # n_timesteps counts decisions (env steps), each a whole pick-and-place in simulated time.
 TrayCollab-v0:
   n_envs: 2
-  n_timesteps: 45000      # about 50 minutes on 2 cores (15 decisions per second)
+  n_timesteps: 45000      # about 60 minutes on 2 cores (12.6-12.7 decisions per second with evaluations)
   policy: MlpPolicy
   n_steps: 256            # per env: 512 decisions per update
   batch_size: 64

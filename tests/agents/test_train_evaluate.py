@@ -13,7 +13,6 @@ from ttc_gym.agents import evaluate, train
 from tests.agents.tiny import TINY_HYPERPARAMS
 
 ROOT = Path(__file__).parents[2]
-SHIPPED = ROOT / "agents" / "models" / "ppo_ttc_high" / "model.zip"
 
 
 @pytest.fixture(scope="module")

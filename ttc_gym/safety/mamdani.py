@@ -261,7 +261,7 @@ class MamdaniSystem:
         tables = levels.tables
         t, j = fired[0]
         mask = 1 << j
-        values, m_den, m_num, w_den, w_num = tables[mask] or levels.build(mask)
+        values, m_den, m_num, w_den, w_num = tables.get(mask) or levels.build(mask)
         i = bisect_right(values, t)
         den = m_den[i] + t * w_den[i]
         num = m_num[i] + t * w_num[i]
@@ -270,7 +270,7 @@ class MamdaniSystem:
             den -= m_den[i] + t * w_den[i]
             num -= m_num[i] + t * w_num[i]
             mask |= 1 << j
-            values, m_den, m_num, w_den, w_num = tables[mask] or levels.build(mask)
+            values, m_den, m_num, w_den, w_num = tables.get(mask) or levels.build(mask)
             i = bisect_right(values, t)
             den += m_den[i] + t * w_den[i]
             num += m_num[i] + t * w_num[i]
@@ -332,16 +332,16 @@ class _LevelTables:
     over the sorted M_m = max over the set of the sampled memberships (see the module
     docstring): ``values`` (sorted M > 0), the prefix sums of M w and the suffix sums of w, for
     the centroid's denominator and numerator weights, as Python lists for :func:`bisect_right`.
-    Built up front for up to 6 output terms (63 sets), on first use beyond."""
+    Built up front for up to 6 output terms (63 sets: no first-use delay in a control loop), on
+    first use beyond."""
 
     EAGER_TERMS = 6
 
     def __init__(self, mu_out: NDArray[np.float64], w_den, w_num) -> None:
         self.mu_out, self.w_den, self.w_num = mu_out, w_den, w_num
-        n = len(mu_out)
-        self.tables: list | dict = [None] * (1 << n) if n <= self.EAGER_TERMS else _Lazy()
-        if n <= self.EAGER_TERMS:
-            for mask in range(1, 1 << n):
+        self.tables: dict[int, tuple[list[float], ...]] = {}
+        if len(mu_out) <= self.EAGER_TERMS:
+            for mask in range(1, 1 << len(mu_out)):
                 self.build(mask)
 
     def build(self, mask: int) -> tuple[list[float], ...]:
@@ -349,18 +349,13 @@ class _LevelTables:
         m = self.mu_out[rows].max(axis=0)
         order = np.argsort(m, kind="stable")
         order = order[m[order] > 0.0]
-        m, out = m[order], [m[order].tolist()]
-        for w in (self.w_den[order], self.w_num[order]):
-            out.append(np.concatenate(([0.0], np.cumsum(m * w))).tolist())
-        for w in (self.w_den[order], self.w_num[order]):
-            out.append(np.concatenate((np.cumsum(w[::-1])[::-1], [0.0])).tolist())
-        table = (out[0], out[1], out[2], out[3], out[4])
+        m, w_den, w_num = m[order], self.w_den[order], self.w_num[order]
+        table = (
+            m.tolist(),
+            np.concatenate(([0.0], np.cumsum(m * w_den))).tolist(),
+            np.concatenate(([0.0], np.cumsum(m * w_num))).tolist(),
+            np.concatenate((np.cumsum(w_den[::-1])[::-1], [0.0])).tolist(),
+            np.concatenate((np.cumsum(w_num[::-1])[::-1], [0.0])).tolist(),
+        )
         self.tables[mask] = table
         return table
-
-
-class _Lazy(dict):
-    """A dict that answers None for a set not built yet (:meth:`_LevelTables.build`)."""
-
-    def __getitem__(self, key):
-        return self.get(key)

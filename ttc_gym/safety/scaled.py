@@ -123,6 +123,10 @@ class _ScaledISO:
         k = iso_scale_kernel(value, floor, vh, vr, self.params, alpha)
         return np.where(bad, np.nan, k), self.floor
 
+    def _instant(self, p, v, v_r, v_h, radius):
+        # the scale is not S at one alpha: no bound of Fuzzy ISO's prunes it, every pair counts
+        return self._batch(p, v, v_r, v_h, radius)
+
     def _clear_scale(self, value):
         return value
 

@@ -34,6 +34,7 @@ from ttc_gym.safety.base import (
     ShieldDecision,
     _as3,
     _dot,
+    _item,
     _numbers12,
 )
 from ttc_gym.safety.fuzzy import DEFAULT_FUZZY_ISO, MamdaniSystem
@@ -220,39 +221,32 @@ class FuzzyISOShield(ISOShield):
         pairs are visited by increasing bound, alpha is evaluated (the single-pair engine) until
         the next bound exceeds the smallest margin found. In the whole-body cell, 1.1 evaluations
         per tick on average instead of a batch inference over all 60 pairs."""
-        if type(self)._batch is not ISOShield._batch:  # a criterion of its own (speed scaling)
-            return self._batch(p, v, v_r, v_h, radius)
         centre = np.sqrt(_dot(p, p))
         value, floor = (centre - radius, 0.0) if self.surface_distance else (centre, radius)
         vh, vr = self._speeds_batch(p, v_r, v_h, centre)
         part = self.params.speed_part(vh, vr)
         c = self.params.constant_m
         low, high = self.fuzzy.output_range
-        threshold = np.maximum(
-            np.maximum(high * part + c, floor), np.maximum(low * part + c, floor)
-        )
+        # the larger of S at alpha = low and at alpha = high (max(a, b) + c rounds as the max
+        # of the sums), never below contact
+        threshold = np.maximum(np.maximum(high * part, low * part) + c, floor)
         bound = value - threshold
         if not math.isfinite(bound.sum()):  # an overflow somewhere: the batch path decides
             return self._batch(p, v, v_r, v_h, radius)
-        pv, vv = _dot(p, v).ravel().tolist(), _dot(v_r, v_h).ravel().tolist()
-        centres, values, parts = (
-            centre.ravel().tolist(),
-            value.ravel().tolist(),
-            part.ravel().tolist(),
-        )
-        floors = np.broadcast_to(floor, centre.shape).ravel().tolist()
-        bounds = bound.ravel()
-        threshold = threshold.ravel()  # a copy: the visited pairs get their exact threshold
+        pv, vv = _dot(p, v).ravel(), _dot(v_r, v_h).ravel()
+        centres, values, parts, bounds = centre.ravel(), value.ravel(), part.ravel(), bound.ravel()
+        threshold = threshold.ravel()  # a view: the visited pairs get their exact threshold
         evaluate, best = self.fuzzy._evaluate_finite, math.inf
         for k in np.argsort(bounds, kind="stable").tolist():
-            if bounds[k] > best:
+            if bounds.item(k) > best:
                 break
-            d_dot = pv[k] / centres[k] if centres[k] > 0.0 else 0.0
-            alpha = evaluate((d_dot, vv[k])) if math.isfinite(d_dot + vv[k]) else math.nan
-            s = alpha * parts[k] + c
-            s = s if s > floors[k] else (floors[k] if s <= floors[k] else math.nan)
+            centre_k, v_dot = centres.item(k), vv.item(k)
+            d_dot = pv.item(k) / centre_k if centre_k > 0.0 else 0.0
+            alpha = evaluate((d_dot, v_dot)) if math.isfinite(d_dot + v_dot) else math.nan
+            s, floor_k = alpha * parts.item(k) + c, _item(floor, k)
+            s = s if s > floor_k else (floor_k if s <= floor_k else math.nan)
             threshold[k] = s
-            margin = values[k] - s
+            margin = values.item(k) - s
             if margin < best:
                 best = margin
             elif math.isnan(margin):  # invalid: the batch path names the first such pair

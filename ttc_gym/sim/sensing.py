@@ -88,7 +88,10 @@ class Sensing:
         self.root_ids = model.body_rootid[self.body_ids]
         self.robot_radii = ROBOT_SPHERE_RADII[:n_robot].copy()
         self.human_radii = HUMAN_SPHERE_RADII[:n_human].copy()
-        self._robot_set: SphereSet | None = None
+        n = len(self.robot_radii)
+        self._robot_set = SphereSet(
+            np.zeros((n, 3)), np.zeros((n, 3)), self.robot_radii, ROBOT_SPHERE_NAMES[:n]
+        )
         self._tcp = self.site_ids[0]
         self._tcp_body = self.body_ids[0]
         self._tcp_root = self.root_ids[0]
@@ -122,12 +125,7 @@ class Sensing:
         return p, cvel[:, 3:] + w[:, a] * r[:, b] - w[:, b] * r[:, a]
 
     def robot_set(self) -> SphereSet:
-        p, v = self.robot()
-        if self._robot_set is None:
-            names = ROBOT_SPHERE_NAMES[: len(self.robot_radii)]
-            self._robot_set = SphereSet(p, v, self.robot_radii, names)
-            return self._robot_set
-        return self._robot_set.moved(p, v)  # the radii and names were checked once
+        return self._robot_set.moved(*self.robot())  # the radii and names were checked once
 
     def decide(
         self, monitor: SafetyMonitor, tcp: tuple, hand: list[float], hand_v: list[float], ok=True
@@ -162,7 +160,10 @@ class WholeBodySensing(Sensing):
         super().__init__(model, data, n_robot=len(ROBOT_SPHERES), n_human=5)
         self.body, self.dt_s = body, dt_s
         self._arm_prev: NDArray[np.float64] | None = None
-        self._human_set: SphereSet | None = None
+        n = len(self.human_radii)
+        self._human_set = SphereSet(
+            np.zeros((n, 3)), np.zeros((n, 3)), self.human_radii, HUMAN_SPHERE_NAMES[:n]
+        )
 
     def reset(self) -> None:
         """Forget the arm's previous centres (the next tick's arm velocities are 0)."""
@@ -179,16 +180,9 @@ class WholeBodySensing(Sensing):
         """The human's set from the arm centres of :meth:`HumanBody.spheres` ((5, 3), hand
         first) and the hand's velocity from its motion model."""
         arm = arm[: len(self.human_radii)]
-        if self._arm_prev is None or self._arm_prev.shape != arm.shape:
-            v = np.zeros_like(arm)
-        else:
-            v = (arm - self._arm_prev) / self.dt_s
+        v = np.zeros_like(arm) if self._arm_prev is None else (arm - self._arm_prev) / self.dt_s
         v[0] = hand_velocity
         self._arm_prev = arm.copy()
-        if self._human_set is None or self._human_set.positions.shape != arm.shape:
-            names = HUMAN_SPHERE_NAMES[: len(self.human_radii)]
-            self._human_set = SphereSet(arm, v, self.human_radii, names)
-            return self._human_set
         return self._human_set.moved(arm, v)
 
 
