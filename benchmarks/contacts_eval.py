@@ -2,7 +2,8 @@
 
     python -m ttc_gym.benchmarks.contacts_eval [--episodes 200] [--interaction high]
         [--humans coworker] [--shields ttc,iso,fuzzy_iso,none] [--planner random]
-        [--population train] [--workers 2] [--out results/]
+        [--population train] [--substeps N] [--workers 2] [--out results/]
+    python -m ttc_gym.benchmarks.contacts_eval --compare BEFORE.json AFTER.json [--out DIR]
 
 Runs the same seeded episodes under each shield and counts the contacts of the person with the
 robot: of the hand sphere and, apart, of the arm's four spheres, against every robot sphere;
@@ -10,8 +11,11 @@ while the robot moves (its TCP faster than the env's ``moving_threshold_mps`` at
 onset) and while it is stopped. The goal: no contact while moving with the three shields, and
 contacts with ``none`` (so that the count can fail). It also reports each setting's mean and
 smallest episode minimum separation, startles and attention lapses of the reactive co-worker,
-and the fluency metrics. ``--interaction`` and ``--humans`` take several values (comma
-separated): each (human, interaction) is a table. Writes ``contacts_eval.json`` and
+and the fluency metrics; stops, completion time and time moving with their 95 % confidence
+intervals. ``--interaction`` and ``--humans`` take several values (comma separated): each
+(human, interaction) is a table. ``--substeps`` runs the physics at another timestep (the env's
+``substeps``; the same seeds, so two runs compare the timesteps), and ``--compare`` sets two
+runs' ``contacts_eval.json`` side by side (:func:`compare`). Writes ``contacts_eval.json`` and
 ``contacts_eval.md`` (with the seeds of any episode that had a contact while moving, to replay
 it) into ``--out``; files are written whole or not at all.
 """
@@ -31,9 +35,12 @@ from ttc_gym.envs.task import INTERACTIONS
 from ttc_gym.humans.factory import check_human
 from ttc_gym.humans.population import POPULATIONS
 from ttc_gym.safety import ALL_SHIELD_NAMES
+from ttc_gym.sim.tick import MAX_SUBSTEPS, SimConfig
 from ttc_gym.utils.cli import Parser, atomic_write_bytes, fail
+from ttc_gym.utils.stats import mean_ci95
 
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
+DEFAULT_SUBSTEPS = SimConfig().substeps
 FIELDS = (
     "contacts_moving",
     "contacts_stopped",
@@ -59,12 +66,18 @@ FIELDS = (
 def run(
     episodes: int, interactions=("high",), workers: int = 2, max_episode_s: float = 180.0,
     humans=("coworker",), shields=SHIELDS, planner: str = "random", population: str = "train",
+    substeps: int | None = None,
 ) -> dict[str, dict[str, list[dict]]]:  # fmt: skip
     """Episodes of seeds 0 .. episodes - 1 under each shield (the suite's runner), per setting
-    ``"human/interaction"`` and shield."""
+    ``"human/interaction"`` and shield; ``substeps``: the env's physics substeps (None: its
+    default)."""
+    params = None
+    if substeps is not None and substeps != DEFAULT_SUBSTEPS:
+        params = lambda shield: [(("env.substeps", substeps),)]  # noqa: E731
     units = matrix(
-        shields, humans, interactions, [planner], range(episodes), max_episode_s, population
-    )
+        shields, humans, interactions, [planner], range(episodes), max_episode_s, population,
+        params,
+    )  # fmt: skip
     rows: dict[str, dict] = {}
     report = run_units(units, lambda u, row: rows.__setitem__(u.key, row), workers=workers)
     if report.interrupted:
@@ -100,9 +113,12 @@ def summary(per: dict[str, list[dict]]) -> dict:
             "contacts_stopped": _sum(rows, "contacts_stopped"),
             "arm_contacts_stopped": _sum(rows, "arm_contacts_stopped"),
             "stops_per_episode": float(np.mean([r["n_stops"] for r in rows])),
+            "stops_ci95": mean_ci95([r["n_stops"] for r in rows])["ci95"],
             "completed": len(done),
             "completion_time_mean_s": float(np.mean(done)) if done else None,
+            "completion_time_ci95": mean_ci95(done)["ci95"],
             "time_moving_mean_s": float(np.mean([r["time_moving_s"] for r in rows])),
+            "time_moving_ci95": mean_ci95([r["time_moving_s"] for r in rows])["ci95"],
             "min_separation_m": float(min(sep)),
             "mean_min_separation_m": float(np.mean(sep)),
             "mean_min_separation_person_m": float(
@@ -124,13 +140,24 @@ def summary(per: dict[str, list[dict]]) -> dict:
     return out
 
 
-def markdown(summ: dict, episodes: int, planner: str, population: str) -> str:
+def _ci(mean, ci, digits: int) -> str:
+    if mean is None:
+        return "-"
+    lo, hi = ci
+    return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def markdown(
+    summ: dict, episodes: int, planner: str, population: str, substeps: int = DEFAULT_SUBSTEPS
+) -> str:
     lines = [
         f"# Contacts in {episodes} seeded episodes of TrayCollab-v0 per shield and setting "
-        f"({planner} planner, {population} population for the reactive co-worker)",
+        f"({planner} planner, {population} population for the reactive co-worker, "
+        f"{substeps} physics substeps per 10 ms tick)",
         "",
         "Contacts: hand + arm (the arm's apart in brackets). Separation: the hand's, between "
-        "surfaces; mean and smallest of the episodes' minima.",
+        "surfaces; mean and smallest of the episodes' minima. Stops, completion time and time "
+        "moving: mean [95 % CI].",
     ]
     for setting, table in summ.items():
         lines += [
@@ -143,13 +170,15 @@ def markdown(summ: dict, episodes: int, planner: str, population: str) -> str:
             "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for s, r in table.items():
-            ct = f"{r['completion_time_mean_s']:.1f}" if r["completion_time_mean_s"] else "-"
             moving = r["contacts_moving"] + r["arm_contacts_moving"]
             stopped = r["contacts_stopped"] + r["arm_contacts_stopped"]
             lines.append(
                 f"| {s} | {moving} ({r['arm_contacts_moving']}) | {stopped} "
-                f"({r['arm_contacts_stopped']}) | {r['stops_per_episode']:.2f} | "
-                f"{r['completed']}/{r['episodes']} | {ct} | {r['time_moving_mean_s']:.1f} | "
+                f"({r['arm_contacts_stopped']}) | "
+                f"{_ci(r['stops_per_episode'], r['stops_ci95'], 2)} | "
+                f"{r['completed']}/{r['episodes']} | "
+                f"{_ci(r['completion_time_mean_s'], r['completion_time_ci95'], 1)} | "
+                f"{_ci(r['time_moving_mean_s'], r['time_moving_ci95'], 1)} | "
                 f"{r['mean_min_separation_m']:.3f} / {r['min_separation_m']:.3f} | "
                 f"{r['startles']} | {r['lapses']} | {r['human_wait_s']:.1f} |"
             )
@@ -159,6 +188,94 @@ def markdown(summ: dict, episodes: int, planner: str, population: str) -> str:
                 seeds = r["episodes_with_contact_moving"]
                 lines.append(f"- {s}: contact while moving in the episodes of seeds {seeds}")
     return "\n".join(lines) + "\n"
+
+
+COMPARED = (
+    ("completion_time_s", "completion time (s)", 1),
+    ("n_stops", "stops / episode", 2),
+    ("time_moving_s", "time moving (s)", 1),
+)
+"""What :func:`compare` sets side by side: (episode field, label, decimals)."""
+
+
+def _substeps(doc: dict) -> str:
+    k = doc["config"].get("substeps")
+    return "substeps not recorded" if k is None else f"{k} substeps per tick"
+
+
+def compare(before: dict, after: dict) -> str:
+    """Two runs' ``contacts_eval.json`` documents side by side (a change of the physics, of a
+    model): per setting and shield in both, the contacts while moving, and for each of
+    :data:`COMPARED` the mean [95 % CI] of each run, whether each mean lies inside the other's
+    interval, and the paired difference (after - before) on the seeds both ran [95 % CI]
+    (completion time: on the seeds where both filled the tray)."""
+    lines = [
+        "# Two contacts evaluations compared",
+        "",
+        f"before: {_substeps(before)}, after: {_substeps(after)}; mean [95 % CI]; paired: "
+        "after - before on the same seeds [95 % CI]; within: each mean inside the other's CI.",
+    ]
+    for setting, shields in after["episodes"].items():
+        then = before["episodes"].get(setting, {})
+        common = [s for s in shields if s in then]
+        if not common:
+            continue
+        lines += [
+            "",
+            f"## {setting}",
+            "",
+            "| shield | contacts moving before / after | metric | before | after | within | "
+            "paired difference |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for shield in common:
+            old = {r["seed"]: r for r in then[shield]}
+            new = {r["seed"]: r for r in shields[shield]}
+            touch = [
+                sum(r["contacts_moving"] + r["arm_contacts_moving"] for r in rows.values())
+                for rows in (old, new)
+            ]
+            for key, label, digits in COMPARED:
+                a, b = (mean_ci95([r[key] for r in rows.values()]) for rows in (old, new))
+                pairs = [
+                    new[k][key] - old[k][key]
+                    for k in sorted(old.keys() & new.keys())
+                    if old[k][key] is not None and new[k][key] is not None
+                ]
+                diff = mean_ci95(pairs)
+                within = (
+                    a["mean"] is not None
+                    and b["mean"] is not None
+                    and b["ci95"][0] <= a["mean"] <= b["ci95"][1]
+                    and a["ci95"][0] <= b["mean"] <= a["ci95"][1]
+                )
+                lines.append(
+                    f"| {shield} | {touch[0]} / {touch[1]} | {label} | "
+                    f"{_ci(a['mean'], a['ci95'], digits)} | {_ci(b['mean'], b['ci95'], digits)} | "
+                    f"{'yes' if within else 'no'} | "
+                    f"{_ci(diff['mean'], diff['ci95'], digits)} (n={diff['n']}) |"
+                )
+    return "\n".join(lines) + "\n"
+
+
+def _compare_files(paths: list[Path], out: Path) -> str:
+    docs = []
+    for path in paths:
+        try:
+            doc = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            fail(f"--compare: cannot read {path} ({type(exc).__name__}: {exc})")
+        if not isinstance(doc, dict) or not {"episodes", "config"} <= doc.keys():
+            fail(f"--compare: {path} is not a contacts_eval.json (no 'episodes' and 'config')")
+        docs.append(doc)
+    md = compare(*docs)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(out / "contacts_compare.md", md.encode())
+    except OSError as exc:
+        fail(f"cannot write into --out {out}: {exc}")
+    sys.stdout.write(md)
+    return md
 
 
 def _names(text: str, allowed, what: str) -> list[str]:
@@ -185,6 +302,12 @@ def main(argv: list[str] | None = None) -> dict:
         "--planner", default="random", choices=SCRIPTED_PLANNERS, help="(default random)"
     )
     parser.add_argument("--population", default="train", choices=tuple(POPULATIONS))
+    parser.add_argument(
+        "--substeps",
+        type=int,
+        default=DEFAULT_SUBSTEPS,
+        help=f"physics substeps per 10 ms tick, 1..{MAX_SUBSTEPS} (default {DEFAULT_SUBSTEPS})",
+    )
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     parser.add_argument(
         "--max-episode-s", type=float, default=180.0, help="episode time limit, s (default 180)"
@@ -192,9 +315,22 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument(
         "--out", type=Path, default=Path("results"), help="output folder (default results/)"
     )
+    parser.add_argument(
+        "--compare",
+        nargs=2,
+        type=Path,
+        metavar=("BEFORE", "AFTER"),
+        help="compare two contacts_eval.json (runs nothing; writes contacts_compare.md)",
+    )
     args = parser.parse_args(argv)
+    if args.out.exists() and not args.out.is_dir():
+        fail(f"--out must be a folder, got the file {args.out}")
+    if args.compare:
+        return {"comparison": _compare_files(args.compare, args.out)}
     if args.episodes < 1 or args.workers < 1:
         fail(f"--episodes and --workers must be >= 1, got {args.episodes} and {args.workers}")
+    if not 1 <= args.substeps <= MAX_SUBSTEPS:
+        fail(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {args.substeps}")
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out must be a folder, got the file {args.out}")
     t0 = time.perf_counter()
@@ -210,7 +346,7 @@ def main(argv: list[str] | None = None) -> dict:
         fail(f"--humans: {exc}")
     per = run(
         args.episodes, levels, args.workers, args.max_episode_s, humans, shields,
-        args.planner, args.population,
+        args.planner, args.population, args.substeps,
     )  # fmt: skip
     summ = {setting: summary(table) for setting, table in per.items()}
     doc = {
@@ -222,12 +358,13 @@ def main(argv: list[str] | None = None) -> dict:
             "shields": shields,
             "planner": args.planner,
             "population": args.population,
+            "substeps": args.substeps,
             "wall_s": time.perf_counter() - t0,
         },
         "settings": summ,
         "episodes": per,
     }
-    md = markdown(summ, args.episodes, args.planner, args.population)
+    md = markdown(summ, args.episodes, args.planner, args.population, args.substeps)
     try:
         args.out.mkdir(parents=True, exist_ok=True)
         atomic_write_bytes(

@@ -1,6 +1,7 @@
 """Cost of the cell's 100 Hz control tick against its raw physics, side by side in one run.
 
     python -m ttc_gym.benchmarks.perf_cell [--ticks 250] [--repeat 7] [--sphere-set effector]
+        [--substeps 2]
 
 Prints the raw ``mj_step`` time of the compiled cell (all tokens in their feeders), the time of
 one full control tick (human arm placement, sensing, shield and Algorithm 1, differential IK,
@@ -14,6 +15,7 @@ shield's whole-body tick against its effector tick (goal: at most 1.3 times).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import mujoco
@@ -46,13 +48,18 @@ HAND = np.array([0.9, -0.1, 0.15])
 HAND_VELOCITY = np.array([-0.05, 0.0, 0.0])
 
 
-def measure(shield: str, sphere_set: str, ticks: int, repeat: int) -> dict[str, float]:
+def measure(
+    shield: str, sphere_set: str, ticks: int, repeat: int, substeps: int | None = None
+) -> dict[str, float]:
     """Seconds per raw ``mj_step``, per tick, and their ratio (tick / (substeps x step)).
 
     The raw physics replays the very commands the ticks sent (recorded in an untimed pass; the
     cell is deterministic), from the same start: the same trajectory, contacts and solver work,
     with nothing computed between the steps."""
-    cell = Cell(shield, sim=SimConfig(sphere_set=sphere_set))
+    sim = SimConfig(sphere_set=sphere_set)
+    if substeps is not None:
+        sim = dataclasses.replace(sim, substeps=substeps)
+    cell = Cell(shield, sim=sim)
     m, substeps, nu = cell.model, cell.sim_cfg.substeps, cell.model.nu
     commands = _run_ticks(cell, ticks, record=True)
     ctrl = commands[:, :nu]
@@ -76,7 +83,12 @@ def measure(shield: str, sphere_set: str, ticks: int, repeat: int) -> dict[str, 
             raw.mocap_quat[:] = mocap_quat[k]
             mujoco.mj_step(m, raw, nstep=substeps)
         best_step = min(best_step, (time.perf_counter() - t0) / (ticks * substeps))
-    return {"step_s": best_step, "tick_s": best_tick, "ratio": best_tick / (substeps * best_step)}
+    return {
+        "step_s": best_step,
+        "tick_s": best_tick,
+        "ratio": best_tick / (substeps * best_step),
+        "substeps": substeps,
+    }
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
@@ -89,14 +101,24 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
         default=None,
         help="one set only (default both)",
     )
+    parser.add_argument(
+        "--substeps",
+        type=int,
+        default=SimConfig().substeps,
+        help=f"physics steps per tick (default {SimConfig().substeps})",
+    )
     args = parser.parse_args(argv)
     if args.ticks < 1 or args.repeat < 1:
         parser.error(f"--ticks and --repeat must be >= 1, got {args.ticks} and {args.repeat}")
+    try:
+        sim = SimConfig(substeps=args.substeps)
+    except ValueError as exc:
+        parser.error(str(exc))
     sets = (args.sphere_set,) if args.sphere_set else ("effector", "whole_body")
-    model = Cell("none").model
+    model = Cell("none", sim=sim).model
     print(
         f"cell: nq={model.nq} nv={model.nv} nbody={model.nbody} ngeom={model.ngeom}, "
-        f"timestep {model.opt.timestep * 1e3:.0f} ms, 5 substeps per 10 ms tick"
+        f"timestep {model.opt.timestep * 1e3:.0f} ms, {sim.substeps} substeps per 10 ms tick"
     )
     print(
         f"{'shield':<10} {'spheres':<11} {'mj_step us':>10} {'tick us':>9} "
@@ -105,7 +127,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     results = {}
     for sphere_set in sets:
         for shield in ("ttc", "iso", "fuzzy_iso"):
-            r = measure(shield, sphere_set, args.ticks, args.repeat)
+            r = measure(shield, sphere_set, args.ticks, args.repeat, sim.substeps)
             results[f"{shield}/{sphere_set}"] = r
             flag = "" if r["ratio"] <= GOAL_RATIO else f"  (goal <= {GOAL_RATIO})"
             print(

@@ -75,8 +75,9 @@ class _Recording(TrayCollabEnv):
         return tick
 
 
-def _decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]:
-    """(wall s, simulated s, decisions) for n decisions, resetting at episode ends."""
+def timed_decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]:
+    """(wall s, simulated s, decisions) for n decisions of ``planner`` from a reset with
+    ``seed`` (the planner reset with it too), resetting at episode ends."""
     obs, _ = env.reset(seed=seed)
     planner.reset(seed)
     sim = 0.0
@@ -105,11 +106,11 @@ def env_vs_raw(
         mujoco.mj_copyData(start, m, env.data)
         env.record = False
         timed.seconds = 0.0
-        wall, sim, _ = _decisions(env, RandomPlanner(r), decisions, r)  # timed, not recording
+        wall, sim, _ = timed_decisions(env, RandomPlanner(r), decisions, r)  # timed, not recording
         in_human = timed.seconds
         env.record = True
         env.tape = []
-        _decisions(env, RandomPlanner(r), decisions, r)  # the same episode, recorded
+        timed_decisions(env, RandomPlanner(r), decisions, r)  # the same episode, recorded
         ticks = len(env.tape)
         per_tick_env = wall / ticks
         raw = mujoco.MjData(m)

@@ -35,8 +35,10 @@ ENV_PARAMETERS: tuple[str, ...] = (
     "sensor_latency_s",
     "wait_s",
     "moving_threshold_mps",
+    "substeps",
 )
-"""The ``TrayCollab-v0`` arguments a sweep can vary (the cell's numbers that an integrator sets;
+"""The ``TrayCollab-v0`` arguments a sweep can vary (the cell's numbers that an integrator sets,
+and the physics substeps per tick;
 the task's layout and the human are chosen with the bench's own options)."""
 
 

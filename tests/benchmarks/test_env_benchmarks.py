@@ -59,6 +59,7 @@ def test_contacts_eval_takes_several_humans_levels_and_shields(tmp_path):
         (["--interaction", "extreme"], "--interaction must be a comma-separated list"),
         (["--shields", "ttc,laser"], "--shields must be a comma-separated list"),
         (["--humans", "robot"], "--humans: human must be one of"),
+        (["--substeps", "0"], "--substeps must be an integer from 1 to 100, got 0"),
     ],
 )
 def test_contacts_eval_refuses_bad_names_in_one_line(tmp_path, capsys, args, match):
@@ -67,6 +68,82 @@ def test_contacts_eval_refuses_bad_names_in_one_line(tmp_path, capsys, args, mat
     assert exc.value.code == 2
     assert match in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_contacts_eval_runs_at_other_substeps(tmp_path, monkeypatch):
+    doc = contacts_eval.main(
+        ["--episodes", "1", "--workers", "1", "--max-episode-s", "3", "--out", str(tmp_path),
+         "--shields", "ttc", "--substeps", "5"]
+    )  # fmt: skip
+    assert doc["config"]["substeps"] == 5
+    assert "5 physics substeps per 10 ms tick" in (tmp_path / "contacts_eval.md").read_text()
+
+    def units_of(substeps):
+        seen = []
+        monkeypatch.setattr(contacts_eval, "run_units", lambda us, *a, **k: seen.extend(us))
+        with pytest.raises(AttributeError):  # the stub returns no report: the units are enough
+            contacts_eval.run(1, shields=("ttc",), substeps=substeps)
+        return seen
+
+    (five,) = units_of(5)
+    assert five.params == (("env.substeps", 5),)
+    assert five.make_env().unwrapped.cell.sim_cfg.substeps == 5
+    (default,) = units_of(contacts_eval.DEFAULT_SUBSTEPS)
+    assert default.params == ()  # the very units of a run without --substeps
+
+
+def _doc(substeps, rows):
+    """A contacts_eval.json with one setting and one shield; rows: (seed, completion, stops,
+    time moving, contacts while moving)."""
+    return {
+        "config": {"substeps": substeps},
+        "episodes": {
+            "coworker/high": {
+                "ttc": [
+                    {"seed": s, "completion_time_s": c, "n_stops": n, "time_moving_s": t,
+                     "contacts_moving": k, "arm_contacts_moving": 0}
+                    for s, c, n, t, k in rows
+                ]
+            }
+        },
+    }  # fmt: skip
+
+
+def test_compare_sets_two_runs_side_by_side_paired_on_their_seeds():
+    before = _doc(5, [(0, 50.0, 1, 40.0, 0), (1, 60.0, 2, 42.0, 0), (2, None, 3, 44.0, 0)])
+    after = _doc(2, [(0, 52.0, 1, 40.0, 0), (1, None, 2, 42.0, 1), (2, 70.0, 1, 47.0, 0)])
+    md = contacts_eval.compare(before, after)
+    rows = {line.split(" | ")[2]: line for line in md.splitlines() if line.startswith("| ttc")}
+    # completion: paired only on seed 0, where both filled the tray: +2.0
+    assert "| 2.0 [2.0, 2.0] (n=1) |" in rows["completion time (s)"]
+    assert "| 0 / 1 |" in rows["completion time (s)"]  # contacts while moving, before / after
+    # stops: differences 0, 0, -2: mean -0.67 over 3 seeds, t interval with 2 dof
+    assert "| -0.67 [-3.54, 2.20] (n=3) |" in rows["stops / episode"]
+    assert "| 2.00 [-0.48, 4.48] | 1.33 [-0.10, 2.77] | yes |" in rows["stops / episode"]
+    # time moving: 42.0 [37.0, 47.0] before, 43.0 after, each inside the other's interval
+    assert "| yes |" in rows["time moving (s)"]
+    assert "before: 5 substeps per tick, after: 2 substeps per tick" in md
+    far = _doc(2, [(0, 50.0, 1, 90.0, 0), (1, 60.0, 2, 92.0, 0), (2, None, 3, 94.0, 0)])
+    assert "| no |" in contacts_eval.compare(before, far).splitlines()[-1]
+
+
+def test_compare_refuses_a_file_that_is_not_an_evaluation_in_one_line(tmp_path, capsys):
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(_doc(5, [(0, 50.0, 1, 40.0, 0)])))
+    (tmp_path / "bad.json").write_text('{"settings": {}}')
+    (tmp_path / "broken.json").write_text("{")
+    for other, match in (
+        ("bad.json", "is not a contacts_eval.json"),
+        ("broken.json", "cannot read"),
+    ):
+        with pytest.raises(SystemExit) as exc:
+            contacts_eval.main(
+                ["--compare", str(good), str(tmp_path / other), "--out", str(tmp_path / "x")]
+            )
+        assert exc.value.code == 2 and match in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+    contacts_eval.main(["--compare", str(good), str(good), "--out", str(tmp_path / "x")])
+    assert "| 0.0 [0.0, 0.0] (n=1) |" in (tmp_path / "x" / "contacts_compare.md").read_text()
 
 
 @pytest.mark.slow

@@ -1,7 +1,10 @@
 """perf_cell runs and reports a ratio for each shield (the speed itself is not asserted
 here: timings belong to the benchmark's own run, not to CI)."""
 
+import pytest
 from ttc_gym.benchmarks import perf_cell
+
+from ttc_gym.sim.tick import SimConfig
 
 
 def test_reports_step_tick_and_ratio(capsys):
@@ -9,8 +12,23 @@ def test_reports_step_tick_and_ratio(capsys):
     assert set(results) == {"ttc/effector", "iso/effector", "fuzzy_iso/effector"}
     for r in results.values():
         assert r["step_s"] > 0 and r["tick_s"] > 0
-        assert r["ratio"] == r["tick_s"] / (5 * r["step_s"])
-    assert "tick / raw substeps" in capsys.readouterr().out
+        assert r["substeps"] == SimConfig().substeps
+        assert r["ratio"] == r["tick_s"] / (r["substeps"] * r["step_s"])
+    out = capsys.readouterr().out
+    assert "tick / raw substeps" in out
+    assert f"{SimConfig().substeps} substeps per 10 ms tick" in out
+
+
+def test_takes_the_substeps_and_names_a_bad_value(capsys):
+    results = perf_cell.main(
+        ["--ticks", "5", "--repeat", "1", "--sphere-set", "effector", "--substeps", "5"]
+    )
+    assert {r["substeps"] for r in results.values()} == {5}
+    assert "timestep 2 ms, 5 substeps" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exc:
+        perf_cell.main(["--substeps", "0"])
+    assert exc.value.code == 2
+    assert "substeps must be an integer from 1 to 100" in capsys.readouterr().err
 
 
 def test_both_sets_report_the_whole_body_ratio(capsys):

@@ -26,6 +26,9 @@ from ttc_gym.humans import CoWorker
         ({"max_episode_s": 1e-9}, r"max_episode_s must be a number of seconds in \[0.01, 86400"),
         ({"max_episode_s": float("inf")}, r"max_episode_s must be a finite number > 0"),
         ({"width": True}, "width and height must be integers"),
+        ({"substeps": 0}, r"substeps must be an integer from 1 to 100 .*got 0"),
+        ({"substeps": 2.0}, r"substeps must be an integer from 1 to 100 .*got 2.0"),
+        ({"substeps": True}, r"substeps must be an integer .*got True"),
     ],
 )
 def test_kwargs_that_used_to_fail_later_are_refused_at_make(kwargs, match):
@@ -127,3 +130,19 @@ def test_sleeping_islands_keep_the_task_and_the_checker_happy():
     assert info["targets_filled_robot"] >= 1 and info["contacts_moving"] == 0
     with pytest.raises(ValueError, match="sleep must be True or False, got 'on'"):
         gym.make("TrayCollab-v0", sleep="on")
+
+
+@pytest.mark.parametrize("substeps", [1, 5])
+def test_substeps_set_the_physics_timestep_and_keep_the_checker_happy(substeps):
+    """The shield and the controller tick at 100 Hz whatever the timestep (10 ms / substeps)."""
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("TrayCollab-v0", substeps=substeps).unwrapped
+    assert env.cell.sim_cfg.substeps == substeps
+    assert env.model.opt.timestep == pytest.approx(0.01 / substeps)
+    assert env.cell.sim_cfg.dt_s == pytest.approx(0.01)
+    check_env(env, skip_render_check=True)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(env.wait_action)  # whole 10 ms ticks of physics
+    assert info["sim_time_s"] == pytest.approx(env.data.time)
+    assert env.data.time == pytest.approx(round(env.data.time / 0.01) * 0.01)

@@ -28,21 +28,24 @@ from ttc_gym.envs.partner import PartnerHistory
 from ttc_gym.envs.plan import READY, PlanExecutor
 from ttc_gym.envs.task import Tray, owners, reward_terms
 from ttc_gym.humans.base import TaskLayout, WorldView
-from ttc_gym.sim.cell import HAND_REST, Cell, Tick
+from ttc_gym.sim.cell import HAND_REST, Cell, SimConfig, Tick
 from ttc_gym.sim.scene import CellConfig
 from ttc_gym.sim.sensing import HUMAN_SPHERE_RADII, ROBOT_SPHERE_RADII
 from ttc_gym.sim.viewer import open_viewer
 
 __all__ = ["TrayCollabEnv"]
 
-_READY_Q: dict[CellConfig, NDArray[np.float64]] = {}
+_READY_Q: dict[tuple[CellConfig, int, bool], NDArray[np.float64]] = {}
 
 
-def _ready_pose(cell_cfg: CellConfig) -> NDArray[np.float64]:
-    """Joint angles with the TCP at READY, gripper down (solved once per tray)."""
-    if cell_cfg not in _READY_Q:
-        _READY_Q[cell_cfg] = Cell("none", cell=cell_cfg).settle_at(READY)
-    return _READY_Q[cell_cfg]
+def _ready_pose(cell_cfg: CellConfig, sim: SimConfig) -> NDArray[np.float64]:
+    """Joint angles with the TCP at READY, gripper down, as the cell's own physics settles
+    there (solved once per tray and physics: the substeps and sleeping islands)."""
+    key = (cell_cfg, sim.substeps, sim.sleep)
+    if key not in _READY_Q:
+        physics = SimConfig(substeps=sim.substeps, sleep=sim.sleep)
+        _READY_Q[key] = Cell("none", cell=cell_cfg, sim=physics).settle_at(READY)
+    return _READY_Q[key]
 
 
 class TrayCollabEnv(gym.Env):
@@ -157,7 +160,9 @@ class TrayCollabEnv(gym.Env):
     ``reward_weights`` (dict or RewardWeights), ``max_episode_s`` (0.01 s to a day),
     ``wait_s``, ``moving_threshold_mps``, ``render_mode`` ("rgb_array", "human"), ``width``,
     ``height``, ``camera``, ``sleep`` (MuJoCo's sleeping islands for resting bodies:
-    :attr:`~ttc_gym.sim.tick.SimConfig.sleep`, on by default). A bad value raises
+    :attr:`~ttc_gym.sim.tick.SimConfig.sleep`, on by default), ``substeps`` (physics steps per
+    0.01 s tick, default 2: a 5 ms timestep, :attr:`~ttc_gym.sim.tick.SimConfig.substeps`; 5
+    gives the 2 ms of the results recorded before it became the default). A bad value raises
     ``ValueError`` naming it. The attribute ``on_tick`` (default None) takes a callable run with
     the env after every 100 Hz tick, for videos and logs (``ttc-gym render --out episode.mp4``
     records its frames so).
@@ -192,13 +197,14 @@ class TrayCollabEnv(gym.Env):
         camera: str = "overview",
         sleep: bool = True,
         population: str = "train",
+        substeps: int = 2,
     ):
         config.check_rendering(render_mode, width, height, camera)
         parts = config.build(
             shield, shield_params, human, human_params, interaction, tray_rows, tray_cols,
             nominal_speed_mps, stopping_time_s, sphere_set, sensor_noise_std_m,
             sensor_latency_s, reward_weights, max_episode_s, wait_s, moving_threshold_mps, sleep,
-            population,
+            population, substeps,
         )  # fmt: skip
         self.population = population
         self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera
@@ -247,7 +253,7 @@ class TrayCollabEnv(gym.Env):
         self.plan = PlanExecutor(
             self.cell, self.tray, self._robot_tokens, self.max_episode_s, self.wait_s
         )
-        self._ready_q = _ready_pose(self.cell_cfg)
+        self._ready_q = _ready_pose(self.cell_cfg, self.cell.sim_cfg)
         self.partner = PartnerHistory(self.compartments, self.dt_s)
         """The partner's last seconds as the robot senses them (the ``partner_*`` elements)."""
 

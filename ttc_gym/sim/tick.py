@@ -13,7 +13,7 @@ from ttc_gym.safety import ShieldDecision, _checks
 from ttc_gym.safety.monitor import MonitorEvent
 from ttc_gym.sim.sensing import SPHERE_SETS
 
-__all__ = ["HAND_REST", "LAMP_COLOURS", "SimConfig", "Tick"]
+__all__ = ["HAND_REST", "LAMP_COLOURS", "MAX_SUBSTEPS", "SimConfig", "Tick"]
 
 LAMP_COLOURS = {
     "clear": (0.1, 0.8, 0.2, 1.0),
@@ -21,6 +21,9 @@ LAMP_COLOURS = {
     "stopped": (0.9, 0.1, 0.1, 1.0),
 }
 """The lamp on the robot's base shows the shield's state in these colours (RGBA)."""
+
+MAX_SUBSTEPS = 100
+"""The most physics steps per control tick: a 0.1 ms timestep at 100 Hz."""
 
 HAND_REST = (0.85, 0.22, 0.12)
 """Where the human's hand rests after a reset (near the human's side of the table), m."""
@@ -32,8 +35,16 @@ class SimConfig:
 
     control_hz: float = 100.0
     """Rate of Algorithm 1 and the controller, Hz (chapter: 100)."""
-    substeps: int = 5
-    """Physics steps per control period; the model's timestep is 1 / (control_hz * substeps)."""
+    substeps: int = 2
+    """Physics steps per control period, 1..:data:`MAX_SUBSTEPS`; the model's timestep is
+    1 / (control_hz * substeps): 5 ms by default. ``python -m ttc_gym.benchmarks.perf_timestep``
+    measures what the timestep changes, side by side: at 5 ms (2 substeps) the TCP tracks its
+    line, stops in the same tick and holds as at 2 ms (5 substeps, the default before), resting
+    tokens do not drift, a dropped token lands in its compartment, and the deepest contact
+    (a gripper pad grazing the tray's wall while placing) sinks 3.9 mm against 2.9 mm; at
+    10 ms (1 substep) 5.0 mm. Contacts are soft in MuJoCo: their time constant (``solref``,
+    0.02 s by default) should stay at least twice the timestep, which 10 ms only just keeps.
+    The env runs about 1.5x as many simulated seconds per wall second at 5 ms as at 2 ms."""
     sphere_set: str = "effector"
     """``"effector"``: the chapter's TCP-and-hand pair; ``"whole_body"``: robot links against
     the human's arm (module :mod:`ttc_gym.sim.sensing`)."""
@@ -50,8 +61,16 @@ class SimConfig:
 
     def __post_init__(self) -> None:
         _checks.positive("control_hz", self.control_hz)
-        if int(self.substeps) != self.substeps or self.substeps < 1:
-            raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+        if (
+            isinstance(self.substeps, bool)
+            or not isinstance(self.substeps, int | np.integer)
+            or not 1 <= self.substeps <= MAX_SUBSTEPS
+        ):
+            raise ValueError(
+                f"substeps must be an integer from 1 to {MAX_SUBSTEPS} (physics steps per "
+                f"control tick), got {self.substeps!r}"
+            )
+        object.__setattr__(self, "substeps", int(self.substeps))
         _checks.choice("sphere_set", self.sphere_set, SPHERE_SETS)
         if not self.warning_factor >= 1.0:
             raise ValueError(f"warning_factor must be >= 1, got {self.warning_factor!r}")
