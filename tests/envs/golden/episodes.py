@@ -54,6 +54,8 @@ EPISODES = (
     ("ttc", "coworker", "effector", "high", "nearest", 14, {}),
     ("fuzzy_iso", "coworker", "whole_body", "medium", "human_aware", 15, {}),
     ("none", "coworker", "effector", "high", "random", 16, {"population": "test"}),
+    # the 2 ms physics of the results recorded before 5 ms became the default
+    ("ttc", "coworker", "whole_body", "high", "nearest", 17, {"substeps": 5}),
 )
 MAX_EPISODE_S = 20.0
 
