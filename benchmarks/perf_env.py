@@ -11,6 +11,8 @@ Prints, all measured in this process:
 - the raw physics of the same episode: the very commands of the timed ticks (servo targets,
   mocap poses, weld switches, the human's token placements) replayed with bare ``mj_step``,
   and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick);
+- the same with ``substeps=5``, the 2 ms physics of the results recorded before the 5 ms
+  default, and the default's speed against it;
 - Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
   ``mj_step`` calls (Gymnasium's own MuJoCo overhead, for scale);
 - the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1, 2 and 4 envs,
@@ -31,6 +33,8 @@ from ttc_gym.envs.tray_collab import TrayCollabEnv
 from ttc_gym.utils.cli import Parser
 
 GOAL_RATIO = 1.3
+OLD_SUBSTEPS = 5
+"""The physics substeps of the results recorded before 2 became the default (2 ms)."""
 
 
 class _TimedHuman:
@@ -74,6 +78,13 @@ class _Recording(TrayCollabEnv):
             )
         return tick
 
+    def reset(self, *args, **kwargs):
+        out = super().reset(*args, **kwargs)
+        if self.record and self.tape:  # an episode ended: the replay starts the next one there
+            d = self.data
+            self.tape.append((None, None, None, None, (d.qpos.copy(), d.qvel.copy())))
+        return out
+
 
 def timed_decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]:
     """(wall s, simulated s, decisions) for n decisions of ``planner`` from a reset with
@@ -91,9 +102,11 @@ def timed_decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]
 
 
 def env_vs_raw(
-    shield: str, decisions: int, repeat: int, sleep: bool = True, human: str = "coworker"
-) -> dict[str, float]:
-    env = _Recording(shield=shield, interaction="medium", sleep=sleep, human=human)
+    shield: str, decisions: int, repeat: int, sleep: bool = True, human: str = "coworker",
+    substeps: int | None = None,
+) -> dict[str, float]:  # fmt: skip
+    more = {} if substeps is None else {"substeps": substeps}
+    env = _Recording(shield=shield, interaction="medium", sleep=sleep, human=human, **more)
     timed = env.human_model = _TimedHuman(env.human_model)
     m, substeps = env.model, env.cell.sim_cfg.substeps
     best_env = best_raw = float("inf")
@@ -111,12 +124,15 @@ def env_vs_raw(
         env.record = True
         env.tape = []
         timed_decisions(env, RandomPlanner(r), decisions, r)  # the same episode, recorded
-        ticks = len(env.tape)
+        ticks = sum(entry[0] is not None for entry in env.tape)
         per_tick_env = wall / ticks
         raw = mujoco.MjData(m)
         mujoco.mj_copyData(raw, m, start)
         t0 = time.perf_counter()
         for ctrl, mpos, mquat, eq, teleport in env.tape:
+            if ctrl is None:  # the env's reset: its state, no step
+                raw.qpos[:], raw.qvel[:] = teleport
+                continue
             raw.ctrl[:] = ctrl
             raw.mocap_pos[:] = mpos
             raw.mocap_quat[:] = mquat
@@ -136,6 +152,7 @@ def env_vs_raw(
         "raw_tick_s": best_raw,
         "ratio": best_env / best_raw,
         "human_frac": human_frac,
+        "substeps": substeps,
     }
 
 
@@ -211,11 +228,13 @@ def main(argv: list[str] | None = None) -> dict:
     r = env_vs_raw(args.shield, args.decisions, args.repeat)
     awake = env_vs_raw(args.shield, args.decisions, args.repeat, sleep=False)
     blind = env_vs_raw(args.shield, args.decisions, args.repeat, human="coworker:blind")
+    fine = env_vs_raw(args.shield, args.decisions, args.repeat, substeps=OLD_SUBSTEPS)
     pusher = pusher_overhead(2000, args.repeat)
     rows = (
         ("reactive co-worker (default)", r),
         ("reactive co-worker, sleep=False (every body simulated)", awake),
         ("coworker:blind", blind),
+        (f"reactive co-worker, substeps={OLD_SUBSTEPS} (the 2 ms physics before)", fine),
     )
     for label, x in rows:
         print(f"TrayCollab-v0 ({args.shield}, medium, random planner, {label}):")
@@ -234,8 +253,14 @@ def main(argv: list[str] | None = None) -> dict:
         f"faster ticks, {r['sim_s_per_wall_s'] / awake['sim_s_per_wall_s']:.2f}x the "
         "simulated seconds per wall second"
     )
+    print(
+        f"the default {r['substeps']} substeps against {OLD_SUBSTEPS}, same run: "
+        f"{fine['tick_s'] / r['tick_s']:.2f}x faster ticks, "
+        f"{r['sim_s_per_wall_s'] / fine['sim_s_per_wall_s']:.2f}x the simulated seconds per "
+        "wall second"
+    )
     print(f"Pusher-v5 step / its raw physics: {pusher:.2f}x")
-    out = {**r, "pusher_ratio": pusher, "awake": awake, "blind": blind}
+    out = {**r, "pusher_ratio": pusher, "awake": awake, "blind": blind, "fine": fine}
     if args.async_steps:
         (one, durations), (two, _) = (async_throughput(n, args.async_steps) for n in (1, 2))
         four, _ = async_throughput(4, args.async_steps)

@@ -6,15 +6,19 @@ import json
 import pytest
 from ttc_gym.benchmarks import contacts_eval, perf_env
 
+from ttc_gym.sim.tick import SimConfig
+
 
 def test_perf_env_reports_rates_and_ratios(capsys):
     r = perf_env.main(["--decisions", "3", "--repeat", "1", "--async-steps", "0"])
     assert r["decisions_per_s"] > 0 and r["sim_s_per_wall_s"] > 0
     assert r["ratio"] == r["tick_s"] / r["raw_tick_s"] and r["pusher_ratio"] > 0
-    for x in (r, r["awake"], r["blind"]):  # the human model's share of the wall time
+    for x in (r, r["awake"], r["blind"], r["fine"]):  # the human model's share of the wall time
         assert 0 < x["human_frac"] < 1
+    assert r["substeps"] == SimConfig().substeps and r["fine"]["substeps"] == 5
     out = capsys.readouterr().out
     assert "Pusher-v5" in out and "the human model:" in out and "coworker:blind" in out
+    assert f"the default {SimConfig().substeps} substeps against 5, same run:" in out
 
 
 def test_lockstep_bound_by_hand():
