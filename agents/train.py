@@ -100,9 +100,11 @@ def train(
     subproc: bool = True,
     tensorboard: bool = True,
     verbose: int = 1,
+    substeps: int | None = None,
 ) -> Path:
     """Train and save; returns the path of ``model.zip`` (``verbose=0``: no line per
-    evaluation)."""
+    evaluation; ``substeps``: the env's physics substeps per tick, None for its default; the
+    shipped models were trained with 5, the 2 ms physics that was the default then)."""
     from sb3_contrib import MaskablePPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
     from stable_baselines3.common.callbacks import CheckpointCallback
@@ -115,6 +117,8 @@ def train(
     timesteps = int(timesteps or hp.pop("n_timesteps"))
     hp.pop("n_timesteps", None)
     env_kwargs = {**hp.pop("env_kwargs", {}), "shield": shield, "interaction": interaction}
+    if substeps is not None:
+        env_kwargs["substeps"] = substeps
     policy = hp.pop("policy", "MlpPolicy")
     out.mkdir(parents=True, exist_ok=True)
     config = {
@@ -171,6 +175,7 @@ def train(
 
 
 def main(argv: list[str] | None = None) -> Path:
+    from ttc_gym.sim.tick import MAX_SUBSTEPS
     from ttc_gym.utils.cli import Parser, fail
 
     parser = Parser(prog="ttc-gym train", description=__doc__.split("\n\n")[0])
@@ -184,7 +189,15 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--eval-freq", type=int, default=1000, help="decisions between evaluations")
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--substeps",
+        type=int,
+        help=f"physics substeps per 10 ms tick, 1..{MAX_SUBSTEPS} (default: the env's; the "
+        "shipped models: 5)",
+    )
     args = parser.parse_args(argv)
+    if args.substeps is not None and not 1 <= args.substeps <= MAX_SUBSTEPS:
+        fail(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {args.substeps}")
     for name in ("timesteps", "n_envs"):
         v = getattr(args, name)
         if v is not None and v < 1:
@@ -204,6 +217,7 @@ def main(argv: list[str] | None = None) -> Path:
             args.eval_freq,
             args.eval_episodes,
             not args.no_progress,
+            substeps=args.substeps,
         )
     except (ValueError, OSError) as exc:  # bad settings, or --out cannot be written
         fail(str(exc))

@@ -2,7 +2,7 @@
 # n_timesteps counts decisions (env steps), each a whole pick-and-place in simulated time.
 TrayCollab-v0:
   n_envs: 2
-  n_timesteps: 45000      # about 60 minutes on 2 cores (12.6-12.7 decisions per second with evaluations)
+  n_timesteps: 45000      # 60 minutes on 2 cores with the 2 ms physics the shipped models had (12.6-12.7 decisions per second with evaluations); the 5 ms default trains 2048 decisions 1.16-1.28x faster
   policy: MlpPolicy
   n_steps: 256            # per env: 512 decisions per update
   batch_size: 64

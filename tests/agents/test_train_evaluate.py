@@ -30,6 +30,7 @@ def tiny_run(tmp_path_factory):
         progress=False,
         subproc=False,
         tensorboard=False,
+        substeps=5,
     )
     return path
 
@@ -39,6 +40,7 @@ def test_a_short_training_run_saves_model_config_and_curve(tiny_run):
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert cfg["algo"] == "MaskablePPO" and cfg["env_kwargs"]["shield"] == "ttc"
     assert cfg["env_kwargs"]["interaction"] == "high" and cfg["n_timesteps"] == 32
+    assert cfg["env_kwargs"]["substeps"] == 5  # the physics it trained in, to train it again
     assert tiny_run.is_file() and (run / "eval" / "evaluations.npz").is_file()
     assert (run / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -65,6 +67,8 @@ def test_the_shipped_planners_load_are_small_and_act(name, shield):
     cfg = yaml.safe_load((path.parent / "config.yml").read_text())
     assert cfg["env_kwargs"]["shield"] == shield and cfg["env_kwargs"]["population"] == "train"
     assert f"python -m ttc_gym.agents.train --shield {shield}" in cfg["command"]  # to retrain it
+    # trained with the 2 ms physics, the default then: the command retrains it in the same
+    assert cfg["env_kwargs"]["substeps"] == 5 and cfg["command"].endswith("--substeps 5")
     planner = evaluate.ModelPlanner(path)
     assert planner.obs_size == 84  # trained with the partner_* elements
     obs = np.zeros(84, dtype=np.float32)
@@ -128,6 +132,7 @@ def test_evaluate_on_the_held_out_population_meets_other_people(tmp_path):
         ("evaluate", ["--planner", "{csv}"], "cannot be loaded as a MaskablePPO model"),
         ("train", ["--shield", "laser"], "argument --shield: invalid choice: 'laser'"),
         ("train", ["--timesteps", "0"], "--timesteps must be >= 1, got 0"),
+        ("train", ["--substeps", "0"], "--substeps must be an integer from 1 to 100, got 0"),
     ],
 )
 def test_cli_errors_are_one_line_and_exit_2(tmp_path, command, args, match):

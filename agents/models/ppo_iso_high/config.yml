@@ -1,3 +1,5 @@
+# Trained with the 2 ms physics, the default then: env_kwargs.substeps and --substeps 5 in
+# the command (added since) train it again in the same physics.
 env_id: TrayCollab-v0
 env_kwargs:
   interaction: high
@@ -7,6 +9,7 @@ env_kwargs:
     time_per_s: -0.1
     safety_stop: -0.5
   shield: iso
+  substeps: 5
 algo: MaskablePPO
 policy: MlpPolicy
 hyperparams:
@@ -27,7 +30,7 @@ n_timesteps: 45000
 seed: 0
 eval_seed_offset: 10000
 command: python -m ttc_gym.agents.train --shield iso --interaction high --seed 0 --out
-  runs/ppo_iso_high --eval-freq 5000 --eval-episodes 10 --no-progress
+  runs/ppo_iso_high --eval-freq 5000 --eval-episodes 10 --no-progress --substeps 5
 wall_s: 3530.264007642003
 model: 'the callback''s best, at 35000 decisions (runs/ppo_iso_high/best/best_model.zip):
   it beat the final model on 40 train-population episodes under ISO, seeds 20000-20039,
