@@ -10,6 +10,7 @@
     ttc-gym perf safety           speed of the safety core        (ttc_gym.benchmarks.perf_safety)
     ttc-gym perf cell             the cell's tick vs raw physics  (ttc_gym.benchmarks.perf_cell)
     ttc-gym perf env              the env's tick vs raw physics   (ttc_gym.benchmarks.perf_env)
+    ttc-gym perf timestep         fidelity and speed per timestep (ttc_gym.benchmarks.perf_timestep)
     ttc-gym train [...]           train MaskablePPO planners      (ttc_gym.benchmarks.train_grid)
     ttc-gym evaluate [...]        evaluate a planner              (ttc_gym.agents.evaluate)
 
@@ -35,6 +36,7 @@ COMMANDS = {
     ("perf", "safety"): "ttc_gym.benchmarks.perf_safety",
     ("perf", "cell"): "ttc_gym.benchmarks.perf_cell",
     ("perf", "env"): "ttc_gym.benchmarks.perf_env",
+    ("perf", "timestep"): "ttc_gym.benchmarks.perf_timestep",
     ("train",): "ttc_gym.benchmarks.train_grid",
     ("evaluate",): "ttc_gym.agents.evaluate",
 }
