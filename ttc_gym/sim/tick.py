@@ -44,7 +44,7 @@ class SimConfig:
     (a gripper pad grazing the tray's wall while placing) sinks 3.9 mm against 2.9 mm; at
     10 ms (1 substep) 5.0 mm. Contacts are soft in MuJoCo: their time constant (``solref``,
     0.02 s by default) should stay at least twice the timestep, which 10 ms only just keeps.
-    The env runs about 1.5x as many simulated seconds per wall second at 5 ms as at 2 ms."""
+    The env runs 1.35-1.4x as many simulated seconds per wall second at 5 ms as at 2 ms."""
     sphere_set: str = "effector"
     """``"effector"``: the chapter's TCP-and-hand pair; ``"whole_body"``: robot links against
     the human's arm (module :mod:`ttc_gym.sim.sensing`)."""
