@@ -40,7 +40,7 @@ from ttc_gym.utils.cli import Parser, atomic_write_bytes, fail
 from ttc_gym.utils.stats import mean_ci95
 
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
-DEFAULT_SUBSTEPS = SimConfig().substeps
+DEFAULT_SUBSTEPS = SimConfig.substeps
 FIELDS = (
     "contacts_moving",
     "contacts_stopped",

@@ -15,7 +15,6 @@ shield's whole-body tick against its effector tick (goal: at most 1.3 times).
 
 from __future__ import annotations
 
-import dataclasses
 import time
 
 import mujoco
@@ -49,18 +48,15 @@ HAND_VELOCITY = np.array([-0.05, 0.0, 0.0])
 
 
 def measure(
-    shield: str, sphere_set: str, ticks: int, repeat: int, substeps: int | None = None
+    shield: str, sphere_set: str, ticks: int, repeat: int, substeps: int = SimConfig.substeps
 ) -> dict[str, float]:
     """Seconds per raw ``mj_step``, per tick, and their ratio (tick / (substeps x step)).
 
     The raw physics replays the very commands the ticks sent (recorded in an untimed pass; the
     cell is deterministic), from the same start: the same trajectory, contacts and solver work,
     with nothing computed between the steps."""
-    sim = SimConfig(sphere_set=sphere_set)
-    if substeps is not None:
-        sim = dataclasses.replace(sim, substeps=substeps)
-    cell = Cell(shield, sim=sim)
-    m, substeps, nu = cell.model, cell.sim_cfg.substeps, cell.model.nu
+    cell = Cell(shield, sim=SimConfig(sphere_set=sphere_set, substeps=substeps))
+    m, nu = cell.model, cell.model.nu
     commands = _run_ticks(cell, ticks, record=True)
     ctrl = commands[:, :nu]
     mocap_pos = commands[:, nu : nu + 3 * m.nmocap].reshape(ticks, m.nmocap, 3)
@@ -104,8 +100,8 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     parser.add_argument(
         "--substeps",
         type=int,
-        default=SimConfig().substeps,
-        help=f"physics steps per tick (default {SimConfig().substeps})",
+        default=SimConfig.substeps,
+        help=f"physics steps per tick (default {SimConfig.substeps})",
     )
     args = parser.parse_args(argv)
     if args.ticks < 1 or args.repeat < 1:

@@ -30,6 +30,7 @@ from ttc_gym.agents.scripted import RandomPlanner
 
 import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 from ttc_gym.envs.tray_collab import TrayCollabEnv
+from ttc_gym.sim.tick import SimConfig
 from ttc_gym.utils.cli import Parser
 
 GOAL_RATIO = 1.3
@@ -103,12 +104,13 @@ def timed_decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]
 
 def env_vs_raw(
     shield: str, decisions: int, repeat: int, sleep: bool = True, human: str = "coworker",
-    substeps: int | None = None,
+    substeps: int = SimConfig.substeps,
 ) -> dict[str, float]:  # fmt: skip
-    more = {} if substeps is None else {"substeps": substeps}
-    env = _Recording(shield=shield, interaction="medium", sleep=sleep, human=human, **more)
+    env = _Recording(
+        shield=shield, interaction="medium", sleep=sleep, human=human, substeps=substeps
+    )
     timed = env.human_model = _TimedHuman(env.human_model)
-    m, substeps = env.model, env.cell.sim_cfg.substeps
+    m = env.model
     best_env = best_raw = float("inf")
     sim_s = wall_s = human_frac = 0.0
     for r in range(repeat):

@@ -23,8 +23,6 @@ The shield and the controller run at 100 Hz whatever the timestep; the physics r
 
 from __future__ import annotations
 
-import dataclasses
-
 import mujoco
 import numpy as np
 
@@ -39,13 +37,9 @@ FAR = np.array([1.3, 0.6, 0.3])  # a hand far away: the shield stays clear
 STILL = np.zeros(3)
 
 
-def _sim(substeps: int) -> SimConfig:
-    return dataclasses.replace(SimConfig(), substeps=substeps)
-
-
 def tracking(substeps: int) -> dict[str, float]:
     """The TCP on a straight segment at 0.2 m/s: largest lag and distance off the line, m."""
-    cell = Cell("ttc", sim=_sim(substeps))
+    cell = Cell("ttc", sim=SimConfig(substeps=substeps))
     cell.settle_at([0.40, -0.20, 0.20])
     start, goal = cell.tcp()[0], np.array([0.55, 0.20, 0.12])
     cell.move_to(goal)
@@ -68,7 +62,9 @@ def stop(substeps: int) -> dict[str, float]:
     """A hand 12 cm ahead of the cruising TCP: the ticks until the TCP stays below 5 mm/s, its
     largest speed after the stopping time, and how far it creeps from there on."""
     cell = Cell(
-        "ttc", controller=ControllerConfig(stopping_time_s=STOP_TICKS / 100), sim=_sim(substeps)
+        "ttc",
+        controller=ControllerConfig(stopping_time_s=STOP_TICKS / 100),
+        sim=SimConfig(substeps=substeps),
     )
     cell.settle_at([0.40, -0.20, 0.20])
     cell.move_to([0.40, 0.30, 0.20])
@@ -96,7 +92,7 @@ def _deepest(model: mujoco.MjModel, data: mujoco.MjData) -> float:
 def contacts(substeps: int, rest_s: float = 60.0) -> dict[str, float]:
     """A token carried to compartment 5 and dropped: the deepest penetration on the way and
     after, and where it lands; the feeders' tokens over ``rest_s``: how far they move."""
-    cell = Cell("none", sim=_sim(substeps))
+    cell = Cell("none", sim=SimConfig(substeps=substeps))
     m, d = cell.model, cell.data
     token = d.xpos[m.body("token_robot_0").id].copy()
     cell.settle_at(token + np.array([0.0, 0.0, 0.08]))
@@ -118,7 +114,7 @@ def contacts(substeps: int, rest_s: float = 60.0) -> dict[str, float]:
         deepest = min(deepest, _deepest(m, d))
     landed = d.xpos[m.body("token_robot_0").id]
     # the feeders' tokens, untouched, with the arm at rest and the hand away
-    still = Cell("none", sim=_sim(substeps))
+    still = Cell("none", sim=SimConfig(substeps=substeps))
     names = [n for n in (m.body(i).name for i in range(m.nbody)) if n.startswith("token_")]
     for _ in range(100):  # 1 s to settle into their contacts
         still.tick(FAR, STILL)
@@ -152,7 +148,7 @@ def speed(values: list[int], decisions: int, repeat: int) -> dict[int, dict[str,
             if wall / sim_s < best[k]["wall_s"] / best[k]["sim_s"]:
                 best[k] = {"wall_s": wall, "sim_s": sim_s}
     for k, env in envs.items():
-        best[k]["tick_s"] = best[k]["wall_s"] / (best[k]["sim_s"] * 100)
+        best[k]["tick_s"] = best[k]["wall_s"] * env.dt_s / best[k]["sim_s"]  # wall s per tick
         best[k]["sim_s_per_wall_s"] = best[k]["sim_s"] / best[k]["wall_s"]
         env.close()
     return best

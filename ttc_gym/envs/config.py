@@ -50,7 +50,7 @@ def build(
     shield, shield_params, human, human_params, interaction, tray_rows, tray_cols,
     nominal_speed_mps, stopping_time_s, sphere_set, sensor_noise_std_m, sensor_latency_s,
     reward_weights, max_episode_s, wait_s, moving_threshold_mps, sleep=True, population="train",
-    substeps=2,
+    substeps=SimConfig.substeps,
 ) -> EnvParts:  # fmt: skip
     """Check every argument of :class:`~ttc_gym.envs.tray_collab.TrayCollabEnv` (but the
     rendering ones) and build its parts; ``ValueError`` naming the first bad one."""

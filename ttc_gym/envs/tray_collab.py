@@ -197,7 +197,7 @@ class TrayCollabEnv(gym.Env):
         camera: str = "overview",
         sleep: bool = True,
         population: str = "train",
-        substeps: int = 2,
+        substeps: int = SimConfig.substeps,
     ):
         config.check_rendering(render_mode, width, height, camera)
         parts = config.build(
