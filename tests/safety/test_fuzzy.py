@@ -15,6 +15,7 @@ from ttc_gym.safety import (
     Trapezoid,
     fuzzy_alpha,
 )
+from ttc_gym.safety.mamdani import MIN_STRENGTH
 
 INF = math.inf
 
@@ -164,6 +165,24 @@ def test_single_path_agrees_with_the_aggregate_for_any_system(system, points):
         x = x[: len(system.inputs)]
         want = system.evaluate(*x)
         assert system.evaluate_one(*x) == pytest.approx(want, rel=1e-12, abs=1e-12), x
+
+
+@pytest.mark.parametrize(("x", "want"), [(1e-299, 7 / 18), (5e-324, 1.0), (1e-310, 1.0)])
+def test_a_rule_firing_weaker_than_min_strength_does_not_fire_on_either_path(x, want):
+    """Found by the property test above: a membership of 5e-324 (the smallest subnormal) fired
+    the rule, and its clipped set underflowed differently on each path (0.0 against 1.0). Output
+    samples y = 0, 0.5, 1 with memberships 1, 0.5, 0 (o = (0, 0, 0, 1)); clipped at t, the
+    aggregate is t, t, 0, linear between: the exact centroid is (t/8 + t/6) / (t/2 + t/4) =
+    7/18 for t = 1e-299 >= MIN_STRENGTH; below it nothing fires, the no-fire value 1."""
+    system = MamdaniSystem(
+        (FuzzyVariable("x0", {"t1": Trapezoid(0.0, 1.0, 1.0, 1.0)}),),
+        FuzzyVariable("y", {"o0": Trapezoid(0.0, 0.0, 0.0, 1.0)}),
+        (FuzzyRule(("t1",), "o0"),),
+        resolution=3,
+    )
+    assert (x >= MIN_STRENGTH) == (want != 1.0)
+    assert system.evaluate(x) == pytest.approx(want, rel=1e-12)
+    assert system.evaluate_one(x) == pytest.approx(want, rel=1e-12)
 
 
 def test_single_path_hand_computed_centroid():

@@ -23,7 +23,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
 
-__all__ = ["FuzzyRule", "FuzzyVariable", "MamdaniSystem", "Trapezoid"]
+__all__ = ["MIN_STRENGTH", "FuzzyRule", "FuzzyVariable", "MamdaniSystem", "Trapezoid"]
+
+MIN_STRENGTH = 1e-300
+"""A rule that fires weaker than this does not fire, on both paths: its clipped set times the
+centroid's weights would underflow into subnormal floats, which keep too few bits for the two
+paths' sums (in different orders) to agree, and a degree of 1e-300 means nothing anyway."""
 
 
 @dataclass(frozen=True)
@@ -235,6 +240,7 @@ class MamdaniSystem:
         per_out = np.stack(
             [np.max([strength[k] for k in g], axis=0) if g else 0.0 * ones for g in groups]
         )
+        per_out[per_out < MIN_STRENGTH] = 0.0  # (NaN stays NaN: it is caught below)
         agg = np.minimum(per_out[:, :, None], mu_out[:, None, :]).max(axis=0)
         den = agg @ w_den
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -292,7 +298,7 @@ def _membership_source(mf: Trapezoid, x: str, const) -> str:
 def _compile_strengths(inputs, rules, out_terms):
     """Compile the rule base into one straight-line function: inputs -> [(strength, term
     index)] of the output terms that fire (strength: max over the term's rules of the min over
-    their antecedents, > 0). Same strengths as the vectorised path of
+    their antecedents, >= :data:`MIN_STRENGTH`). Same strengths as the vectorised path of
     :meth:`MamdaniSystem.evaluate`, several times faster than loops over the rule objects,
     which a 100 Hz control loop notices."""
     consts: dict[str, float] = {}
@@ -302,6 +308,7 @@ def _compile_strengths(inputs, rules, out_terms):
         consts[name] = float(value)
         return name
 
+    min_strength = const(MIN_STRENGTH)
     args = [f"x{i}" for i in range(len(inputs))]
     lines = [f"def strengths({', '.join(args)}):"]
     for i, var in enumerate(inputs):
@@ -319,7 +326,7 @@ def _compile_strengths(inputs, rules, out_terms):
         for k, rule in enumerate(rules):
             if rule.then == term:
                 lines.append(f"    o{j} = r{k} if r{k} > o{j} else o{j}")
-        lines.append(f"    if o{j} > 0.0:")
+        lines.append(f"    if o{j} >= {min_strength}:")
         lines.append(f"        fired.append((o{j}, {j}))")
     lines.append("    return fired")
     namespace = dict(consts)
