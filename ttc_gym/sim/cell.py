@@ -53,6 +53,12 @@ def _floats3(name: str, x) -> list[float]:
     return v
 
 
+def _least(values: list[float]) -> float:
+    """The least of some floats, NaN if any is NaN (as NumPy's ``min``; Python's ``min`` on a
+    list is a fifth of its cost, but keeps or drops a NaN by its place)."""
+    return math.nan if math.isnan(sum(values)) else min(values)
+
+
 class Cell:
     """The collaborative cell, ready to tick.
 
@@ -111,8 +117,8 @@ class Cell:
         # every robot sphere, for the separation of the hand from the robot (metrics, contacts)
         self._body_sites = robot_sphere_sites(m)
         self._body_radii = ROBOT_SPHERE_RADII + HUMAN_SPHERE_RADII[0]
-        # the arm's spheres against every robot sphere (radii summed, (4, 12))
-        self._arm_radii = HUMAN_SPHERE_RADII[1:, None] + ROBOT_SPHERE_RADII[None, :]
+        # the hand's and the arm's spheres against every robot sphere (radii summed, (5, 12))
+        self._person_radii = HUMAN_SPHERE_RADII[:, None] + ROBOT_SPHERE_RADII[None, :]
         # no arm sphere is farther from the hand than the arm is long: beyond this hand
         # separation the arm cannot touch the robot
         self._arm_reach = UPPER_ARM_M + FOREARM_M + float(HUMAN_SPHERE_RADII.max())
@@ -240,10 +246,15 @@ class Cell:
         # times faster than NumPy's per-call overhead on this 100 Hz path
         hand = _floats3("hand_m", hand_m)
         hand_v = _floats3("hand_velocity_mps", hand_velocity_mps)
-        seen = hand if sensed_hand_m is None else _floats3("sensed_hand_m", sensed_hand_m)
+        # a tracker without noise or latency hands back the very arrays it was given
+        seen = (
+            hand
+            if sensed_hand_m is None or sensed_hand_m is hand_m
+            else _floats3("sensed_hand_m", sensed_hand_m)
+        )
         seen_v = (
             hand_v
-            if sensed_hand_velocity_mps is None
+            if sensed_hand_velocity_mps is None or sensed_hand_velocity_mps is hand_velocity_mps
             else _floats3("sensed_hand_velocity_mps", sensed_hand_velocity_mps)
         )
         valid = math.isfinite(hand[0] + hand[1] + hand[2])
@@ -267,13 +278,16 @@ class Cell:
         mujoco.mj_comPos(m, d)
         mujoco.mj_comVel(m, d)
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
-        rel = body_xpos - hand
-        separation = float((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - self._body_radii).min())
         arm_sep = math.inf
-        if valid and separation < self._arm_reach:
-            arm = self.human.arm_spheres(hand)
-            rel = body_xpos[None, :, :] - arm[:, None, :]
-            arm_sep = float((np.sqrt(np.einsum("aij,aij->ai", rel, rel)) - self._arm_radii).min())
+        if valid:  # the hand's and the arm's five spheres against the robot's twelve at once
+            rel = body_xpos - self.human.hand_and_arm_spheres(hand)[:, None, :]
+            gaps = (np.sqrt(np.einsum("aij,aij->ai", rel, rel)) - self._person_radii).tolist()
+            separation = _least(gaps[0])
+            if separation < self._arm_reach:
+                arm_sep = _least(gaps[1] + gaps[2] + gaps[3] + gaps[4])
+        else:  # NaN
+            rel = body_xpos - hand
+            separation = float((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - self._body_radii).min())
         return Tick(
             time_s=t,
             speed_mps=out.speed_mps,

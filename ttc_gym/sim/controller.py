@@ -116,20 +116,35 @@ class Gen3Controller:
         kp = model.actuator_gainprm[self.act, 0]
         kv = -model.actuator_biasprm[self.act, 2]
         self.feedforward = kv / kp
-        self._jacp = np.zeros((3, model.nv))
-        self._jacr = np.zeros((3, model.nv))
-        self._jac6 = np.zeros((6, 7))
+        # mj_jacSite writes the two halves of one (6, nv) array: the arm's columns are then a
+        # view of it, not two copies per tick
+        self._jac_full = np.zeros((6, model.nv))
+        self._jacp, self._jacr = self._jac_full[:3], self._jac_full[3:]
         self._twist = np.zeros(6)
         self._y6 = np.zeros(6)
         self._eye6 = np.eye(6) * cfg.damping_m**2
         self._inv_speed_limits = 1.0 / JOINT_SPEED_LIMITS
+        # the per-joint tail of the tick runs on plain floats (seven of them: a NumPy call each
+        # would cost more than the arithmetic); the same IEEE operations in the same order as
+        # the arrays' (the bounds of a continuous joint are +-inf, so it is never clipped)
+        self._joints = tuple(
+            zip(
+                self._inv_speed_limits.tolist(),
+                self.lo.tolist(),
+                self.hi.tolist(),
+                self.feedforward.tolist(),
+                strict=True,
+            )
+        )
+        act = self.act.tolist()
+        contiguous = act == list(range(act[0], act[0] + 7))
+        self._act = slice(act[0], act[0] + 7) if contiguous else self.act
         self.reset()
 
     def reset(self, orientation: NDArray | None = None) -> None:
         """Hold the current pose: the commanded joints are the measured ones, no segment."""
-        q = self.data.qpos[self.qadr].copy()
-        self.q_cmd = q
-        self.qdot_cmd = np.zeros(7)
+        self._q = self.data.qpos[self.qadr].tolist()
+        self._qdot = [0.0] * 7
         self.start = self.data.site_xpos[self.site].copy()
         self.goal = self.start.copy()
         self.length = 0.0
@@ -237,22 +252,40 @@ class Gen3Controller:
         twist[4] = g * (s02 - s20)
         twist[5] = g * (s10 - s01)
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site)
-        jac = self._jac6
-        jac[:3] = self._jacp[:, self._dofs]
-        jac[3:] = self._jacr[:, self._dofs]
+        jac = self._jac_full[:, self._dofs]
         # damped least squares, qdot = J^T (J J^T + lambda^2 I)^-1 twist, by MuJoCo's own
         # Cholesky routines (a sixth of np.linalg.solve's call overhead on a 6 x 6)
         a6 = jac @ jac.T
         a6 += self._eye6
         mujoco.mju_cholFactor(a6, 0.0)
         mujoco.mju_cholSolve(self._y6, a6, twist)
-        qdot = jac.T @ self._y6
-        over = float((np.abs(qdot) * self._inv_speed_limits).max())
-        if over > 1.0:
-            qdot /= over
-        q_next = self.q_cmd + qdot * dt
-        np.minimum(q_next, self.hi, out=q_next)  # +-inf bounds for the continuous joints
-        np.maximum(q_next, self.lo, out=q_next)
-        self.qdot_cmd = (q_next - self.q_cmd) * (1.0 / dt)
-        self.q_cmd = q_next
-        d.ctrl[self.act] = q_next + self.feedforward * self.qdot_cmd
+        qdot = (jac.T @ self._y6).tolist()
+        joints = self._joints
+        rates = [abs(w) * j[0] for w, j in zip(qdot, joints, strict=True)]
+        over = max(rates)
+        if over > 1.0 and not math.isnan(sum(rates)):  # a NaN rate scales nothing, as before
+            qdot = [w / over for w in qdot]
+        inv_dt = 1.0 / dt
+        q_next, qdot_cmd, ctrl = [], [], []
+        for q, w, (_, lo, hi, ff) in zip(self._q, qdot, joints, strict=True):
+            qn = q + w * dt
+            if qn > hi:  # NaN passes both tests, as through np.minimum and np.maximum
+                qn = hi
+            if qn < lo:
+                qn = lo
+            qd = (qn - q) * inv_dt
+            q_next.append(qn)
+            qdot_cmd.append(qd)
+            ctrl.append(qn + ff * qd)
+        self._q, self._qdot = q_next, qdot_cmd
+        d.ctrl[self._act] = ctrl
+
+    @property
+    def q_cmd(self) -> NDArray[np.float64]:
+        """The commanded joint positions, rad (7)."""
+        return np.array(self._q)
+
+    @property
+    def qdot_cmd(self) -> NDArray[np.float64]:
+        """The commanded joint rates, rad/s (7)."""
+        return np.array(self._qdot)

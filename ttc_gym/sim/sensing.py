@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ttc_gym.safety import SafetyMonitor, SphereSet, _checks
-from ttc_gym.sim.human_body import HumanBody, elbow_position
+from ttc_gym.sim.human_body import HumanBody
 
 SPHERE_SETS = ("effector", "whole_body")
 
@@ -92,6 +92,13 @@ class Sensing:
         self._robot_set = SphereSet(
             np.zeros((n, 3)), np.zeros((n, 3)), self.robot_radii, ROBOT_SPHERE_NAMES[:n]
         )
+        # v + w x r for all the set's spheres with few NumPy calls: flat indices into cvel of
+        # (w[:, YZX], w[:, ZXY]) and of the linear part, and into r of (r[:, ZXY], r[:, YZX])
+        rows = self.body_ids[:, None] * 6
+        self._w_idx = np.stack((rows + _YZX, rows + _ZXY))
+        self._lin_idx = rows + np.arange(3, 6)
+        centres = np.arange(n)[:, None] * 3
+        self._r_idx = np.stack((centres + _ZXY, centres + _YZX))
         self._tcp = self.site_ids[0]
         self._tcp_body = self.body_ids[0]
         self._tcp_root = self.root_ids[0]
@@ -118,11 +125,14 @@ class Sensing:
         """All robot spheres of the set: centres (n, 3) m and velocities (n, 3) m/s."""
         d = self.data
         p = d.site_xpos[self.site_ids]
-        cvel = d.cvel[self.body_ids]
-        w, r = cvel[:, :3], p - d.subtree_com[self.root_ids]
-        # v + w x r, the cross product by precomputed column permutations (np.cross is slower)
-        a, b = _YZX, _ZXY
-        return p, cvel[:, 3:] + w[:, a] * r[:, b] - w[:, b] * r[:, a]
+        r = p - d.subtree_com[self.root_ids]
+        # v + w x r, the cross product by precomputed permutations (np.cross is slower):
+        # (v + w_yzx r_zxy) - w_zxy r_yzx, in that order
+        cvel = d.cvel.ravel()  # a view
+        cross = cvel[self._w_idx] * r.ravel()[self._r_idx]
+        v = cvel[self._lin_idx] + cross[0]
+        v -= cross[1]
+        return p, v
 
     def robot_set(self) -> SphereSet:
         return self._robot_set.moved(*self.robot())  # the radii and names were checked once
@@ -171,7 +181,7 @@ class WholeBodySensing(Sensing):
 
     def decide(self, monitor, tcp, hand, hand_v, ok=True):
         if ok and math.isfinite(hand[0] + hand[1] + hand[2]):
-            arm = self.body.spheres(hand, elbow_position(self.body.shoulder, hand))
+            arm = self.body.hand_and_arm_spheres(hand)
         else:  # the shield sees the bad reading and stops
             arm = np.full((5, 3), np.nan)
         return monitor.step_sets(self.robot_set(), self.human_set(arm, hand_v))
