@@ -297,6 +297,24 @@ def test_fuzzy_instant_path_is_its_worst_pair_decided_alone():
         assert got.margin == pytest.approx(worst.margin, rel=1e-12, abs=1e-15)
 
 
+def test_ttc_instant_path_hands_an_overflow_to_the_general_path():
+    # finite readings whose squares overflow: the lean path must not decide on an inf or a NaN
+    shield = make_shield("ttc")
+    robot = SphereSet(
+        np.array([[0, 0, 0], [1e200, 0, 0.0]]), np.array([[0.1, 0, 0], [0, 0, 0]]), 0.05
+    )
+    human = SphereSet(np.array([[0.5, 0, 0.0]]), np.array([[-1e200, 0, 0.0]]), 0.05)
+    want, got = shield.decide_sets(robot, human).at(), shield.decide_sets_one(robot, human)
+    assert got.stop and got.reason == want.reason == "invalid_input"
+    assert (got.robot_index, got.human_index) == (want.robot_index, want.human_index)
+    # without the overflow: decided on the lean path, as the general one does (1.333 s ahead)
+    robot = SphereSet(robot.positions.clip(max=1.0), robot.velocities, 0.05)
+    calm = SphereSet(np.array([[0.5, 0, 0.0]]), np.array([[-0.2, 0, 0.0]]), 0.05)
+    want, got = shield.decide_sets(robot, calm).at(), shield.decide_sets_one(robot, calm)
+    assert tuple(got) == tuple(want) and not got.stop
+    assert got.value == pytest.approx(0.4 / 0.3, rel=1e-12)
+
+
 def test_instant_path_bad_data_and_batches_take_the_general_path():
     shield = make_shield("fuzzy_iso")
     robot = SphereSet(np.array([[0, 0, 0], [0.3, 0, 0.0]]), np.zeros((2, 3)), 0.05)
