@@ -1,0 +1,23 @@
+TrayCollab-v0:
+  n_envs: 2
+  n_timesteps: 45000
+  policy: MlpPolicy
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  ent_coef: 0.01
+  clip_range: 0.2
+  policy_kwargs:
+    net_arch:
+    - 64
+    - 64
+  env_kwargs:
+    interaction: high
+    population: train
+    reward_weights:
+      robot_fill: 0.0
+      time_per_s: -0.1
+      safety_stop: -0.5
