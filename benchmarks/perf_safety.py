@@ -21,6 +21,8 @@ from ttc_gym.utils.cli import Parser
 
 GOAL_BATCH_RATIO = 1.5
 GOAL_DECISION_US = 10.0
+GOAL_DECISION_US_BY_SHIELD = {"fuzzy_iso": 3.0}
+"""A tighter goal for one shield's single decision (Fuzzy ISO: 3 us, the speed issue's)."""
 VARIED = 256  # states of the batch (uniform positions in a 2 m cube, N(0, 0.3) m/s velocities)
 
 
@@ -118,9 +120,10 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     print(f"  {'':10s} {'one state':>9s}  {f'{len(states)} varied':>10s}")
     for name, sec in single.items():
         us, us_varied = sec * 1e6, varied[name] * 1e6
+        goal = GOAL_DECISION_US_BY_SHIELD.get(name, GOAL_DECISION_US)
         print(
-            f"  {name:10s} {us:6.2f} us  {us_varied:7.2f} us   (goal <= {GOAL_DECISION_US:.0f} us)"
-            f"  {'OK' if max(us, us_varied) <= GOAL_DECISION_US else 'MISSED'}"
+            f"  {name:10s} {us:6.2f} us  {us_varied:7.2f} us   (goal <= {goal:g} us)"
+            f"  {'OK' if max(us, us_varied) <= goal else 'MISSED'}"
         )
     return {
         "ratio": ratio,

@@ -340,3 +340,31 @@ def test_fuzzy_output_range_bounds_every_alpha(d_dot, v_dot):
     assert low <= DEFAULT_FUZZY_ISO.evaluate_one(d_dot, v_dot) <= high
     assert low <= DEFAULT_FUZZY_ISO.evaluate(d_dot, v_dot) <= high
     assert 0.2 < low < 0.26 and high == pytest.approx(1.0)  # the low set's foot, no relaxation
+
+
+_vec = st.lists(st.floats(-3.0, 3.0, allow_nan=False), min_size=3, max_size=3)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    p_r=_vec,
+    v_r=_vec,
+    p_h=_vec,
+    v_h=_vec,
+    mode=st.sampled_from(("directed", "directed_clamped", "magnitude")),
+    surface=st.booleans(),
+    stopping_speed=st.sampled_from((None, 0.3)),
+    same_place=st.booleans(),
+)
+def test_fuzzy_single_pair_is_iso_with_its_alpha_to_the_bit(
+    p_r, v_r, p_h, v_h, mode, surface, stopping_speed, same_place
+):
+    # FuzzyISOShield._pair writes out ISOShield._pair with _scale and speed_part (the hot path):
+    # ISOShield._pair on the same shield composes them as they were, and must agree exactly
+    params = ISOParams(speed_mode=mode, stopping_speed_mps=stopping_speed, intrusion_m=0.01)
+    shield = FuzzyISOShield(params, surface_distance=surface)
+    if same_place:
+        p_h = list(p_r)  # the robot's and the hand's centres coincide: no direction
+    want = ISOShield._pair(shield, p_r, v_r, p_h, v_h, 0.1)
+    got = shield._pair(p_r, v_r, p_h, v_h, 0.1)
+    assert np.array_equal(np.array(got), np.array(want), equal_nan=True)

@@ -181,16 +181,25 @@ class Shield(ABC):
     ) -> ShieldDecision:
         """Decide one tick for the robot sphere (centre p_r in m, velocity v_r in m/s) and the
         human sphere (p_h, v_h), with this shield's radii."""
-        p_r, v_r = _as3("p_r", p_r), _as3("v_r", v_r)
-        p_h, v_h = _as3("p_h", p_h), _as3("v_h", v_h)
-        if not _numbers12(p_r, v_r, p_h, v_h):
-            return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
-        rel = (p_r[0] - p_h[0], p_r[1] - p_h[1], p_r[2] - p_h[2],
-               v_r[0] - v_h[0], v_r[1] - v_h[1], v_r[2] - v_h[2])  # fmt: skip
-        if not math.isfinite(sum(rel)) and not all(map(math.isfinite, rel)):
-            # finite readings whose relative position or velocity overflows: invalid, as in
-            # decide_batch (which works on the relative vectors), whatever the criterion reads;
-            # the sum is the fast test, each difference is looked at only if it overflows
+        # NumPy 3-vectors, the common case, become lists here; anything else goes through _as3
+        nd = np.ndarray
+        p_r = p_r.tolist() if type(p_r) is nd and p_r.shape == (3,) else _as3("p_r", p_r)
+        v_r = v_r.tolist() if type(v_r) is nd and v_r.shape == (3,) else _as3("v_r", v_r)
+        p_h = p_h.tolist() if type(p_h) is nd and p_h.shape == (3,) else _as3("p_h", p_h)
+        v_h = v_h.tolist() if type(v_h) is nd and v_h.shape == (3,) else _as3("v_h", v_h)
+        try:
+            total = (p_r[0] - p_h[0]) + (p_r[1] - p_h[1]) + (p_r[2] - p_h[2]) + (
+                v_r[0] - v_h[0]) + (v_r[1] - v_h[1]) + (v_r[2] - v_h[2])  # fmt: skip
+        except TypeError:
+            _numbers12(p_r, v_r, p_h, v_h)  # a ValueError naming the vector with a non-number
+            raise
+        if not math.isfinite(total) and not all(
+            math.isfinite(a - b) for a, b in zip((*p_r, *v_r), (*p_h, *v_h), strict=True)
+        ):
+            # a reading that is not finite makes its difference not finite (inf - inf is NaN),
+            # and finite readings whose relative position or velocity overflows are invalid
+            # too, as in decide_batch (which works on the relative vectors), whatever the
+            # criterion reads; the sum is the fast test, each difference is looked at only then
             return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
         value, threshold = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
         return _verdict(value, threshold, self._clear_scale(value), 0, 0)

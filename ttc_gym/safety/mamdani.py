@@ -262,7 +262,11 @@ class MamdaniSystem:
         fired = firing(*x)  # [(strength, term)] of the terms that fire
         if not fired:
             return self.no_fire_value
-        if len(fired) > 1:
+        n = len(fired)
+        if n == 2:  # the common case: the order sort(reverse=True) gives, without the sort
+            if fired[0] < fired[1]:
+                fired.reverse()
+        elif n > 2:
             fired.sort(reverse=True)  # strongest first (the order of ties does not matter)
         tables = levels.tables
         t, j = fired[0]
@@ -271,6 +275,8 @@ class MamdaniSystem:
         i = bisect_right(values, t)
         den = m_den[i] + t * w_den[i]
         num = m_num[i] + t * w_num[i]
+        if n == 1:
+            return num / den if den > 0.0 else self.no_fire_value
         for t, j in fired[1:]:
             i = bisect_right(values, t)  # the band of the terms so far ends at this level
             den -= m_den[i] + t * w_den[i]

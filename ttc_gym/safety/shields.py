@@ -228,6 +228,43 @@ class FuzzyISOShield(ISOShield):
             return self.fuzzy._evaluate_finite((d_dot, v_dot))
         return math.nan
 
+    def _pair(self, p_r, v_r, p_h, v_h, radius_sum):
+        """:meth:`ISOShield._pair` with :meth:`_scale` and :meth:`~.iso.ISOParams.speed_part`
+        written out: their very operations, in their order, in one call (each call saved on
+        this 100 Hz path is a tenth of a microsecond; a test holds the two to the bit)."""
+        params = self.params
+        vr0, vr1, vr2 = v_r
+        vh0, vh1, vh2 = v_h
+        dx, dy, dz = p_r[0] - p_h[0], p_r[1] - p_h[1], p_r[2] - p_h[2]
+        centre = math.sqrt(dx * dx + dy * dy + dz * dz)
+        value, floor = (centre - radius_sum, 0.0) if self.surface_distance else (centre, radius_sum)
+        if params.speed_mode == "directed" and centre > 0.0:
+            # directed_speeds_pair's directed reading, on -(dx, dy, dz) (negation is exact)
+            vr = -(vr0 * dx + vr1 * dy + vr2 * dz) / centre
+            vh = (vh0 * dx + vh1 * dy + vh2 * dz) / centre
+        else:
+            vh, vr = directed_speeds_pair(p_r, v_r, p_h, v_h, params.speed_mode)
+        d_dot = (
+            (dx * (vr0 - vh0) + dy * (vr1 - vh1) + dz * (vr2 - vh2)) / centre
+            if centre > 0.0
+            else 0.0
+        )
+        v_dot = vr0 * vh0 + vr1 * vh1 + vr2 * vh2
+        # finite inputs can still overflow d_dot or v_dot: then alpha, and so S, is NaN (a stop)
+        alpha = (
+            self.fuzzy._evaluate_finite((d_dot, v_dot))
+            if math.isfinite(d_dot + v_dot)
+            else math.nan
+        )
+        v_s = vr if params.stopping_speed_mps is None else params.stopping_speed_mps
+        t_r, t_s = params.reaction_time_s, params.stopping_time_s
+        s = alpha * (vh * (t_r + t_s) + vr * t_r + v_s * t_s) + (
+            params.intrusion_m + params.robot_uncertainty_m + params.sensor_uncertainty_m
+        )
+        if not (math.isfinite(value) and math.isfinite(s)):
+            return math.nan, math.nan  # overflow: a stop for invalid input, never the floor
+        return value, (s if s > floor else floor)
+
     def _scale_batch(self, p, v, v_r, v_h):
         norm = np.sqrt(_dot(p, p))
         d_dot = np.where(norm > 0.0, _dot(p, v) / np.where(norm > 0.0, norm, 1.0), 0.0)
