@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ttc_gym.safety import ISOShield
-from ttc_gym.sim.cell import LAMP_COLOURS, Cell, SimConfig
+from ttc_gym.sim.cell import LAMP_COLOURS, Cell, SimConfig, _least
 
 FAR, STILL = np.array([1.3, 0.6, 0.3]), np.zeros(3)
 
@@ -221,3 +221,12 @@ def test_a_scaling_shield_slows_the_robot_smoothly_on_its_line_instead_of_stoppi
 def test_the_cell_takes_a_scaling_shield_on_the_effector_pair_only():
     with pytest.raises(ValueError, match="effector pair only"):
         Cell("iso_scaled", sim=SimConfig(sphere_set="whole_body"))
+
+
+def test_least_is_numpys_min_nan_included():
+    # the separations' minimum on plain floats: NumPy's rule, whatever the NaN's place
+    nan, inf = float("nan"), float("inf")
+    for values in ([3.0, 1.0, 2.0], [1.0, nan], [nan, 1.0], [inf, -inf, 0.0], [inf, 2.0]):
+        want = float(np.min(values))
+        got = _least(values)
+        assert got == want or (np.isnan(got) and np.isnan(want)), values
