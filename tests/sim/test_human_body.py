@@ -97,3 +97,5 @@ def test_hand_and_arm_spheres_are_the_spheres_and_follow_a_hand_changed_in_place
     moved = body.hand_and_arm_spheres(hand)
     assert np.array_equal(moved, body.spheres(hand, elbow_position(body.shoulder, hand)))
     assert moved[0, 0] == 0.5 and first[0, 0] == 0.6
+    as_array = body.hand_and_arm_spheres(np.array(hand))  # an array is taken by value too
+    assert np.array_equal(as_array, moved)

@@ -129,6 +129,8 @@ class HumanBody:
         :func:`elbow_position`, (5, 3), read-only: the hand's centre, then :meth:`arm_spheres`.
         The last result is kept: the tick asks twice for the same hand (the whole-body sensing,
         then the separation), and gets the same array."""
+        if type(hand) is not list:  # a tuple or an array: as a list (compared by value below)
+            hand = [float(hand[0]), float(hand[1]), float(hand[2])]
         if hand == self._last_hand:
             return self._last_spheres
         out = np.array([hand, *self._arm_rows(hand, elbow_position(self._s, hand))])
