@@ -275,8 +275,6 @@ class MamdaniSystem:
         i = bisect_right(values, t)
         den = m_den[i] + t * w_den[i]
         num = m_num[i] + t * w_num[i]
-        if n == 1:
-            return num / den if den > 0.0 else self.no_fire_value
         for t, j in fired[1:]:
             i = bisect_right(values, t)  # the band of the terms so far ends at this level
             den -= m_den[i] + t * w_den[i]

@@ -79,25 +79,6 @@ class TTCShield(Shield):
         ttc = ttc_relative(p.reshape(-1, 3), v.reshape(-1, 3), radius.reshape(-1))
         return ttc.reshape(radius.shape), self.ttstop_s
 
-    def _instant(self, p, v, v_r, v_h, radius):
-        """:func:`~.ttc.ttc_relative`'s very operations, in its order, without its care for
-        numbers that are not finite: those (an overflow of finite readings) go to the general
-        path. A third fewer NumPy calls (the caller ignores floating-point warnings)."""
-        a, beta, c = _dot(v, v), _dot(p, v), _dot(p, p)
-        c = c - radius * radius
-        disc = beta * beta
-        disc -= a * c
-        # disc finite means beta^2 and a c are, and so a, beta and c (inf times anything is inf
-        # or NaN): one sum tests them all
-        if not math.isfinite(disc.sum()):
-            return self._batch(p, v, v_r, v_h, radius)
-        ttc = np.sqrt(disc)
-        ttc -= beta
-        ttc = np.divide(c, ttc)
-        ttc[~((beta < 0.0) & (disc >= 0.0))] = np.inf  # not closing, or passing wide
-        ttc[c <= 0.0] = 0.0  # in contact
-        return ttc, self.ttstop_s
-
     def _params(self):
         return f"ttstop_s={self.ttstop_s}, " + super()._params()
 

@@ -87,10 +87,16 @@ def ttc_relative(
         ttc = np.divide(c, root)
     closing = beta < 0.0
     ttc[~(closing & (disc >= 0.0))] = np.inf
-    ttc[closing & ~np.isfinite(disc)] = np.nan  # beta^2 or a c overflowed: cannot tell
+    # A finite disc means beta^2 and a c are finite, and so a, beta and c (inf times anything
+    # is inf or NaN): one sum tells that the two masks for numbers that are not finite below
+    # would be empty (the usual case, and a control loop's: it skips four array passes).
+    finite = math.isfinite(disc.sum())
+    if not finite:
+        ttc[closing & ~np.isfinite(disc)] = np.nan  # beta^2 or a c overflowed: cannot tell
     ttc[c <= 0.0] = 0.0
-    # Any non-finite component of p or v makes c or a non-finite (inf or NaN): flag it as NaN.
-    ttc[~(np.isfinite(a) & np.isfinite(c))] = np.nan
+    if not finite:
+        # Any non-finite component of p or v makes c or a non-finite (inf or NaN): NaN.
+        ttc[~(np.isfinite(a) & np.isfinite(c))] = np.nan
     return ttc
 
 

@@ -287,7 +287,7 @@ class Cell:
             separation = _least(gaps[0])
             if separation < self._arm_reach:
                 arm_sep = _least(gaps[1] + gaps[2] + gaps[3] + gaps[4])
-        else:  # NaN
+        else:  # a hand that is not finite: the separation is NaN or inf, and no arm is placed
             rel = body_xpos - hand
             separation = float((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - self._body_radii).min())
         return Tick(
