@@ -223,3 +223,43 @@ def test_async_vector_env():
     obs, r, term, trunc, info = envs.step(np.array([12, 12]))  # both wait
     np.testing.assert_allclose(info["sim_time_s"], 1.0, atol=0.011)
     envs.close()
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"shield": "ttc"},
+        {"shield": "iso", "sphere_set": "whole_body"},
+        {"shield": "fuzzy_iso", "sensor_noise_std_m": 0.01, "sensor_latency_s": 0.05},
+    ],
+)
+def test_a_deep_copy_continues_bit_for_bit(kw):
+    """``copy.deepcopy(env)`` mid-episode (for planning by rollouts): the copy and the original
+    give the same observations, rewards and infos for the same actions. The controller's
+    Jacobian halves are views of one array, which a plain copy would split (then the copy's arm
+    drifted by 1e-5 within a step)."""
+    import copy
+
+    env = gym.make("TrayCollab-v0", interaction="high", **kw)
+    obs, _ = env.reset(seed=3)
+    planner = RandomPlanner(3)
+    for _ in range(2):
+        obs, *_ = env.step(planner.act(obs, env.unwrapped.action_masks()))
+    twin = copy.deepcopy(env)
+    assert twin.unwrapped.data is not env.unwrapped.data
+    c = twin.unwrapped.cell.controller
+    assert np.shares_memory(c._jacp, c._jac_full) and np.shares_memory(c._jacr, c._jac_full)
+    steps = 0
+    for _ in range(4):
+        a = planner.act(obs, env.unwrapped.action_masks())
+        obs, r, term, trunc, info = env.step(a)
+        obs2, r2, term2, trunc2, info2 = twin.step(a)
+        np.testing.assert_array_equal(obs, obs2)
+        assert (r, term, trunc) == (r2, term2, trunc2)
+        assert {k: v for k, v in info.items() if k != "action_mask"} == {
+            k: v for k, v in info2.items() if k != "action_mask"
+        }
+        steps += 1
+        if term or trunc:
+            break
+    assert steps >= 2 and env.unwrapped.data.time > 3.0

@@ -141,6 +141,17 @@ class Gen3Controller:
         self._act = slice(act[0], act[0] + 7) if contiguous else self.act
         self.reset()
 
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["_jacp"], state["_jacr"]  # views of _jac_full: a copy must not lose that
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """A copy (``copy.deepcopy`` of the env, a pickle) writes its Jacobian halves into its
+        own ``_jac_full`` again: NumPy copies a view as an array of its own."""
+        self.__dict__.update(state)
+        self._jacp, self._jacr = self._jac_full[:3], self._jac_full[3:]
+
     def reset(self, orientation: NDArray | None = None) -> None:
         """Hold the current pose: the commanded joints are the measured ones, no segment."""
         self._q = self.data.qpos[self.qadr].tolist()
