@@ -9,6 +9,12 @@ prints the team's ceiling, ``60 / t_robot + 60 / t_human`` targets per minute: b
 all the time, never in each other's way, no stop, no end effect. A planner only chooses the
 robot's order, so it cannot beat this rate; planner comparisons should be read against it.
 
+The tray holds whole tokens, so the end effect can be bounded too: with ``n`` compartments
+split ``k`` to the robot and ``n - k`` to the person, the tray is full no sooner than
+``max(k t_robot, (n - k) t_human)``, at best for the best ``k``
+(:func:`whole_token_ceiling`); averaged over the people (each one's own ``t_human``) this is
+the whole-token ceiling, the same assumptions otherwise.
+
 The co-worker is the reactive one, drawn from ``--population`` (``train`` or the held-out
 ``test``) on seeds 0.. (one person per seed). While it works alone the robot waits at its safe
 pose beside its feeder; that robot never moves, so no shield is needed to keep the person safe,
@@ -41,6 +47,14 @@ class _Wait:
         return len(mask) - 1
 
 
+def whole_token_ceiling(n: int, t_robot_s: float, t_human_s: float) -> float:
+    """Targets per minute of the best split of ``n`` whole tokens between a robot at
+    ``t_robot_s`` and a person at ``t_human_s`` per token, both busy from the start (module
+    docstring)."""
+    makespan = min(max(k * t_robot_s, (n - k) * t_human_s) for k in range(n + 1))
+    return 60.0 * n / makespan
+
+
 def ceiling(
     episodes: int = 3, interaction: str = "high", shield: str = "ttc", population: str = "train"
 ) -> dict[str, float]:
@@ -71,6 +85,9 @@ def ceiling(
         "robot_s_per_token": r,
         "human_s_per_token": h,
         "ceiling_targets_per_min": 60 / r + 60 / h,
+        "whole_token_ceiling_targets_per_min": float(
+            np.mean([whole_token_ceiling(n, r, t) for t in human])
+        ),
         "population": population,
         "episodes": episodes,
     }
@@ -91,7 +108,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     print(
         f"robot alone {c['robot_s_per_token']:.2f} s/token, co-worker ({args.population}) alone "
         f"{c['human_s_per_token']:.2f} s/token: ceiling {c['ceiling_targets_per_min']:.2f} "
-        "targets/min"
+        f"targets/min; whole tokens, each person's own time: "
+        f"{c['whole_token_ceiling_targets_per_min']:.2f}"
     )
     return c
 

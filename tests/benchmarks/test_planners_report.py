@@ -50,7 +50,18 @@ def test_ceiling_is_the_sum_of_the_two_rates():
         60 / c["robot_s_per_token"] + 60 / c["human_s_per_token"]
     )
     assert c["population"] == "train"
+    assert c["whole_token_ceiling_targets_per_min"] <= c["ceiling_targets_per_min"]
     # the held-out population's person of seed 0 is another person: another time per token
     other = planner_ceiling.ceiling(episodes=1, population="test")
     assert other["population"] == "test" and other["robot_s_per_token"] == c["robot_s_per_token"]
     assert other["human_s_per_token"] != c["human_s_per_token"]
+
+
+def test_whole_token_ceiling_by_hand():
+    """12 tokens, a robot at 7.85 s and a person at 4.64 s per token: 4 to the robot (31.4 s)
+    and 8 to the person (37.12 s) beat 5 and 7 (39.25 s): 12 in 37.12 s, 19.40 per minute,
+    against 20.57 for the sum of the rates. Equal agents split evenly."""
+    assert planner_ceiling.whole_token_ceiling(12, 7.85, 4.64) == pytest.approx(720 / 37.12)
+    assert planner_ceiling.whole_token_ceiling(4, 5.0, 5.0) == pytest.approx(24.0)
+    assert planner_ceiling.whole_token_ceiling(3, 5.0, 5.0) == pytest.approx(18.0)  # 2 and 1
+    assert planner_ceiling.whole_token_ceiling(1, 100.0, 4.0) == pytest.approx(15.0)
