@@ -177,7 +177,8 @@ def evaluation_metrics(info: dict, sim_time_s: float) -> dict[str, float | None]
     }
 
 
-def _env(shield: str, interaction: str, env_kwargs: dict):
+def make_env(shield: str, interaction: str, env_kwargs: dict):
+    """``TrayCollab-v0`` with these settings (registered on first use)."""
     import gymnasium as gym
 
     import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
@@ -189,7 +190,7 @@ def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
     from ttc_gym.agents.scripted import run_episode
 
     planner_name, shield, interaction, seeds, env_kwargs = job
-    env = _env(shield, interaction, env_kwargs)
+    env = make_env(shield, interaction, env_kwargs)
     planner = make(planner_name, env, None)
     rows = []
     for seed in seeds:
@@ -252,7 +253,7 @@ def table(doc: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from ttc_gym.utils.cli import Parser, atomic_write_text, fail
+    from ttc_gym.utils.cli import Parser, fail
 
     parser = Parser(prog="ttc-gym evaluate", description=__doc__.split("\n\n")[0])
     parser.add_argument(
@@ -282,7 +283,7 @@ def main(argv: list[str] | None = None) -> dict:
         fail(f"--out must be a folder, got the file {args.out}")
     try:  # everything an episode needs, once here: a bad model ends in one line, not N workers
         env_kwargs = {"max_episode_s": args.max_episode_s, "population": args.population}
-        env = _env(args.shield, args.interaction, env_kwargs)
+        env = make_env(args.shield, args.interaction, env_kwargs)
         try:
             obs, _ = env.reset(seed=args.seed)
             make(args.planner, env, args.seed).act(obs, env.unwrapped.action_masks())
@@ -299,14 +300,21 @@ def main(argv: list[str] | None = None) -> dict:
         args.workers,
         env_kwargs,
     )
-    sys.stdout.write(table(doc))
-    if args.out is not None:
-        try:
-            args.out.mkdir(parents=True, exist_ok=True)
-            atomic_write_text(args.out / "evaluation.json", json.dumps(doc, indent=2) + "\n")
-        except OSError as exc:
-            fail(f"cannot write into --out {args.out}: {exc}")
+    report(doc, args.out)
     return doc
+
+
+def report(doc: dict, out: Path | None) -> None:
+    """Print ``doc``'s table and, with ``out``, write ``out/evaluation.json`` (atomically)."""
+    from ttc_gym.utils.cli import atomic_write_text, fail
+
+    sys.stdout.write(table(doc))
+    if out is not None:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(out / "evaluation.json", json.dumps(doc, indent=2) + "\n")
+        except OSError as exc:
+            fail(f"cannot write into --out {out}: {exc}")
 
 
 if __name__ == "__main__":
