@@ -22,16 +22,17 @@ to the end of the episode, with nearest-first after it (the base heuristic):
   reads the person from the observation knows less than this one.
 
 The gap from nearest-first to ``lookahead`` shows what knowing the person wins with this many
-futures; the gap from ``lookahead`` to ``clairvoyant`` is what only knowing the future
-can win. A rollout runs on a copy of the env at the decision (``copy.deepcopy``, which
-continues bit for bit as the original would), once per allowed action (and future) per
-decision. ``DIR/evaluation.json`` has the schema of ``ttc-gym evaluate`` (the planner named ``clairvoyant`` or ``lookahead4``, plus
-``rollouts`` and ``actions`` per episode), so ``planners_report`` pairs it with nearest-first's
-evaluation on the common seeds. ``lookahead`` adds what deviating from nearest-first is worth
-at each of its decisions (:func:`_advantages`), summed per episode (``advantage_upper``,
-``advantage_split``) and averaged with 95 % CIs (``advantage``): the first is biased up (the
-best of noisy means), the second scores the action chosen on half the futures on the other
-half.
+futures; the gap from ``lookahead`` to ``clairvoyant`` is what only knowing the future can win.
+A rollout runs on a copy of the env at the decision (``copy.deepcopy``, which continues bit for
+bit as the original would), once per allowed action (and future) per decision.
+
+``DIR/evaluation.json`` has the schema of ``ttc-gym evaluate`` (the planner named
+``clairvoyant`` or ``lookahead4``, plus ``rollouts`` and ``actions`` per episode), so
+``planners_report`` pairs it with nearest-first's evaluation on the common seeds.
+``lookahead`` adds what deviating from nearest-first is worth at each of its decisions
+(:func:`_advantages`), summed per episode (``advantage_upper``, ``advantage_split``) and
+averaged with 95 % CIs (``advantage``): the first is biased up (the best of noisy means), the
+second scores the action chosen on half the futures on the other half.
 """
 
 from __future__ import annotations
@@ -103,7 +104,9 @@ def clairvoyant(env, seed: int, base) -> tuple[list[int], int]:
 
 def lookahead(env, seed: int, base, futures: int) -> tuple[list[int], int, list[dict]]:
     """Each allowed action's mean over ``futures`` sampled futures (module docstring): the
-    actions taken, the number of rollouts run, and per decision with a choice the estimates of
+    actions taken, the number of rollouts run, and per decision with a choice its index among
+    the episode's decisions (``step``), the number of allowed actions, nearest-first's action
+    and the one taken (``nearest``, ``choice``; the wait is ``n``), and the estimates of
     :func:`_advantages`."""
     u = env.unwrapped
     obs, _ = env.reset(seed=seed)
@@ -128,7 +131,15 @@ def lookahead(env, seed: int, base, futures: int) -> tuple[list[int], int, list[
             best = max(allowed, key=lambda a: means[a])
             if means[best] > means[default]:
                 choice = best
-            decisions.append({"allowed": len(allowed), **_advantages(scores, default)})
+            decisions.append(
+                {
+                    "step": len(prefix),
+                    "allowed": len(allowed),
+                    "nearest": default,
+                    "choice": choice,
+                    **_advantages(scores, default),
+                }
+            )
         prefix.append(choice)
         obs, _, terminated, truncated, _ = env.step(choice)
         done = terminated or truncated

@@ -75,7 +75,8 @@ def test_lookahead_scores_each_action_over_sampled_futures():
     assert again["per_episode"][0]["actions"] == row["actions"]  # seeded: the same episode
     assert doc["planner"] == "lookahead2" and doc["futures"] == 2
     first = row["decisions"][0]  # what deviating from nearest-first is worth there
-    assert first["allowed"] == len(means)
+    assert first["allowed"] == len(means) and first["step"] == 0
+    assert first["nearest"] == default and first["choice"] == row["actions"][0]
     assert first["upper"] == pytest.approx(max(means.values()) - means[default], abs=1e-12)
     assert row["advantage_upper"] == pytest.approx(sum(d["upper"] for d in row["decisions"]))
 
