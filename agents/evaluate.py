@@ -202,6 +202,20 @@ def _run(job: tuple[str, str, str, list[int], dict]) -> list[dict]:
     return rows
 
 
+def map_seeds(run, job, seeds: list[int], workers: int) -> list[dict]:
+    """The rows of ``run(job(chunk))`` over chunks of ``seeds`` (twice as many as ``workers``,
+    so a slow chunk does not hold a worker idle), in seed order; on a process pool when
+    ``workers > 1`` (``run`` and the jobs must pickle; ``job`` runs here)."""
+    chunks = np.array_split(np.array(seeds), max(1, min(workers * 2, len(seeds))))
+    jobs = [job(c.tolist()) for c in chunks if c.size]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            parts = list(pool.map(run, jobs))
+    else:
+        parts = [run(j) for j in jobs]
+    return [r for part in parts for r in part]
+
+
 def evaluate(
     planner: str,
     shield: str,
@@ -211,17 +225,12 @@ def evaluate(
     workers: int = 2,
     env_kwargs: dict | None = None,
 ) -> dict:
-    seeds = list(range(seed, seed + episodes))
-    chunks = [
-        c.tolist() for c in np.array_split(np.array(seeds), max(1, min(workers * 2, episodes)))
-    ]
-    jobs = [(planner, shield, interaction, c, env_kwargs or {}) for c in chunks if c]
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            parts = list(pool.map(_run, jobs))
-    else:
-        parts = [_run(j) for j in jobs]
-    rows = [r for part in parts for r in part]
+    rows = map_seeds(
+        _run,
+        lambda chunk: (planner, shield, interaction, chunk, env_kwargs or {}),
+        list(range(seed, seed + episodes)),
+        workers,
+    )
     return {
         "planner": planner,
         "shield": shield,

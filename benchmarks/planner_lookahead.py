@@ -38,7 +38,6 @@ second scores the action chosen on half the futures on the other half.
 from __future__ import annotations
 
 import copy
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -49,14 +48,12 @@ from ttc_gym.utils.stats import mean_ci95
 PLANNERS = ("clairvoyant", "lookahead")
 
 
-def _to_decision(env, seed: int, prefix: list[int]):
-    """Reset with ``seed`` and replay ``prefix``: (obs, info, done)."""
-    obs, info = env.reset(seed=seed)
-    done = False
-    for a in prefix:
-        obs, _, terminated, truncated, info = env.step(a)
-        done = terminated or truncated
-    return obs, info, done
+def _replay(env, seed: int, actions: list[int]) -> dict:
+    """Reset with ``seed`` and take ``actions``: the last step's info."""
+    env.reset(seed=seed)
+    for a in actions:
+        *_, info = env.step(a)
+    return info
 
 
 def _score(env, info) -> float:
@@ -181,7 +178,7 @@ def _run(job: tuple) -> list[dict]:
                 "advantage_split": None if futures < 2 else sum(d["split"] for d in decisions),
                 "decisions": decisions,
             }
-        _, info, _ = _to_decision(env, seed, actions)  # the episode it chose, played once more
+        info = _replay(env, seed, actions)  # the episode it chose, played once more
         row = evaluation_metrics(info, float(env.unwrapped.data.time))
         rows.append({"seed": seed, **row, "rollouts": rollouts, "actions": actions, **extra})
     env.close()
@@ -200,23 +197,17 @@ def evaluate_lookahead(
 ) -> dict:
     """``planner`` (``clairvoyant`` or ``lookahead``) on ``episodes`` seeds from ``seed``: a
     document with the schema of ``ttc-gym evaluate``."""
-    from ttc_gym.agents.evaluate import METRICS
+    from ttc_gym.agents.evaluate import METRICS, map_seeds
 
     if planner not in PLANNERS:
         raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {planner!r}")
-    seeds = list(range(seed, seed + episodes))
     kwargs = env_kwargs or {}
-    jobs = [
-        (planner, futures, shield, interaction, c.tolist(), kwargs)
-        for c in np.array_split(np.array(seeds), max(1, min(workers * 2, episodes)))
-        if c.size
-    ]
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            parts = list(pool.map(_run, jobs))
-    else:
-        parts = [_run(j) for j in jobs]
-    rows = [r for part in parts for r in part]
+    rows = map_seeds(
+        _run,
+        lambda chunk: (planner, futures, shield, interaction, chunk, kwargs),
+        list(range(seed, seed + episodes)),
+        workers,
+    )
     return {
         "planner": planner if planner == "clairvoyant" else f"lookahead{futures}",
         "shield": shield,
