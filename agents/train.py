@@ -49,17 +49,25 @@ def make_env(env_kwargs: dict):
     return gym.make(ENV_ID, **env_kwargs)
 
 
-def make_vec(env_kwargs: dict, n_envs: int, seed: int, subproc: bool):
+SAMPLERS = ("free", "lockstep")
+"""How the training envs run: ``free``, each env's process runs its own copy of the policy for
+its share of a rollout (:mod:`ttc_gym.agents.sampler`); ``lockstep``, SB3's loop, every
+decision of every env waiting for the slowest."""
+
+
+def make_vec(env_kwargs: dict, n_envs: int, seed: int, subproc: bool, free: bool = False):
     from functools import partial
 
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from ttc_gym.agents.sampler import PolicyRollouts
 
     return make_vec_env(
         partial(make_env, env_kwargs),
         n_envs=n_envs,
         seed=seed,
         vec_env_cls=SubprocVecEnv if subproc and n_envs > 1 else DummyVecEnv,
+        wrapper_class=PolicyRollouts if free else None,
     )
 
 
@@ -101,16 +109,21 @@ def train(
     tensorboard: bool = True,
     verbose: int = 1,
     substeps: int | None = None,
+    sampler: str = "free",
 ) -> Path:
     """Train and save; returns the path of ``model.zip`` (``verbose=0``: no line per
     evaluation; ``substeps``: the env's physics substeps per tick, None for its default; the
-    shipped models were trained with 5, the 2 ms physics that was the default then)."""
+    shipped models were trained with 5, the 2 ms physics that was the default then;
+    ``sampler``: one of :data:`SAMPLERS`)."""
     from sb3_contrib import MaskablePPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
     from stable_baselines3.common.callbacks import CheckpointCallback
+    from ttc_gym.agents.sampler import FreeRunningMaskablePPO
 
     from ttc_gym.utils.cli import atomic_write_bytes, atomic_write_text
 
+    if sampler not in SAMPLERS:
+        raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
     hp = load_hyperparams(hyperparams)
     n_envs = int(n_envs or hp.pop("n_envs", 1))
     hp.pop("n_envs", None)
@@ -130,14 +143,16 @@ def train(
         "n_envs": n_envs,
         "n_timesteps": timesteps,
         "seed": seed,
+        "sampler": sampler,
         "eval_seed_offset": EVAL_SEED_OFFSET,
         "command": " ".join(["python -m ttc_gym.agents.train", *sys.argv[1:]])
         if sys.argv[1:]
         else None,
     }
-    venv = make_vec(env_kwargs, n_envs, seed, subproc)
+    free = sampler == "free"
+    venv = make_vec(env_kwargs, n_envs, seed, subproc, free)
     eval_env = make_vec(env_kwargs, 1, seed + EVAL_SEED_OFFSET, subproc=False)
-    model = MaskablePPO(
+    model = (FreeRunningMaskablePPO if free else MaskablePPO)(
         policy,
         venv,
         seed=seed,
@@ -195,6 +210,13 @@ def main(argv: list[str] | None = None) -> Path:
         help=f"physics substeps per 10 ms tick, 1..{MAX_SUBSTEPS} (default: the env's; the "
         "shipped models: 5)",
     )
+    parser.add_argument(
+        "--sampler",
+        choices=SAMPLERS,
+        default="free",
+        help="free: each env runs its own copy of the policy for its share of a rollout; "
+        "lockstep: SB3's loop (default: free)",
+    )
     args = parser.parse_args(argv)
     if args.substeps is not None and not 1 <= args.substeps <= MAX_SUBSTEPS:
         fail(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {args.substeps}")
@@ -218,6 +240,7 @@ def main(argv: list[str] | None = None) -> Path:
             args.eval_episodes,
             not args.no_progress,
             substeps=args.substeps,
+            sampler=args.sampler,
         )
     except (ValueError, OSError) as exc:  # bad settings, or --out cannot be written
         fail(str(exc))

@@ -16,7 +16,10 @@ Prints, all measured in this process:
 - Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
   ``mj_step`` calls (Gymnasium's own MuJoCo overhead, for scale);
 - the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1, 2 and 4 envs,
-  and the speed-up two envs can reach in lockstep given the spread of one env's step times.
+  and the speed-up two envs can reach in lockstep given the spread of one env's step times;
+- the throughput of 1 and 2 free-running envs, each collecting its share of a rollout with its
+  own copy of a policy (training's default sampler, :mod:`ttc_gym.agents.sampler`; needs
+  ``ttc-gym[rl]``), which the lockstep bound does not hold back (goal >= 1.8x).
 """
 
 from __future__ import annotations
@@ -198,6 +201,40 @@ def async_throughput(n_envs: int, steps: int) -> tuple[float, list[float]]:
     return rate, durations
 
 
+def free_running_throughput(n_envs: int, steps: int) -> tuple[float, list[float]]:
+    """Decisions per second of ``n_envs`` envs, each in a process of its own collecting
+    ``steps`` decisions with its own copy of an untrained MaskablePPO policy, as training's
+    ``free`` sampler does (:mod:`ttc_gym.agents.sampler`): the envs wait for each other once,
+    at the end, instead of at every decision. Also each env's own collection time, s (env 0
+    makes the same decisions in every call: the same seed, the same policy)."""
+    from functools import partial
+
+    import torch
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+    from ttc_gym.agents.sampler import PolicyRollouts
+    from ttc_gym.agents.train import make_env
+
+    venv = make_vec_env(
+        partial(make_env, {}),
+        n_envs=n_envs,
+        seed=0,
+        vec_env_cls=SubprocVecEnv,
+        wrapper_class=PolicyRollouts,
+    )
+    torch.manual_seed(0)  # the same policy in every call: env 0 makes the same decisions
+    policy = MaskableActorCriticPolicy(venv.observation_space, venv.action_space, lambda _: 3e-4)
+    state = policy.state_dict()
+    venv.reset()
+    venv.env_method("collect", 1, 0.99, state, policy)  # the copies arrive; not timed
+    t0 = time.perf_counter()
+    parts = venv.env_method("collect", steps, 0.99, state)
+    rate = steps * n_envs / (time.perf_counter() - t0)
+    venv.close()
+    return rate, [p["wall_s"] for p in parts]
+
+
 def lockstep_bound(durations: list[float], n_envs: int) -> float:
     """The speed-up over one env that ``n_envs`` envs on as many cores can reach in lockstep
     (a vector env's step waits for its slowest env): n E[X] / E[max of n draws of X], for the
@@ -276,6 +313,36 @@ def main(argv: list[str] | None = None) -> dict:
             "for the slower env's decision; decisions last from one tick to a whole move)"
         )
         out |= {"async_1": one, "async_2": two, "async_4": four, "lockstep_bound_2": bound}
+        try:
+            import sb3_contrib  # noqa: F401
+        except ImportError:
+            print("free-running rollouts: need ttc-gym[rl] (Stable-Baselines3), skipped")
+        else:
+            # alternating, args.repeat rounds: one round moves by +-15 % on a shared machine
+            rounds = [
+                (
+                    free_running_throughput(1, args.async_steps),
+                    free_running_throughput(2, args.async_steps),
+                )
+                for _ in range(args.repeat)
+            ]
+            f1 = max(one for (one, _), _ in rounds)
+            f2 = max(two for _, (two, _) in rounds)
+            print(
+                f"free-running rollouts (each env's process runs its own copy of the policy, "
+                f"as training's default sampler), best of {args.repeat}: 1 env {f1:.1f} "
+                f"decisions/s, 2 envs {f2:.1f} ({f2 / f1:.2f}x; goal >= 1.8x); rounds: "
+                + ", ".join(f"{two / one:.2f}x" for (one, _), (two, _) in rounds)
+            )
+            # what keeps 2 envs from 2x: the faster env's wait for the slower at the end, and
+            # each env's own steps running slower beside another (the machine's shared parts)
+            for (_, (w1,)), (_, w2) in rounds:
+                print(
+                    f"  env 0 took {w2[0]:.1f} s beside env 1 for the very decisions it took "
+                    f"{w1:.1f} s for alone ({w2[0] / w1:.2f}x); env 1 {w2[1]:.1f} s: the faster "
+                    f"waited {abs(w2[0] - w2[1]) / max(w2) * 100:.0f} % of the rollout"
+                )
+            out |= {"free_1": f1, "free_2": f2}
     return out
 
 

@@ -160,3 +160,8 @@ def test_no_contact_while_moving_in_200_high_interaction_episodes(tmp_path):
             s[shield]["episodes_with_contact_moving"],
         )
     assert s["none"]["contacts_moving"] > 0  # the count can fail
+
+
+def test_free_running_rollouts_report_a_rate_and_each_envs_time():
+    rate, walls = perf_env.free_running_throughput(2, 3)
+    assert rate > 0 and len(walls) == 2 and all(w > 0 for w in walls)
