@@ -68,7 +68,9 @@ def test_the_shipped_planners_load_are_small_and_act(name, shield):
     assert cfg["env_kwargs"]["shield"] == shield and cfg["env_kwargs"]["population"] == "train"
     assert f"python -m ttc_gym.agents.train --shield {shield}" in cfg["command"]  # to retrain it
     # trained with the 2 ms physics, the default then: the command retrains it in the same
-    assert cfg["env_kwargs"]["substeps"] == 5 and cfg["command"].endswith("--substeps 5")
+    assert cfg["env_kwargs"]["substeps"] == 5 and "--substeps 5" in cfg["command"]
+    # trained in SB3's lockstep loop, the only one then: the command trains it again so
+    assert cfg["sampler"] == "lockstep" and cfg["command"].endswith("--sampler lockstep")
     planner = evaluate.ModelPlanner(path)
     assert planner.obs_size == 84  # trained with the partner_* elements
     obs = np.zeros(84, dtype=np.float32)

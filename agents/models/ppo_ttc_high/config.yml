@@ -1,5 +1,6 @@
 # Trained with the 2 ms physics, the default then: env_kwargs.substeps and --substeps 5 in
-# the command (added since) train it again in the same physics.
+# the command (added since) train it again in the same physics. Trained with SB3's lockstep
+# loop, the only one then: --sampler lockstep (added since) trains it again the same way.
 env_id: TrayCollab-v0
 env_kwargs:
   interaction: high
@@ -28,7 +29,8 @@ hyperparams:
 n_envs: 2
 n_timesteps: 45000
 seed: 0
+sampler: lockstep
 eval_seed_offset: 10000
 command: python -m ttc_gym.agents.train --shield ttc --interaction high --seed 0 --out
-  runs/ppo_ttc_high --eval-freq 5000 --eval-episodes 10 --no-progress --substeps 5
+  runs/ppo_ttc_high --eval-freq 5000 --eval-episodes 10 --no-progress --substeps 5 --sampler lockstep
 wall_s: 3569.6520414339993
