@@ -34,6 +34,7 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 from sb3_contrib import MaskablePPO
+from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper
 
 __all__ = ["FreeRunningMaskablePPO", "PolicyRollouts"]
 
@@ -75,8 +76,8 @@ class PolicyRollouts(gym.Wrapper):
         generator state (a test's handle on the draws). Returns the transitions as arrays over
         the steps, ``episodes``: (step, Monitor's ``episode`` info) of each episode that
         ended, and ``wall_s``, the collection's wall time."""
-        if policy is not None:
-            self._policy = policy
+        if policy is not None:  # cloudpickled (a user's schedule may be a lambda)
+            self._policy = policy.var if isinstance(policy, CloudpickleWrapper) else policy
         if self._policy is None:
             raise RuntimeError("collect() needs the policy on its first call")
         if self._obs is None:
@@ -165,7 +166,7 @@ class FreeRunningMaskablePPO(MaskablePPO):
         rollout_buffer.reset()
         callback.on_rollout_start()
         state = {k: v.detach().cpu().clone() for k, v in self.policy.state_dict().items()}
-        policy = None if self._workers_have_policy else self.policy
+        policy = None if self._workers_have_policy else CloudpickleWrapper(self.policy)
         parts = env.env_method("collect", n_rollout_steps, self.gamma, state, policy)
         self._workers_have_policy = True
         n_envs = env.num_envs

@@ -155,3 +155,30 @@ def test_a_sampler_that_is_not_known_is_refused_before_anything_is_written(tmp_p
     with pytest.raises(ValueError, match="sampler must be one of free, lockstep, got 'fast'"):
         train.train("ttc", "high", tmp_path / "run", sampler="fast")
     assert not (tmp_path / "run").exists()
+
+
+def test_a_policy_of_a_class_defined_in_a_function_reaches_worker_processes():
+    """The policy goes to the workers cloudpickled, as SB3 sends the env factories: a class that
+    plain pickle cannot send (a local one, or one in a user's __main__) arrives too."""
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    class LocalExtractor(FlattenExtractor):  # plain pickle: "Can't pickle local object"
+        pass
+
+    venv = make_vec_env(
+        partial(train.make_env, ENV_KWARGS),
+        n_envs=2,
+        seed=0,
+        vec_env_cls=SubprocVecEnv,
+        wrapper_class=PolicyRollouts,
+    )
+    try:
+        model = FreeRunningMaskablePPO(
+            "MlpPolicy", venv, seed=0, n_steps=4, batch_size=8, n_epochs=1, device="cpu",
+            policy_kwargs={"features_extractor_class": LocalExtractor},
+        )  # fmt: skip
+        model.learn(8)
+        assert model.num_timesteps == 8 and model._free
+    finally:
+        venv.close()
