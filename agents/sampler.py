@@ -22,19 +22,22 @@ counts; the policy they see is the same, as the policy does not change within a 
 
 Use :class:`FreeRunningMaskablePPO` in place of ``MaskablePPO`` on a ``VecEnv`` whose envs are
 wrapped in :class:`PolicyRollouts` (``make_vec_env(..., wrapper_class=PolicyRollouts)``); on
-any other ``VecEnv`` it is ``MaskablePPO``. The saved model is a plain ``MaskablePPO`` zip.
+any other ``VecEnv``, or one inside a ``VecEnvWrapper`` (``VecFrameStack``, ``VecNormalize``:
+what the trainer's policy sees, which a worker's copy would not; it warns), it is
+``MaskablePPO``. The saved model is a plain ``MaskablePPO`` zip.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch as th
 from sb3_contrib import MaskablePPO
-from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper
+from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper, VecEnvWrapper
 
 __all__ = ["FreeRunningMaskablePPO", "PolicyRollouts"]
 
@@ -154,6 +157,16 @@ class FreeRunningMaskablePPO(MaskablePPO):
     def _setup_learn(self, *args, **kwargs):
         out = super()._setup_learn(*args, **kwargs)
         self._free = all(self.env.env_is_wrapped(PolicyRollouts))
+        if self._free and isinstance(self.env, VecEnvWrapper):
+            # a VecEnv wrapper (frame stacking, normalisation) changes what the policy sees
+            # in the trainer's process, which the workers' own copies would not see: SB3's loop
+            warnings.warn(
+                f"FreeRunningMaskablePPO: the VecEnv is wrapped ({type(self.env).__name__}), "
+                "which the workers' copies of the policy would bypass; collecting in lockstep "
+                "(wrap each env instead, inside PolicyRollouts)",
+                stacklevel=2,
+            )
+            self._free = False
         self._workers_have_policy = False
         return out
 

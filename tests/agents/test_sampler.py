@@ -182,3 +182,25 @@ def test_a_policy_of_a_class_defined_in_a_function_reaches_worker_processes():
         assert model.num_timesteps == 8 and model._free
     finally:
         venv.close()
+
+
+def test_a_vec_env_wrapper_falls_back_to_sb3s_loop_with_a_warning():
+    """VecFrameStack changes what the trainer's policy sees, which the workers' copies would
+    bypass: the rollout is SB3's own, the same buffer as MaskablePPO's for the same stream."""
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    hp = {"n_steps": 6, "batch_size": 6, "n_epochs": 1, "device": "cpu"}
+    sb3 = MaskablePPO("MlpPolicy", VecFrameStack(_vec(1, 3, free=False), 2), seed=1, **hp)
+    free = FreeRunningMaskablePPO(
+        "MlpPolicy", VecFrameStack(_vec(1, 3, free=True), 2), seed=1, **hp
+    )
+    free.policy.load_state_dict(sb3.policy.state_dict())
+    th.manual_seed(5)
+    _collect(sb3, 6)
+    th.manual_seed(5)
+    with pytest.warns(UserWarning, match="VecFrameStack.*collecting in lockstep"):
+        _collect(free, 6)
+    assert not free._free
+    for name in BUFFER:
+        assert np.array_equal(getattr(sb3.rollout_buffer, name), getattr(free.rollout_buffer, name))
+    assert free.rollout_buffer.observations.shape[-1] == 2 * 84  # two stacked frames
