@@ -24,6 +24,7 @@ the tray was not filled in time), and Hoffman's fluency metrics ``robot_idle_fra
 
 from __future__ import annotations
 
+import collections
 import functools
 import json
 import sys
@@ -84,14 +85,30 @@ class ModelPlanner:
             ) from None
 
         self.obs_size = int(self.model.observation_space.shape[0])
+        # a policy trained on stacked observations (config.yml's frame_stack) sees the last k,
+        # oldest first, an episode's first repeated until there are k (FrameStackObservation)
+        self.frame_stack = _frame_stack(self.path)
+        if self.obs_size % self.frame_stack:
+            raise ValueError(
+                f"planner model {self.path} takes {self.obs_size} elements, which is not "
+                f"frame_stack = {self.frame_stack} observations (config.yml)"
+            )
+        self.obs_size //= self.frame_stack
+        self._frames: collections.deque = collections.deque(maxlen=self.frame_stack)
 
     def reset(self, seed=None) -> None:
-        pass
+        """A new episode: forget the stacked observations."""
+        self._frames.clear()
 
     def act(self, obs, mask) -> int:
         obs = np.asarray(obs)
         if obs.shape[-1] != self.obs_size:
             obs = self._prefix(obs)
+        if self.frame_stack > 1:
+            if not self._frames:
+                self._frames.extend([obs] * (self.frame_stack - 1))
+            self._frames.append(obs)
+            obs = np.concatenate(self._frames)
         action, _ = self.model.predict(obs, action_masks=mask, deterministic=True)
         return int(action)
 
@@ -107,6 +124,31 @@ class ModelPlanner:
             f"planner model {self.path} takes observations of {self.obs_size} elements, the env "
             f"gives {len(obs)}: it was trained on another tray or observation"
         )
+
+
+def _frame_stack(model: Path) -> int:
+    """The ``frame_stack`` that the ``config.yml`` of a model's run records (beside the model,
+    or one folder up for ``best/`` and ``checkpoints/``; 1 without one, or before it was
+    recorded)."""
+    config = next(
+        (
+            c
+            for c in (model.parent / "config.yml", model.parent.parent / "config.yml")
+            if c.is_file()
+        ),
+        None,
+    )
+    if config is None:
+        return 1
+    import yaml
+
+    try:
+        k = (yaml.safe_load(config.read_text()) or {}).get("frame_stack", 1)
+    except (OSError, yaml.YAMLError, AttributeError) as exc:
+        raise ValueError(f"cannot read {config}: {exc}") from None
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise ValueError(f"{config}: frame_stack must be an integer >= 1, got {k!r}")
+    return k
 
 
 @functools.cache

@@ -39,14 +39,22 @@ def load_hyperparams(path: Path = HYPERPARAMS, env_id: str = ENV_ID) -> dict:
     return copy.deepcopy(table[env_id])
 
 
-def make_env(env_kwargs: dict):
+def make_env(env_kwargs: dict, frame_stack: int = 1):
     """The env, made in whatever process calls it (a SubprocVecEnv worker imports ttc_gym here,
-    which registers the id)."""
+    which registers the id). ``frame_stack`` > 1: the policy sees the last that many
+    observations, oldest first, in one flat vector (Gymnasium's ``FrameStackObservation``, which
+    repeats an episode's first observation until there are enough; ``ModelPlanner`` stacks
+    them the same way)."""
     import gymnasium as gym
 
     import ttc_gym  # noqa: F401
 
-    return gym.make(ENV_ID, **env_kwargs)
+    env = gym.make(ENV_ID, **env_kwargs)
+    if frame_stack > 1:
+        from gymnasium.wrappers import FlattenObservation, FrameStackObservation
+
+        env = FlattenObservation(FrameStackObservation(env, frame_stack))
+    return env
 
 
 SAMPLERS = ("free", "lockstep")
@@ -55,7 +63,14 @@ its share of a rollout (:mod:`ttc_gym.agents.sampler`); ``lockstep``, SB3's loop
 decision of every env waiting for the slowest."""
 
 
-def make_vec(env_kwargs: dict, n_envs: int, seed: int, subproc: bool, free: bool = False):
+def make_vec(
+    env_kwargs: dict,
+    n_envs: int,
+    seed: int,
+    subproc: bool,
+    free: bool = False,
+    frame_stack: int = 1,
+):
     from functools import partial
 
     from stable_baselines3.common.env_util import make_vec_env
@@ -63,7 +78,7 @@ def make_vec(env_kwargs: dict, n_envs: int, seed: int, subproc: bool, free: bool
     from ttc_gym.agents.sampler import PolicyRollouts
 
     return make_vec_env(
-        partial(make_env, env_kwargs),
+        partial(make_env, env_kwargs, frame_stack),
         n_envs=n_envs,
         seed=seed,
         vec_env_cls=SubprocVecEnv if subproc and n_envs > 1 else DummyVecEnv,
@@ -110,11 +125,13 @@ def train(
     verbose: int = 1,
     substeps: int | None = None,
     sampler: str = "free",
+    frame_stack: int | None = None,
 ) -> Path:
     """Train and save; returns the path of ``model.zip`` (``verbose=0``: no line per
     evaluation; ``substeps``: the env's physics substeps per tick, None for its default; the
     shipped models were trained with 5, the 2 ms physics that was the default then;
-    ``sampler``: one of :data:`SAMPLERS`)."""
+    ``sampler``: one of :data:`SAMPLERS`; ``frame_stack``: observations the policy sees at
+    once, :func:`make_env`, None for the hyperparameters' ``frame_stack`` or 1)."""
     from sb3_contrib import MaskablePPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
     from stable_baselines3.common.callbacks import CheckpointCallback
@@ -129,6 +146,10 @@ def train(
     hp.pop("n_envs", None)
     timesteps = int(timesteps or hp.pop("n_timesteps"))
     hp.pop("n_timesteps", None)
+    frame_stack = hp.pop("frame_stack", 1) if frame_stack is None else frame_stack
+    hp.pop("frame_stack", None)
+    if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
+        raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
     env_kwargs = {**hp.pop("env_kwargs", {}), "shield": shield, "interaction": interaction}
     if substeps is not None:
         env_kwargs["substeps"] = substeps
@@ -141,6 +162,7 @@ def train(
         "policy": policy,
         "hyperparams": hp,
         "n_envs": n_envs,
+        "frame_stack": frame_stack,
         "n_timesteps": timesteps,
         "seed": seed,
         "sampler": sampler,
@@ -150,8 +172,10 @@ def train(
         else None,
     }
     free = sampler == "free"
-    venv = make_vec(env_kwargs, n_envs, seed, subproc, free)
-    eval_env = make_vec(env_kwargs, 1, seed + EVAL_SEED_OFFSET, subproc=False)
+    venv = make_vec(env_kwargs, n_envs, seed, subproc, free, frame_stack)
+    eval_env = make_vec(
+        env_kwargs, 1, seed + EVAL_SEED_OFFSET, subproc=False, frame_stack=frame_stack
+    )
     model = (FreeRunningMaskablePPO if free else MaskablePPO)(
         policy,
         venv,
@@ -217,7 +241,14 @@ def main(argv: list[str] | None = None) -> Path:
         help="free: each env runs its own copy of the policy for its share of a rollout; "
         "lockstep: SB3's loop (default: free)",
     )
+    parser.add_argument(
+        "--frame-stack",
+        type=int,
+        help="the policy sees the last K observations at once (default: hyperparams, or 1)",
+    )
     args = parser.parse_args(argv)
+    if args.frame_stack is not None and args.frame_stack < 1:
+        fail(f"--frame-stack must be >= 1, got {args.frame_stack}")
     if args.substeps is not None and not 1 <= args.substeps <= MAX_SUBSTEPS:
         fail(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {args.substeps}")
     for name in ("timesteps", "n_envs"):
@@ -241,6 +272,7 @@ def main(argv: list[str] | None = None) -> Path:
             not args.no_progress,
             substeps=args.substeps,
             sampler=args.sampler,
+            frame_stack=args.frame_stack,
         )
     except (ValueError, OSError) as exc:  # bad settings, or --out cannot be written
         fail(str(exc))

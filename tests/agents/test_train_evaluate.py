@@ -200,3 +200,42 @@ def test_a_model_of_the_observation_before_the_partner_block_sees_its_prefix(tmp
         obs, *_ = env.step(int(expected))
     with pytest.raises(ValueError, match="takes observations of 66 elements, the env gives 50"):
         planner.act(np.zeros(50, np.float32), mask)
+
+
+def test_a_frame_stacked_planner_sees_what_it_was_trained_on(tmp_path):
+    """frame_stack 2: the policy is trained on the last two observations (oldest first, an
+    episode's first repeated); ModelPlanner, fed the env's plain observations, stacks them the
+    same way, so it takes the actions the policy takes on the wrapped env, and forgets its
+    frames at a new episode."""
+    hp = tmp_path / "hp.yml"
+    hp.write_text(yaml.safe_dump(TINY_HYPERPARAMS))
+    path = train.train(
+        "ttc", "high", tmp_path / "run", hyperparams=hp, eval_freq=10**6, progress=False,
+        subproc=False, tensorboard=False, verbose=0, frame_stack=2,
+    )  # fmt: skip
+    assert yaml.safe_load((tmp_path / "run" / "config.yml").read_text())["frame_stack"] == 2
+    planner = evaluate.ModelPlanner(path)
+    assert planner.frame_stack == 2 and planner.obs_size == 84
+    kw = {"interaction": "high", "max_episode_s": 120.0}
+    wrapped, plain = train.make_env(kw, frame_stack=2), train.make_env(kw)
+    assert wrapped.observation_space.shape == (168,)
+    for seed in (3, 4):  # two episodes: the second starts from fresh frames
+        stacked, _ = wrapped.reset(seed=seed)
+        obs, _ = plain.reset(seed=seed)
+        planner.reset(seed)
+        assert np.array_equal(stacked, np.concatenate([obs, obs]))
+        for _ in range(4):
+            mask = plain.unwrapped.action_masks()
+            a = planner.act(obs, mask)
+            assert np.array_equal(np.concatenate(planner._frames), stacked)  # what it fed
+            expected, _ = planner.model.predict(stacked, action_masks=mask, deterministic=True)
+            assert a == int(expected)
+            stacked, *_ = wrapped.step(a)
+            obs, *_ = plain.step(a)
+            assert np.array_equal(stacked[84:], obs)
+
+
+def test_a_frame_stack_below_one_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="frame_stack must be an integer >= 1, got 0"):
+        train.train("ttc", "high", tmp_path / "run", frame_stack=0)
+    assert not (tmp_path / "run").exists()
