@@ -54,18 +54,19 @@ def _collect(model, n_steps: int) -> _Count:
     return cb
 
 
-def test_one_env_fills_the_buffer_of_sb3s_own_loop_bit_for_bit():
-    hp = {"n_steps": 12, "batch_size": 6, "n_epochs": 1, "device": "cpu"}
+@pytest.mark.parametrize("n", [12, 10])  # 10: the rollout's last step ends an episode
+def test_one_env_fills_the_buffer_of_sb3s_own_loop_bit_for_bit(n):
+    hp = {"n_steps": n, "batch_size": n // 2, "n_epochs": 1, "device": "cpu"}
     sb3 = MaskablePPO("MlpPolicy", _vec(1, 3, free=False), seed=1, **hp)
     free = FreeRunningMaskablePPO("MlpPolicy", _vec(1, 3, free=True), seed=1, **hp)
     free.policy.load_state_dict(sb3.policy.state_dict())
     th.manual_seed(5)  # SB3 draws its actions from the global stream
-    sb3_cb = _collect(sb3, 12)
-    free._setup_learn(120, None)
+    sb3_cb = _collect(sb3, n)
+    free._setup_learn(10 * n, None)
     free.env.envs[0]._rng_state = th.Generator().manual_seed(5).get_state()  # the same stream
     cb = _Count()
     cb.init_callback(free)
-    assert free.collect_rollouts(free.env, cb, free.rollout_buffer, 12)
+    assert free.collect_rollouts(free.env, cb, free.rollout_buffer, n)
     for name in BUFFER:
         a, b = getattr(sb3.rollout_buffer, name), getattr(free.rollout_buffer, name)
         assert a.shape == b.shape and np.array_equal(a, b), name
@@ -74,9 +75,10 @@ def test_one_env_fills_the_buffer_of_sb3s_own_loop_bit_for_bit():
     # the episodes' Monitor records, the step count and the callbacks' calls as SB3's
     assert [e["r"] for e in sb3.ep_info_buffer] == [e["r"] for e in free.ep_info_buffer]
     assert len(free.ep_info_buffer) >= 1
-    assert free.num_timesteps == sb3.num_timesteps == 12 and cb.n_calls == sb3_cb.n_calls == 12
+    assert free.num_timesteps == sb3.num_timesteps == n and cb.n_calls == sb3_cb.n_calls == n
     assert np.array_equal(free._last_obs, sb3._last_obs)
     assert np.array_equal(free._last_episode_starts, sb3._last_episode_starts)
+    assert bool(sb3._last_episode_starts[0]) == (n == 10)
 
 
 def test_the_policys_draws_leave_the_trainers_random_stream_alone():
