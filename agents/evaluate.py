@@ -130,14 +130,8 @@ def _frame_stack(model: Path) -> int:
     """The ``frame_stack`` that the ``config.yml`` of a model's run records (beside the model,
     or one folder up for ``best/`` and ``checkpoints/``; 1 without one, or before it was
     recorded)."""
-    config = next(
-        (
-            c
-            for c in (model.parent / "config.yml", model.parent.parent / "config.yml")
-            if c.is_file()
-        ),
-        None,
-    )
+    configs = [d / "config.yml" for d in (model.parent, model.parent.parent)]
+    config = next((c for c in configs if c.is_file()), None)
     if config is None:
         return 1
     import yaml

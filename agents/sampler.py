@@ -79,7 +79,7 @@ class PolicyRollouts(gym.Wrapper):
         generator state (a test's handle on the draws). Returns the transitions as arrays over
         the steps, ``episodes``: (step, Monitor's ``episode`` info) of each episode that
         ended, and ``wall_s``, the collection's wall time."""
-        if policy is not None:  # cloudpickled (a user's schedule may be a lambda)
+        if policy is not None:  # cloudpickled: a class plain pickle cannot send arrives too
             self._policy = policy.var if isinstance(policy, CloudpickleWrapper) else policy
         if self._policy is None:
             raise RuntimeError("collect() needs the policy on its first call")

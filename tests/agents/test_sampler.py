@@ -1,18 +1,14 @@
 """Free-running rollouts (ttc_gym.agents.sampler): the buffer SB3's own loop would fill, the
 trainer's random stream left alone, each env's transitions its own, deterministic training."""
 
-from functools import partial
-
 import numpy as np
 import pytest
 import torch as th
 import yaml
 from sb3_contrib import MaskablePPO
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv
 from ttc_gym.agents import train
-from ttc_gym.agents.sampler import FreeRunningMaskablePPO, PolicyRollouts
+from ttc_gym.agents.sampler import FreeRunningMaskablePPO
 
 from tests.agents.tiny import TINY_HYPERPARAMS
 
@@ -37,13 +33,7 @@ class _Count(BaseCallback):
 
 
 def _vec(n_envs: int, seed: int, free: bool):
-    return make_vec_env(
-        partial(train.make_env, ENV_KWARGS),
-        n_envs=n_envs,
-        seed=seed,
-        vec_env_cls=DummyVecEnv,
-        wrapper_class=PolicyRollouts if free else None,
-    )
+    return train.make_vec(ENV_KWARGS, n_envs, seed, subproc=False, free=free)
 
 
 def _collect(model, n_steps: int) -> _Count:
@@ -168,13 +158,8 @@ def test_a_policy_of_a_class_defined_in_a_function_reaches_worker_processes():
     class LocalExtractor(FlattenExtractor):  # plain pickle: "Can't pickle local object"
         pass
 
-    venv = make_vec_env(
-        partial(train.make_env, ENV_KWARGS),
-        n_envs=2,
-        seed=0,
-        vec_env_cls=SubprocVecEnv,
-        wrapper_class=PolicyRollouts,
-    )
+    venv = train.make_vec(ENV_KWARGS, 2, 0, subproc=True, free=True)
+    assert isinstance(venv, SubprocVecEnv)
     try:
         model = FreeRunningMaskablePPO(
             "MlpPolicy", venv, seed=0, n_steps=4, batch_size=8, n_epochs=1, device="cpu",
