@@ -33,7 +33,8 @@ from ttc_gym.sim.controller import (
     ControllerConfig,
     Gen3Controller,
 )
-from ttc_gym.sim.human_body import FOREARM_M, UPPER_ARM_M, HumanBody
+from ttc_gym.sim.human_body import FOREARM_M, POLE, UPPER_ARM_M, HumanBody
+from ttc_gym.sim.kernels import person_separation
 from ttc_gym.sim.scene import HOME, CellConfig, build_model
 from ttc_gym.sim.sensing import (
     HUMAN_SPHERE_RADII,
@@ -118,12 +119,15 @@ class Cell:
         self._radius_sum = float(self.sensing.robot_radii[0] + self.sensing.human_radii[0])
         # every robot sphere, for the separation of the hand from the robot (metrics, contacts)
         self._body_sites = robot_sphere_sites(m)
-        self._body_radii = ROBOT_SPHERE_RADII + HUMAN_SPHERE_RADII[0]
         # the hand's and the arm's spheres against every robot sphere (radii summed, (5, 12))
         self._person_radii = HUMAN_SPHERE_RADII[:, None] + ROBOT_SPHERE_RADII[None, :]
         # no arm sphere is farther from the hand than the arm is long: beyond this hand
         # separation the arm cannot touch the robot
         self._arm_reach = UPPER_ARM_M + FOREARM_M + float(HUMAN_SPHERE_RADII.max())
+        self._shoulder = np.array(self.human.shoulder, dtype=np.float64)
+        self._pole = np.array(POLE)
+        self._hand_arr = np.zeros(3)
+        self._separations = np.zeros(2)  # written by the compiled kernel each tick
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -280,16 +284,22 @@ class Cell:
         mujoco.mj_comPos(m, d)
         mujoco.mj_comVel(m, d)
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
-        arm_sep = math.inf
-        if valid:  # the hand's and the arm's five spheres against the robot's twelve at once
-            rel = body_xpos - self.human.hand_and_arm_spheres(hand)[:, None, :]
-            gaps = (np.sqrt(np.einsum("aij,aij->ai", rel, rel)) - self._person_radii).tolist()
-            separation = _least(gaps[0])
-            if separation < self._arm_reach:
-                arm_sep = _least(gaps[1] + gaps[2] + gaps[3] + gaps[4])
-        else:  # a hand that is not finite: the separation is NaN or inf, and no arm is placed
-            rel = body_xpos - hand
-            separation = float((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - self._body_radii).min())
+        # the hand's and the arm's five spheres against the robot's twelve, compiled; a hand
+        # that is not finite has a separation of NaN or inf, and no arm is placed
+        seps = self._separations
+        self._hand_arr[:] = hand
+        person_separation(
+            body_xpos,
+            self._hand_arr,
+            self._shoulder,
+            self._pole,
+            UPPER_ARM_M,
+            FOREARM_M,
+            self._person_radii,
+            self._arm_reach if valid else -math.inf,
+            seps,
+        )
+        separation, arm_sep = seps.tolist()
         return Tick(
             time_s=t,
             speed_mps=out.speed_mps,

@@ -7,7 +7,8 @@ gripper pointing down. Damped least squares turns the twist into joint rates, wh
 down together if any joint would pass its speed limit; the commanded joint positions integrate
 them, are clipped to the limited joints' ranges (the continuous joints 1, 3, 5, 7 are not), and
 go to the position servos with a velocity feed-forward (``ctrl = q_cmd + (kv / kp) qdot_cmd``,
-which cancels the servos' damping lag).
+which cancels the servos' damping lag). All of that after the path speed runs compiled, in
+:func:`ttc_gym.sim.kernels.dls_track`.
 
 The path speed follows the speed Algorithm 1 publishes (nominal or 0) with a bounded
 acceleration, ramping from nominal to 0 in ``(1 - settle_fraction) * stopping_time_s`` and
@@ -26,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
+from ttc_gym.sim.kernels import dls_track
 from ttc_gym.sim.scene import ARM_JOINTS
 
 # Joint speed limits of the Gen3 (reference: 80 deg/s large, 70 deg/s small actuators)
@@ -101,11 +103,6 @@ class Gen3Controller:
         self.site = model.site("tcp").id
         self.qadr = np.array([model.joint(j).qposadr[0] for j in ARM_JOINTS])
         self.dadr = np.array([model.joint(j).dofadr[0] for j in ARM_JOINTS])
-        # the arm's dofs as a slice when they are contiguous (they are in the cell): a view, not
-        # a fancy-index copy, in the hot loop
-        lo_dof = int(self.dadr[0])
-        contiguous = np.array_equal(self.dadr, np.arange(lo_dof, lo_dof + 7))
-        self._dofs = slice(lo_dof, lo_dof + 7) if contiguous else self.dadr
         self.act = np.array([model.actuator(j).id for j in ARM_JOINTS])
         self.gripper_act = model.actuator("gripper").id
         self.limited = model.jnt_limited[[model.joint(j).id for j in ARM_JOINTS]].astype(bool)
@@ -116,26 +113,20 @@ class Gen3Controller:
         kp = model.actuator_gainprm[self.act, 0]
         kv = -model.actuator_biasprm[self.act, 2]
         self.feedforward = kv / kp
-        # mj_jacSite writes the two halves of one (6, nv) array: the arm's columns are then a
-        # view of it, not two copies per tick
+        # mj_jacSite writes the two halves of one (6, nv) array, which the compiled tick reads
         self._jac_full = np.zeros((6, model.nv))
         self._jacp, self._jacr = self._jac_full[:3], self._jac_full[3:]
-        self._twist = np.zeros(6)
-        self._y6 = np.zeros(6)
-        self._eye6 = np.eye(6) * cfg.damping_m**2
         self._inv_speed_limits = 1.0 / JOINT_SPEED_LIMITS
-        # the per-joint tail of the tick runs on plain floats (seven of them: a NumPy call each
-        # would cost more than the arithmetic); the same IEEE operations in the same order as
-        # the arrays' (the bounds of a continuous joint are +-inf, so it is never clipped)
-        self._joints = tuple(
-            zip(
-                self._inv_speed_limits.tolist(),
-                self.lo.tolist(),
-                self.hi.tolist(),
-                self.feedforward.tolist(),
-                strict=True,
-            )
+        lo_dof = int(self.dadr[0])
+        if not np.array_equal(self.dadr, np.arange(lo_dof, lo_dof + 7)):
+            raise ValueError(f"the arm's dofs must be contiguous, got {self.dadr.tolist()}")
+        self._dof0 = lo_dof
+        # per joint: 1 / speed limit, the command's bounds (+-inf: a continuous joint), the
+        # servo feed-forward; the compiled tick reads them as one (7, 4) array
+        self._joints = np.ascontiguousarray(
+            np.stack([self._inv_speed_limits, self.lo, self.hi, self.feedforward], axis=1)
         )
+        self._ctrl = np.zeros(7)
         act = self.act.tolist()
         contiguous = act == list(range(act[0], act[0] + 7))
         self._act = slice(act[0], act[0] + 7) if contiguous else self.act
@@ -154,20 +145,21 @@ class Gen3Controller:
 
     def reset(self, orientation: NDArray | None = None) -> None:
         """Hold the current pose: the commanded joints are the measured ones, no segment."""
-        self._q = self.data.qpos[self.qadr].tolist()
-        self._qdot = [0.0] * 7
+        self._q = self.data.qpos[self.qadr].astype(np.float64)
+        self._qdot = np.zeros(7)
         self.start = self.data.site_xpos[self.site].copy()
         self.goal = self.start.copy()
         self.length = 0.0
         self._dir = np.zeros(3)
-        self._start_f, self._dir_f = tuple(self.start.tolist()), (0.0, 0.0, 0.0)
+        self._line = np.concatenate([self.start, self._dir])  # start, unit direction
+        self._dir_f = (0.0, 0.0, 0.0)
         self.s = 0.0  # distance travelled along the segment, m
         self.path_speed = 0.0
         rot = DOWN.copy() if orientation is None else np.asarray(orientation, dtype=np.float64)
         if rot.shape != (3, 3) or not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6):
             raise ValueError(f"orientation must be a 3 x 3 rotation matrix, got {orientation!r}")
         self.orientation = rot
-        self._orientation_flat = rot.ravel().tolist()
+        self._orientation_flat = np.ascontiguousarray(rot, dtype=np.float64).ravel()
 
     def move_to(self, goal: ArrayLike) -> None:
         """Start a straight segment from the current path point to ``goal`` (m, world frame).
@@ -179,7 +171,8 @@ class Gen3Controller:
         self.start, self.goal = here, goal.copy()
         self.length = float(np.linalg.norm(goal - here))
         self._dir = (goal - here) / self.length if self.length > 0 else np.zeros(3)
-        self._start_f, self._dir_f = tuple(here.tolist()), tuple(self._dir.tolist())
+        self._line = np.concatenate([here, self._dir])
+        self._dir_f = tuple(self._dir.tolist())
         self.s = 0.0
 
     def point(self) -> NDArray[np.float64]:
@@ -225,7 +218,9 @@ class Gen3Controller:
         the cell brings to the current state at the end of every tick (``mj_kinematics``,
         ``mj_comPos``, ``mj_comVel`` after the physics substeps).
 
-        This runs every tick, so it keeps to few NumPy calls on preallocated arrays."""
+        This runs every tick: the path speed on plain floats, then MuJoCo's Jacobian and the
+        compiled :func:`~ttc_gym.sim.kernels.dls_track` (the twist, the solve, the limits and
+        the servo commands) on preallocated arrays."""
         cfg, dt = self.cfg, self.dt_s
         # path speed: toward the limit at bounded acceleration, and slow enough to stop in time
         a = cfg.max_accel_mps2
@@ -241,62 +236,34 @@ class Gen3Controller:
             speed = 0.0
         self.path_speed = speed
 
-        d, m = self.data, self.model
-        twist = self._twist
-        # the segment's velocity plus a pull toward the path point, on floats
-        k, s_ = cfg.position_gain, self.s
-        (sx, sy, sz), (ux, uy, uz) = self._start_f, self._dir_f
-        px, py, pz = d.site_xpos[self.site].tolist()
-        twist[0] = ux * speed + k * (sx + ux * s_ - px)
-        twist[1] = uy * speed + k * (sy + uy * s_ - py)
-        twist[2] = uz * speed + k * (sz + uz * s_ - pz)
-        # orientation error as a rotation vector (small-angle): 0.5 sum_i r_i x rd_i, whose
-        # skew matrix is S - S^T with S = Rd R^T; on floats, as 3 x 3 NumPy calls cost more
-        r0, r1, r2, r3, r4, r5, r6, r7, r8 = d.site_xmat[self.site].tolist()
-        o0, o1, o2, o3, o4, o5, o6, o7, o8 = self._orientation_flat
-        g = 0.5 * cfg.orientation_gain
-        # S_ij = row i of Rd . row j of R
-        s01, s10 = o0 * r3 + o1 * r4 + o2 * r5, o3 * r0 + o4 * r1 + o5 * r2
-        s02, s20 = o0 * r6 + o1 * r7 + o2 * r8, o6 * r0 + o7 * r1 + o8 * r2
-        s12, s21 = o3 * r6 + o4 * r7 + o5 * r8, o6 * r3 + o7 * r4 + o8 * r5
-        twist[3] = g * (s21 - s12)
-        twist[4] = g * (s02 - s20)
-        twist[5] = g * (s10 - s01)
-        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site)
-        jac = self._jac_full[:, self._dofs]
-        # damped least squares, qdot = J^T (J J^T + lambda^2 I)^-1 twist, by MuJoCo's own
-        # Cholesky routines (a sixth of np.linalg.solve's call overhead on a 6 x 6)
-        a6 = jac @ jac.T
-        a6 += self._eye6
-        mujoco.mju_cholFactor(a6, 0.0)
-        mujoco.mju_cholSolve(self._y6, a6, twist)
-        qdot = (jac.T @ self._y6).tolist()
-        joints = self._joints
-        rates = [abs(w) * j[0] for w, j in zip(qdot, joints, strict=True)]
-        over = max(rates)
-        if over > 1.0 and not math.isnan(sum(rates)):  # a NaN rate scales nothing, as before
-            qdot = [w / over for w in qdot]
-        inv_dt = 1.0 / dt
-        q_next, qdot_cmd, ctrl = [], [], []
-        for q, w, (_, lo, hi, ff) in zip(self._q, qdot, joints, strict=True):
-            qn = q + w * dt
-            if qn > hi:  # NaN passes both tests, as through np.minimum and np.maximum
-                qn = hi
-            if qn < lo:
-                qn = lo
-            qd = (qn - q) * inv_dt
-            q_next.append(qn)
-            qdot_cmd.append(qd)
-            ctrl.append(qn + ff * qd)
-        self._q, self._qdot = q_next, qdot_cmd
-        d.ctrl[self._act] = ctrl
+        d = self.data
+        mujoco.mj_jacSite(self.model, d, self._jacp, self._jacr, self.site)
+        dls_track(
+            self._jac_full,
+            self._dof0,
+            d.site_xpos[self.site],
+            d.site_xmat[self.site],
+            self._orientation_flat,
+            self._line,
+            self.s,
+            speed,
+            cfg.position_gain,
+            0.5 * cfg.orientation_gain,
+            cfg.damping_m**2,
+            self._joints,
+            self._q,
+            self._qdot,
+            self._ctrl,
+            dt,
+        )
+        d.ctrl[self._act] = self._ctrl
 
     @property
     def q_cmd(self) -> NDArray[np.float64]:
         """The commanded joint positions, rad (7)."""
-        return np.array(self._q)
+        return self._q.copy()
 
     @property
     def qdot_cmd(self) -> NDArray[np.float64]:
         """The commanded joint rates, rad/s (7)."""
-        return np.array(self._qdot)
+        return self._qdot.copy()

@@ -1,0 +1,226 @@
+"""Compiled kernels of the cell's 100 Hz tick (Numba): the controller's damped least squares
+and the separation of the person's spheres from the robot's.
+
+Each runs once per tick on a handful of floats, where the interpreter, not the arithmetic, is
+the cost: ``python -m ttc_gym.benchmarks.perf_env`` measured the controller at about 15 % and
+the separation at about 15 % of an env's wall time before they were compiled (3-vectors as
+plain floats, already). A kernel takes preallocated arrays and plain floats, writes its
+results into arrays it is handed, and allocates nothing.
+
+Numba compiles a kernel at its first call and caches the machine code beside this module
+(``__pycache__``; ``NUMBA_CACHE_DIR`` elsewhere), so that only the first process on a machine
+pays the compilation (a few seconds).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["dls_track", "person_separation"]
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_jit
+def dls_track(
+    jac: np.ndarray,
+    dof0: int,
+    pos: np.ndarray,
+    mat: np.ndarray,
+    orient: np.ndarray,
+    line: np.ndarray,
+    s: float,
+    speed: float,
+    position_gain: float,
+    half_orientation_gain: float,
+    damping2: float,
+    joints: np.ndarray,
+    q: np.ndarray,
+    qdot: np.ndarray,
+    ctrl: np.ndarray,
+    dt: float,
+) -> None:
+    """One tick of :class:`~ttc_gym.sim.controller.Gen3Controller` after its path speed: the
+    TCP twist that follows the segment, damped least squares to joint rates, the joint speed
+    limits, the joint ranges and the servo commands.
+
+    Args:
+        jac: the TCP site's Jacobian, translation rows over rotation rows, (6, nv).
+        dof0: the first of the arm's seven contiguous dofs in ``jac``'s columns.
+        pos, mat: the TCP site's position (3,) and rotation matrix, row-major (9,).
+        orient: the commanded TCP rotation, row-major (9,).
+        line: the segment's start and unit direction, (6,).
+        s, speed: distance travelled along the segment (m) and the path speed (m/s).
+        position_gain, half_orientation_gain: 1/s (the latter halved: the rotation vector of
+            a small rotation is half the skew part of ``orient @ mat.T``).
+        damping2: the least-squares damping squared, m^2.
+        joints: per joint (7, 4): 1 / speed limit, lower and upper command bound (+-inf for
+            a continuous joint), servo feed-forward kv / kp.
+        q: the commanded joint positions, rad (7,), advanced in place.
+        qdot: written: the commanded joint rates, rad/s (7,).
+        ctrl: written: the position servos' commands (7,).
+        dt: the control period, s.
+
+    A rate that is NaN scales nothing and a NaN position passes both bounds, so that a bad
+    Jacobian shows in the commands instead of being hidden.
+    """
+    tw = np.empty(6)
+    k = position_gain
+    tw[0] = line[3] * speed + k * (line[0] + line[3] * s - pos[0])
+    tw[1] = line[4] * speed + k * (line[1] + line[4] * s - pos[1])
+    tw[2] = line[5] * speed + k * (line[2] + line[5] * s - pos[2])
+    # S_ij = row i of orient . row j of mat; the rotation vector is g (S - S^T)'s axial part
+    s01 = orient[0] * mat[3] + orient[1] * mat[4] + orient[2] * mat[5]
+    s10 = orient[3] * mat[0] + orient[4] * mat[1] + orient[5] * mat[2]
+    s02 = orient[0] * mat[6] + orient[1] * mat[7] + orient[2] * mat[8]
+    s20 = orient[6] * mat[0] + orient[7] * mat[1] + orient[8] * mat[2]
+    s12 = orient[3] * mat[6] + orient[4] * mat[7] + orient[5] * mat[8]
+    s21 = orient[6] * mat[3] + orient[7] * mat[4] + orient[8] * mat[5]
+    g = half_orientation_gain
+    tw[3] = g * (s21 - s12)
+    tw[4] = g * (s02 - s20)
+    tw[5] = g * (s10 - s01)
+    # A = J J^T + damping^2 I over the arm's columns, its Cholesky factor L (lower), then
+    # y = A^-1 twist by two triangular solves and qdot = J^T y
+    a = np.empty((6, 6))
+    for i in range(6):
+        for j in range(i + 1):
+            acc = 0.0
+            for c in range(7):
+                acc += jac[i, dof0 + c] * jac[j, dof0 + c]
+            a[i, j] = acc
+        a[i, i] += damping2
+    for j in range(6):
+        acc = a[j, j]
+        for c in range(j):
+            acc -= a[j, c] * a[j, c]
+        d = math.sqrt(acc)
+        a[j, j] = d
+        for i in range(j + 1, 6):
+            acc = a[i, j]
+            for c in range(j):
+                acc -= a[i, c] * a[j, c]
+            a[i, j] = acc / d
+    y = np.empty(6)
+    for i in range(6):
+        acc = tw[i]
+        for c in range(i):
+            acc -= a[i, c] * y[c]
+        y[i] = acc / a[i, i]
+    for i in range(5, -1, -1):
+        acc = y[i]
+        for c in range(i + 1, 6):
+            acc -= a[c, i] * y[c]
+        y[i] = acc / a[i, i]
+    w = np.empty(7)
+    over = 0.0
+    nan = False
+    for c in range(7):
+        acc = 0.0
+        for i in range(6):
+            acc += jac[i, dof0 + c] * y[i]
+        w[c] = acc
+        rate = abs(acc) * joints[c, 0]
+        if rate != rate:
+            nan = True
+        elif rate > over:
+            over = rate
+    if over > 1.0 and not nan:
+        for c in range(7):
+            w[c] = w[c] / over
+    inv_dt = 1.0 / dt
+    for c in range(7):
+        qc = q[c]
+        qn = qc + w[c] * dt
+        if qn > joints[c, 2]:
+            qn = joints[c, 2]
+        if qn < joints[c, 1]:
+            qn = joints[c, 1]
+        qd = (qn - qc) * inv_dt
+        q[c] = qn
+        qdot[c] = qd
+        ctrl[c] = qn + joints[c, 3] * qd
+
+
+@_jit
+def person_separation(
+    spheres: np.ndarray,
+    hand: np.ndarray,
+    shoulder: np.ndarray,
+    pole: np.ndarray,
+    upper: float,
+    fore: float,
+    radii: np.ndarray,
+    arm_reach: float,
+    out: np.ndarray,
+) -> None:
+    """The surface separation of the person's hand, and of its arm, from the robot's spheres.
+
+    Args:
+        spheres: the robot's sphere centres, (n, 3).
+        hand: the hand sphere's centre, (3,).
+        shoulder, pole, upper, fore: the arm (:func:`~ttc_gym.sim.human_body.elbow_position`).
+        radii: the person's sphere radius plus each robot sphere's, person spheres in the order
+            of :meth:`~ttc_gym.sim.human_body.HumanBody.spheres` (hand first), (5, n).
+        arm_reach: beyond this hand separation the arm's spheres are not measured, m.
+        out: written: the hand's separation, the arm's four spheres' (inf when not
+            measured), m; NaN when a distance is NaN.
+    """
+    n = spheres.shape[0]
+    hx, hy, hz = hand[0], hand[1], hand[2]
+    best, nan = math.inf, False
+    for i in range(n):
+        dx, dy, dz = spheres[i, 0] - hx, spheres[i, 1] - hy, spheres[i, 2] - hz
+        gap = math.sqrt(dx * dx + dy * dy + dz * dz) - radii[0, i]
+        if gap != gap:
+            nan = True
+        elif gap < best:
+            best = gap
+    out[0] = math.nan if nan else best
+    out[1] = math.inf
+    if not best < arm_reach or nan:
+        return
+    # the elbow, as elbow_position places it
+    sx, sy, sz = shoulder[0], shoulder[1], shoulder[2]
+    dx, dy, dz = hx - sx, hy - sy, hz - sz
+    px, py, pz = pole[0], pole[1], pole[2]
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if dist > 1e-9:
+        ux, uy, uz = dx / dist, dy / dist, dz / dist
+    else:
+        ux, uy, uz = -px, -py, -pz
+    dist = min(max(dist, abs(upper - fore) + 1e-6), upper + fore - 1e-6)
+    cos_a = (upper * upper + dist * dist - fore * fore) / (2.0 * upper * dist)
+    ang = math.acos(min(1.0, max(-1.0, cos_a)))
+    kk = px * ux + py * uy + pz * uz
+    wx, wy, wz = px - kk * ux, py - kk * uy, pz - kk * uz
+    nn = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if nn < 1e-9:
+        wx, wy, wz = uy, -ux, 0.0
+        nn = math.sqrt(wx * wx + wy * wy)
+        if nn == 0.0:
+            nn = 1.0
+    wx, wy, wz = wx / nn, wy / nn, wz / nn
+    c, sn = upper * math.cos(ang), upper * math.sin(ang)
+    ex, ey, ez = sx + c * ux + sn * wx, sy + c * uy + sn * wy, sz + c * uz + sn * wz
+    fx, fy, fz = ex - hx, ey - hy, ez - hz
+    vx, vy, vz = ex - sx, ey - sy, ez - sz
+    best = math.inf
+    for r in range(4):
+        if r < 2:
+            t = 0.4 if r == 0 else 0.8
+            cx, cy, cz = hx + fx * t, hy + fy * t, hz + fz * t
+        else:
+            t = 0.75 if r == 2 else 0.3
+            cx, cy, cz = sx + vx * t, sy + vy * t, sz + vz * t
+        for i in range(n):
+            dx, dy, dz = spheres[i, 0] - cx, spheres[i, 1] - cy, spheres[i, 2] - cz
+            gap = math.sqrt(dx * dx + dy * dy + dz * dz) - radii[r + 1, i]
+            if gap != gap:
+                nan = True
+            elif gap < best:
+                best = gap
+    out[1] = math.nan if nan else best
