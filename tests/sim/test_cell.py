@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ttc_gym.safety import ISOShield
-from ttc_gym.sim.cell import LAMP_COLOURS, Cell, SimConfig, _least
+from ttc_gym.sim.cell import LAMP_COLOURS, Cell, SimConfig
 
 FAR, STILL = np.array([1.3, 0.6, 0.3]), np.zeros(3)
 
@@ -74,6 +74,17 @@ def test_invalid_hand_data_stops_the_robot_and_moves_nothing(bad):
     assert t.stopped and t.decision.reason == "invalid_input"
     np.testing.assert_array_equal(cell.data.mocap_pos, before)
     assert np.isfinite(cell.data.qpos).all()
+
+
+def test_whole_body_after_an_invalid_hand_the_arm_velocities_stay_invalid_one_tick():
+    # the arm's velocities are differences of its centres: the tick after a reading that was not
+    # finite has none to take, so the shield still sees invalid input, and then clear again
+    cell = Cell("ttc", sim=SimConfig(sphere_set="whole_body"))
+    cell.move_to([0.4, 0.3, 0.15])
+    approach(cell, 20, FAR, STILL)
+    bad = np.array([np.nan, 0.2, 0.1])
+    reasons = [cell.tick(h, STILL).decision.reason for h in (bad, FAR, FAR)]
+    assert reasons == ["invalid_input", "invalid_input", "clear"]
 
 
 def test_bad_shapes_are_named():
@@ -221,12 +232,3 @@ def test_a_scaling_shield_slows_the_robot_smoothly_on_its_line_instead_of_stoppi
 def test_the_cell_takes_a_scaling_shield_on_the_effector_pair_only():
     with pytest.raises(ValueError, match="effector pair only"):
         Cell("iso_scaled", sim=SimConfig(sphere_set="whole_body"))
-
-
-def test_least_is_numpys_min_nan_included():
-    # the separations' minimum on plain floats: NumPy's rule, whatever the NaN's place
-    nan, inf = float("nan"), float("inf")
-    for values in ([3.0, 1.0, 2.0], [1.0, nan], [nan, 1.0], [inf, -inf, 0.0], [inf, 2.0]):
-        want = float(np.min(values))
-        got = _least(values)
-        assert got == want or (np.isnan(got) and np.isnan(want)), values

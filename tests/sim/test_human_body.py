@@ -84,18 +84,3 @@ def test_the_arm_spheres_of_the_tick_are_the_spheres_to_the_bit(offset):
     expected = body.spheres(hand, elbow_position(body.shoulder, hand))[1:]
     got = body.arm_spheres(hand)
     assert got.shape == (4, 3) and np.array_equal(got, expected)
-
-
-def test_hand_and_arm_spheres_are_the_spheres_and_follow_a_hand_changed_in_place():
-    body = Cell("none").human
-    hand = [0.6, 0.1, 0.2]
-    first = body.hand_and_arm_spheres(hand)
-    assert np.array_equal(first, body.spheres(hand, elbow_position(body.shoulder, hand)))
-    assert body.hand_and_arm_spheres(hand) is first  # asked twice in a tick: computed once
-    assert not first.flags.writeable  # shared by the sensing and the separation
-    hand[0] = 0.5  # the caller's list, changed in place: the kept result must not be reused
-    moved = body.hand_and_arm_spheres(hand)
-    assert np.array_equal(moved, body.spheres(hand, elbow_position(body.shoulder, hand)))
-    assert moved[0, 0] == 0.5 and first[0, 0] == 0.6
-    as_array = body.hand_and_arm_spheres(np.array(hand))  # an array is taken by value too
-    assert np.array_equal(as_array, moved)

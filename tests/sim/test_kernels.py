@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ttc_gym.sim.human_body import FOREARM_M, POLE, SHOULDER, UPPER_ARM_M, HumanBody
 from ttc_gym.sim.kernels import dls_track, person_separation
@@ -127,8 +129,7 @@ def test_dls_track_lets_a_nan_jacobian_show_in_the_commands():
 def _brute_separation(spheres, hand, radii, reach):
     body = object.__new__(HumanBody)
     body._s = SHOULDER
-    body._last_hand = None
-    person = HumanBody.hand_and_arm_spheres(body, list(map(float, hand)))
+    person = body.spheres(hand, _elbow_of(hand))
     gaps = np.linalg.norm(spheres[None, :, :] - person[:, None, :], axis=2) - radii
     hand_sep = float(np.min(gaps[0]))
     arm = float(np.min(gaps[1:])) if hand_sep < reach else math.inf
@@ -183,3 +184,61 @@ def test_the_cells_model_keeps_the_arms_dofs_contiguous():
     model = build_model(CellConfig())
     dofs = [int(model.joint(j).dofadr[0]) for j in ARM_JOINTS]
     assert dofs == list(range(dofs[0], dofs[0] + 7))
+
+
+def test_whole_body_sets_equal_the_numpy_path_bit_for_bit():
+    from ttc_gym.sim.cell import Cell, SimConfig
+    from ttc_gym.sim.kernels import whole_body_sets
+
+    cell = Cell("ttc", sim=SimConfig(sphere_set="whole_body"))
+    cell.move_to([0.3, 0.25, 0.25])
+    rng = np.random.default_rng(5)
+    sensing, d = cell.sensing, cell.data
+    prev = None
+    for tick in range(60):
+        hand = rng.uniform([0.3, -0.3, 0.05], [1.1, 0.5, 0.6])
+        hand_v = rng.normal(scale=0.3, size=3)
+        cell.tick(np.array([1.3, 0.6, 0.3]), np.zeros(3))  # the arm moves; the shield is clear
+        if tick % 10:
+            continue
+        p_r, v_r = sensing.robot()  # the NumPy path
+        arm = HumanBody.spheres(cell.human, hand, _elbow_of(hand))
+        want_v = np.zeros((5, 3)) if prev is None else (arm - prev) / sensing.dt_s
+        want_v[0] = hand_v
+        got = [np.full((12, 3), np.nan), np.full((12, 3), np.nan)]
+        got += [np.full((5, 3), np.nan), np.full((5, 3), np.nan)]
+        arm_prev = np.zeros((5, 3)) if prev is None else prev.copy()
+        whole_body_sets(
+            d.site_xpos, d.cvel, d.subtree_com, *sensing._ids, hand, hand_v, *sensing._arm,
+            UPPER_ARM_M, FOREARM_M, arm_prev, prev is not None, sensing.dt_s, *got,
+        )  # fmt: skip
+        for g_, w_ in zip(got, (p_r, v_r, arm, want_v), strict=True):
+            np.testing.assert_array_equal(g_, w_)
+        np.testing.assert_array_equal(arm_prev, arm)  # kept for the next tick's velocities
+        assert np.abs(v_r).max() > 0.01  # the robot was moving: its velocities were tested
+        prev = arm
+
+
+def _elbow_of(hand):
+    from ttc_gym.sim.human_body import elbow_position
+
+    return elbow_position(SHOULDER, hand)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(*[st.floats(-1.5, 1.5, allow_nan=False)] * 3))
+def test_the_compiled_arm_is_the_spheres_to_the_bit(offset):
+    # in reach, folded at the shoulder, or stretched beyond reach
+    from ttc_gym.sim.kernels import whole_body_sets
+
+    hand = np.array(SHOULDER) + offset
+    body = object.__new__(HumanBody)
+    body._s = SHOULDER
+    none, ids = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    p_h, v_h, prev = np.empty((5, 3)), np.empty((5, 3)), np.zeros((5, 3))
+    whole_body_sets(
+        none, np.zeros((0, 6)), none, ids, ids, ids, hand, np.zeros(3), np.array(SHOULDER),
+        np.array(POLE), UPPER_ARM_M, FOREARM_M, prev, False, 0.01, none, none, p_h, v_h,
+    )  # fmt: skip
+    np.testing.assert_array_equal(p_h, body.spheres(hand, _elbow_of(hand)))
+    np.testing.assert_array_equal(v_h[1:], 0.0)

@@ -54,14 +54,6 @@ def _floats3(name: str, x) -> list[float]:
     return v
 
 
-def _least(values: list[float]) -> float:
-    """The least of some floats, NaN if any is NaN (as NumPy's ``min``; Python's ``min`` on a
-    list is a fifth of its cost, but keeps or drops a NaN by its place)."""
-    if not math.isnan(sum(values)):  # no NaN among them (inf and -inf alone sum to NaN too)
-        return min(values)
-    return math.nan if any(math.isnan(v) for v in values) else min(values)
-
-
 class Cell:
     """The collaborative cell, ready to tick.
 

@@ -80,8 +80,6 @@ class HumanBody:
         self.data = data
         self.shoulder = np.asarray(shoulder, dtype=float)
         self._s = tuple(float(c) for c in self.shoulder)
-        self._last_hand: list[float] | None = None  # of hand_and_arm_spheres
-        self._last_spheres = np.empty((5, 3))
         self.mocap = {
             name: int(model.body(f"human_{name}").mocapid[0])
             for name in ("upper_arm", "forearm", "hand")
@@ -123,20 +121,6 @@ class HumanBody:
         """Centres of the arm's four spheres behind the hand at ``hand`` (3 floats), the elbow
         placed by :func:`elbow_position`: :meth:`spheres` without the hand, (4, 3)."""
         return np.array(self._arm_rows(hand, elbow_position(self._s, hand)))
-
-    def hand_and_arm_spheres(self, hand: list[float]) -> NDArray[np.float64]:
-        """:meth:`spheres` for the hand at ``hand`` (a list of 3 floats), the elbow placed by
-        :func:`elbow_position`, (5, 3), read-only: the hand's centre, then :meth:`arm_spheres`.
-        The last result is kept: the tick asks twice for the same hand (the whole-body sensing,
-        then the separation), and gets the same array."""
-        if type(hand) is not list:  # a tuple or an array: as a list (compared by value below)
-            hand = [float(hand[0]), float(hand[1]), float(hand[2])]
-        if hand == self._last_hand:
-            return self._last_spheres
-        out = np.array([hand, *self._arm_rows(hand, elbow_position(self._s, hand))])
-        out.flags.writeable = False
-        self._last_hand, self._last_spheres = list(hand), out
-        return out
 
     def spheres(self, hand: ArrayLike, elbow: ArrayLike) -> NDArray[np.float64]:
         """Centres of the whole-arm sphere set, (5, 3): the hand, two on the forearm, two on

@@ -19,9 +19,34 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["dls_track", "person_separation"]
+__all__ = ["dls_track", "person_separation", "whole_body_sets"]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_jit
+def _elbow(sx, sy, sz, hx, hy, hz, px, py, pz, upper, fore):
+    """:func:`~ttc_gym.sim.human_body.elbow_position`, the same operations in the same order."""
+    dx, dy, dz = hx - sx, hy - sy, hz - sz
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if dist > 1e-9:
+        ux, uy, uz = dx / dist, dy / dist, dz / dist
+    else:
+        ux, uy, uz = -px, -py, -pz
+    dist = min(max(dist, abs(upper - fore) + 1e-6), upper + fore - 1e-6)
+    cos_a = (upper * upper + dist * dist - fore * fore) / (2.0 * upper * dist)
+    a = math.acos(min(1.0, max(-1.0, cos_a)))
+    k = px * ux + py * uy + pz * uz
+    wx, wy, wz = px - k * ux, py - k * uy, pz - k * uz
+    n = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if n < 1e-9:  # pole along the line: bend sideways (u x z)
+        wx, wy, wz = uy, -ux, 0.0
+        n = math.sqrt(wx * wx + wy * wy)
+        if n == 0.0:
+            n = 1.0
+    wx, wy, wz = wx / n, wy / n, wz / n
+    c, s = upper * math.cos(a), upper * math.sin(a)
+    return sx + c * ux + s * wx, sy + c * uy + s * wy, sz + c * uz + s * wz
 
 
 @_jit
@@ -183,29 +208,8 @@ def person_separation(
     out[1] = math.inf
     if not best < arm_reach or nan:
         return
-    # the elbow, as elbow_position places it
     sx, sy, sz = shoulder[0], shoulder[1], shoulder[2]
-    dx, dy, dz = hx - sx, hy - sy, hz - sz
-    px, py, pz = pole[0], pole[1], pole[2]
-    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if dist > 1e-9:
-        ux, uy, uz = dx / dist, dy / dist, dz / dist
-    else:
-        ux, uy, uz = -px, -py, -pz
-    dist = min(max(dist, abs(upper - fore) + 1e-6), upper + fore - 1e-6)
-    cos_a = (upper * upper + dist * dist - fore * fore) / (2.0 * upper * dist)
-    ang = math.acos(min(1.0, max(-1.0, cos_a)))
-    kk = px * ux + py * uy + pz * uz
-    wx, wy, wz = px - kk * ux, py - kk * uy, pz - kk * uz
-    nn = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if nn < 1e-9:
-        wx, wy, wz = uy, -ux, 0.0
-        nn = math.sqrt(wx * wx + wy * wy)
-        if nn == 0.0:
-            nn = 1.0
-    wx, wy, wz = wx / nn, wy / nn, wz / nn
-    c, sn = upper * math.cos(ang), upper * math.sin(ang)
-    ex, ey, ez = sx + c * ux + sn * wx, sy + c * uy + sn * wy, sz + c * uz + sn * wz
+    ex, ey, ez = _elbow(sx, sy, sz, hx, hy, hz, pole[0], pole[1], pole[2], upper, fore)
     fx, fy, fz = ex - hx, ey - hy, ez - hz
     vx, vy, vz = ex - sx, ey - sy, ez - sz
     best = math.inf
@@ -224,3 +228,74 @@ def person_separation(
             elif gap < best:
                 best = gap
     out[1] = math.nan if nan else best
+
+
+@_jit
+def whole_body_sets(
+    site_xpos: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    site_ids: np.ndarray,
+    body_ids: np.ndarray,
+    root_ids: np.ndarray,
+    hand: np.ndarray,
+    hand_velocity: np.ndarray,
+    shoulder: np.ndarray,
+    pole: np.ndarray,
+    upper: float,
+    fore: float,
+    arm_prev: np.ndarray,
+    have_prev: bool,
+    dt: float,
+    p_r: np.ndarray,
+    v_r: np.ndarray,
+    p_h: np.ndarray,
+    v_h: np.ndarray,
+) -> None:
+    """The whole-body sphere sets of one tick (:class:`~ttc_gym.sim.sensing.WholeBodySensing`).
+
+    Args:
+        site_xpos, cvel, subtree_com: MuJoCo's ``data`` arrays of the same names.
+        site_ids, body_ids, root_ids: each robot sphere's site, its body and that body's
+            subtree root, (n,).
+        hand, hand_velocity: the sensed hand's centre (m) and velocity (m/s), (3,).
+        shoulder, pole, upper, fore: the arm (:func:`~ttc_gym.sim.human_body.elbow_position`).
+        arm_prev: the person's five sphere centres of the previous tick, (5, 3); overwritten
+            with this tick's.
+        have_prev: False on the first tick of a run (the arm's velocities are then 0).
+        dt: the control period, s.
+        p_r, v_r: written: the robot spheres' centres and velocities (v + w x r of their
+            bodies' spatial velocities about the subtree's centre of mass), (n, 3).
+        p_h, v_h: written: the person's sphere centres (hand, two on the forearm, two on the
+            upper arm) and velocities (the hand's as given, the arm's differenced), (5, 3).
+
+    The same IEEE operations in the same order as the NumPy path they replace
+    (:meth:`~ttc_gym.sim.sensing.Sensing.robot`,
+    :meth:`~ttc_gym.sim.human_body.HumanBody.spheres` at
+    :func:`~ttc_gym.sim.human_body.elbow_position`), bit for bit.
+    """
+    for k in range(site_ids.shape[0]):
+        s, b, root = site_ids[k], body_ids[k], root_ids[k]
+        px, py, pz = site_xpos[s, 0], site_xpos[s, 1], site_xpos[s, 2]
+        r0, r1, r2 = px - subtree_com[root, 0], py - subtree_com[root, 1], pz - subtree_com[root, 2]
+        w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]
+        p_r[k, 0], p_r[k, 1], p_r[k, 2] = px, py, pz
+        v_r[k, 0] = cvel[b, 3] + w1 * r2 - w2 * r1
+        v_r[k, 1] = cvel[b, 4] + w2 * r0 - w0 * r2
+        v_r[k, 2] = cvel[b, 5] + w0 * r1 - w1 * r0
+    hx, hy, hz = hand[0], hand[1], hand[2]
+    sx, sy, sz = shoulder[0], shoulder[1], shoulder[2]
+    ex, ey, ez = _elbow(sx, sy, sz, hx, hy, hz, pole[0], pole[1], pole[2], upper, fore)
+    fx, fy, fz = ex - hx, ey - hy, ez - hz
+    ux, uy, uz = ex - sx, ey - sy, ez - sz
+    p_h[0, 0], p_h[0, 1], p_h[0, 2] = hx, hy, hz
+    p_h[1, 0], p_h[1, 1], p_h[1, 2] = hx + fx * 0.4, hy + fy * 0.4, hz + fz * 0.4
+    p_h[2, 0], p_h[2, 1], p_h[2, 2] = hx + fx * 0.8, hy + fy * 0.8, hz + fz * 0.8
+    p_h[3, 0], p_h[3, 1], p_h[3, 2] = sx + ux * 0.75, sy + uy * 0.75, sz + uz * 0.75
+    p_h[4, 0], p_h[4, 1], p_h[4, 2] = sx + ux * 0.3, sy + uy * 0.3, sz + uz * 0.3
+    for i in range(5):
+        for j in range(3):
+            v_h[i, j] = (p_h[i, j] - arm_prev[i, j]) / dt if have_prev else 0.0
+            arm_prev[i, j] = p_h[i, j]
+    for j in range(3):
+        v_h[0, j] = hand_velocity[j]

@@ -23,7 +23,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ttc_gym.safety import SafetyMonitor, SphereSet, _checks
-from ttc_gym.sim.human_body import HumanBody
+from ttc_gym.sim.human_body import FOREARM_M, POLE, UPPER_ARM_M, HumanBody
+from ttc_gym.sim.kernels import whole_body_sets
 
 SPHERE_SETS = ("effector", "whole_body")
 
@@ -169,30 +170,52 @@ class WholeBodySensing(Sensing):
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, body: HumanBody, dt_s: float):
         super().__init__(model, data, n_robot=len(ROBOT_SPHERES), n_human=5)
         self.body, self.dt_s = body, dt_s
-        self._arm_prev: NDArray[np.float64] | None = None
         n = len(self.human_radii)
         self._human_set = SphereSet(
             np.zeros((n, 3)), np.zeros((n, 3)), self.human_radii, HUMAN_SPHERE_NAMES[:n]
         )
+        # for the compiled tick (kernels.whole_body_sets): contiguous index and input arrays,
+        # and the arm's centres of the previous tick, overwritten in place
+        self._ids = tuple(np.ascontiguousarray(a, dtype=np.int64) for a in (
+            self.site_ids, self.body_ids, self.root_ids
+        ))  # fmt: skip
+        self._arm = (np.array(body.shoulder, dtype=np.float64), np.array(POLE))
+        self._hand, self._hand_v = np.zeros(3), np.zeros(3)
+        self._arm_prev = np.zeros((n, 3))
+        self._have_prev = False
 
     def reset(self) -> None:
         """Forget the arm's previous centres (the next tick's arm velocities are 0)."""
-        self._arm_prev = None
+        self._have_prev = False
 
     def decide(self, monitor, tcp, hand, hand_v, ok=True):
-        if ok and math.isfinite(hand[0] + hand[1] + hand[2]):
-            arm = self.body.hand_and_arm_spheres(hand)
-        else:  # the shield sees the bad reading and stops
-            arm = np.full((5, 3), np.nan)
-        return monitor.step_sets(self.robot_set(), self.human_set(arm, hand_v))
+        if not (ok and math.isfinite(hand[0] + hand[1] + hand[2])):
+            # the shield sees the bad reading and stops
+            human = self.human_set(np.full((5, 3), np.nan), hand_v)
+            return monitor.step_sets(self.robot_set(), human)
+        d, n_r = self.data, len(self.site_ids)
+        # fresh arrays each tick: the sets handed to the shield are not overwritten later
+        p_r, v_r = np.empty((n_r, 3)), np.empty((n_r, 3))
+        p_h, v_h = np.empty((5, 3)), np.empty((5, 3))
+        self._hand[:] = hand
+        self._hand_v[:] = hand_v
+        whole_body_sets(
+            d.site_xpos, d.cvel, d.subtree_com, *self._ids, self._hand, self._hand_v,
+            *self._arm, UPPER_ARM_M, FOREARM_M, self._arm_prev, self._have_prev, self.dt_s,
+            p_r, v_r, p_h, v_h,
+        )  # fmt: skip
+        self._have_prev = True
+        return monitor.step_sets(self._robot_set.moved(p_r, v_r), self._human_set.moved(p_h, v_h))
 
     def human_set(self, arm: NDArray[np.float64], hand_velocity) -> SphereSet:
         """The human's set from the arm centres of :meth:`HumanBody.spheres` ((5, 3), hand
-        first) and the hand's velocity from its motion model."""
+        first) and the hand's velocity from its motion model (the tick computes the same in
+        :func:`~ttc_gym.sim.kernels.whole_body_sets`)."""
         arm = arm[: len(self.human_radii)]
-        v = np.zeros_like(arm) if self._arm_prev is None else (arm - self._arm_prev) / self.dt_s
+        v = np.zeros_like(arm) if not self._have_prev else (arm - self._arm_prev) / self.dt_s
         v[0] = hand_velocity
-        self._arm_prev = arm.copy()
+        self._arm_prev[:] = arm
+        self._have_prev = True
         return self._human_set.moved(arm, v)
 
 
