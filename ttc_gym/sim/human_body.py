@@ -7,8 +7,9 @@ and out, as in a seated or standing reach). A hand beyond reach stretches the ar
 (the hand is what the shields watch; the arm only follows). The bodies are mocap bodies that
 collide with nothing.
 
-Per tick this runs on 3-vectors, so it uses plain floats (``math``), several times faster than
-NumPy calls on arrays this small.
+The tick places the arm inside the compiled kernels of :mod:`ttc_gym.sim.kernels`, with the
+same elbow (:func:`elbow_position` calls the kernels' :func:`~ttc_gym.sim.kernels.elbow_xyz`);
+this module writes the arm's bodies for pictures and gives the set's centres to tests.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ import math
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from ttc_gym.sim.kernels import elbow_xyz
 
 UPPER_ARM_M = 0.30  # shoulder to elbow
 FOREARM_M = 0.27  # elbow to the hand sphere's centre
@@ -36,27 +39,13 @@ def elbow_position(
     """The elbow of a two-link arm with its ends at ``shoulder`` and ``hand`` (m), bent toward
     ``pole`` (a unit vector). A shoulder-hand distance outside ``[|upper - fore|, upper + fore]``
     is clamped to the nearest reachable one (the arm stretches, or folds, toward the hand)."""
-    sx, sy, sz = float(shoulder[0]), float(shoulder[1]), float(shoulder[2])
-    dx, dy, dz = float(hand[0]) - sx, float(hand[1]) - sy, float(hand[2]) - sz
-    px, py, pz = float(pole[0]), float(pole[1]), float(pole[2])
-    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if dist > 1e-9:
-        ux, uy, uz = dx / dist, dy / dist, dz / dist
-    else:
-        ux, uy, uz = -px, -py, -pz
-    dist = min(max(dist, abs(upper - fore) + 1e-6), upper + fore - 1e-6)
-    cos_a = (upper * upper + dist * dist - fore * fore) / (2.0 * upper * dist)
-    a = math.acos(min(1.0, max(-1.0, cos_a)))
-    # the pole's part perpendicular to the shoulder-hand line
-    k = px * ux + py * uy + pz * uz
-    wx, wy, wz = px - k * ux, py - k * uy, pz - k * uz
-    n = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if n < 1e-9:  # pole along the line: bend sideways (u x z)
-        wx, wy, wz = uy, -ux, 0.0
-        n = math.sqrt(wx * wx + wy * wy) or 1.0
-    wx, wy, wz = wx / n, wy / n, wz / n
-    c, s = upper * math.cos(a), upper * math.sin(a)
-    return (sx + c * ux + s * wx, sy + c * uy + s * wy, sz + c * uz + s * wz)
+    # one implementation, compiled: the tick's kernels place the elbow with it too
+    return elbow_xyz(
+        float(shoulder[0]), float(shoulder[1]), float(shoulder[2]),
+        float(hand[0]), float(hand[1]), float(hand[2]),
+        float(pole[0]), float(pole[1]), float(pole[2]),
+        float(upper), float(fore),
+    )  # fmt: skip
 
 
 def quat_z_to(dx: float, dy: float, dz: float) -> tuple[float, float, float, float]:

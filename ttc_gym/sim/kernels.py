@@ -19,14 +19,17 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["dls_track", "person_separation", "whole_body_sets"]
+__all__ = ["dls_track", "elbow_xyz", "person_separation", "whole_body_sets"]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 @_jit
-def _elbow(sx, sy, sz, hx, hy, hz, px, py, pz, upper, fore):
-    """:func:`~ttc_gym.sim.human_body.elbow_position`, the same operations in the same order."""
+def elbow_xyz(sx, sy, sz, hx, hy, hz, px, py, pz, upper, fore):
+    """The elbow (m) of a two-link arm from the shoulder ``s`` to the hand ``h``, bent toward the
+    unit vector ``p``, with an upper arm and a forearm ``upper`` and ``fore`` long (m): the one
+    implementation, which :func:`~ttc_gym.sim.human_body.elbow_position` calls (its docstring
+    has the clamping of a hand out of reach)."""
     dx, dy, dz = hx - sx, hy - sy, hz - sz
     dist = math.sqrt(dx * dx + dy * dy + dz * dz)
     if dist > 1e-9:
@@ -209,7 +212,7 @@ def person_separation(
     if not best < arm_reach or nan:
         return
     sx, sy, sz = shoulder[0], shoulder[1], shoulder[2]
-    ex, ey, ez = _elbow(sx, sy, sz, hx, hy, hz, pole[0], pole[1], pole[2], upper, fore)
+    ex, ey, ez = elbow_xyz(sx, sy, sz, hx, hy, hz, pole[0], pole[1], pole[2], upper, fore)
     fx, fy, fz = ex - hx, ey - hy, ez - hz
     vx, vy, vz = ex - sx, ey - sy, ez - sz
     best = math.inf
@@ -285,7 +288,7 @@ def whole_body_sets(
         v_r[k, 2] = cvel[b, 5] + w0 * r1 - w1 * r0
     hx, hy, hz = hand[0], hand[1], hand[2]
     sx, sy, sz = shoulder[0], shoulder[1], shoulder[2]
-    ex, ey, ez = _elbow(sx, sy, sz, hx, hy, hz, pole[0], pole[1], pole[2], upper, fore)
+    ex, ey, ez = elbow_xyz(sx, sy, sz, hx, hy, hz, pole[0], pole[1], pole[2], upper, fore)
     fx, fy, fz = ex - hx, ey - hy, ez - hz
     ux, uy, uz = ex - sx, ey - sy, ez - sz
     p_h[0, 0], p_h[0, 1], p_h[0, 2] = hx, hy, hz
