@@ -7,7 +7,8 @@ Prints, all measured in this process:
 - decisions (env steps) per second and simulated seconds per wall second of a random planner
   at medium interaction with the reactive co-worker (the default), with MuJoCo's sleeping
   islands (the default) and without them, and with the open-loop ``coworker:blind``;
-- the human model's share of the tick: the time spent in its ``step`` (goal <= 10 %);
+- the human model's share of the tick: the time spent in its ``step`` (goal <= 10 %, set for a
+  166 us tick), and that time per tick;
 - the raw physics of the same episode: the very commands of the timed ticks (servo targets,
   mocap poses, weld switches, the human's token placements) replayed with bare ``mj_step``,
   and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick);
@@ -286,7 +287,10 @@ def main(argv: list[str] | None = None) -> dict:
             f"its raw physics {x['raw_tick_s'] * 1e6:.0f} us: "
             f"{x['ratio']:.2f}x (goal <= {GOAL_RATIO})"
         )
-        print(f"  the human model: {x['human_frac'] * 100:.1f} % of the wall time (goal <= 10 %)")
+        print(
+            f"  the human model: {x['human_frac'] * 100:.1f} % of the wall time (goal <= 10 %), "
+            f"{x['human_frac'] * x['tick_s'] * 1e6:.1f} us a tick"
+        )
     print(
         f"sleep=True against sleep=False, same run: {awake['tick_s'] / r['tick_s']:.2f}x "
         f"faster ticks, {r['sim_s_per_wall_s'] / awake['sim_s_per_wall_s']:.2f}x the "
