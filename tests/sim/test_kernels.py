@@ -1,6 +1,7 @@
 """The tick's compiled kernels against plain NumPy oracles written from their definitions."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -242,3 +243,37 @@ def test_the_compiled_arm_is_the_spheres_to_the_bit(offset):
     )  # fmt: skip
     np.testing.assert_array_equal(p_h, body.spheres(hand, _elbow_of(hand)))
     np.testing.assert_array_equal(v_h[1:], 0.0)
+
+
+def test_the_kernels_work_where_no_cache_can_be_written(tmp_path):
+    # a read-only installation and home: Numba finds no place for its cache, and the kernels
+    # compile in the process instead of failing at import
+    import subprocess
+    import sys
+
+    import ttc_gym.sim.kernels as kernels
+
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "kernels_copy.py").write_text(Path(kernels.__file__).read_text())
+    (pkg / "__pycache__").write_text("")  # a file: no __pycache__ directory can be made here
+    blocked = tmp_path / "not_a_dir"
+    blocked.write_text("")
+    env = {
+        "PATH": "/usr/bin:/bin",
+        "HOME": str(blocked / "home"),
+        "XDG_CACHE_HOME": str(blocked / "cache"),
+        "PYTHONPATH": str(pkg),
+        "PYTHONDONTWRITEBYTECODE": "1",
+    }
+    code = (
+        "import math, numpy as np, kernels_copy as k\n"
+        "print(k.elbow_xyz.__class__.__name__, k.elbow_xyz._cache.__class__.__name__)\n"
+        "e = k.elbow_xyz(0.98, 0.16, 0.33, 0.6, 0.1, 0.2, 0.0, 0.0, -1.0, 0.3, 0.27)\n"
+        "print(all(map(math.isfinite, e)))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["CPUDispatcher", "NullCache", "True"]

@@ -1,15 +1,16 @@
-"""Compiled kernels of the cell's 100 Hz tick (Numba): the controller's damped least squares
-and the separation of the person's spheres from the robot's.
+"""Compiled kernels of the cell's 100 Hz tick (Numba): the controller's damped least squares,
+the separation of the person's spheres from the robot's, and the whole-body sphere sets.
 
 Each runs once per tick on a handful of floats, where the interpreter, not the arithmetic, is
-the cost: ``python -m ttc_gym.benchmarks.perf_env`` measured the controller at about 15 % and
-the separation at about 15 % of an env's wall time before they were compiled (3-vectors as
-plain floats, already). A kernel takes preallocated arrays and plain floats, writes its
-results into arrays it is handed, and allocates nothing.
+the cost: a profile of ``TrayCollab-v0`` (py-spy) put the controller at about 15 % and the
+separations at about 15 % of the env's wall time before they were compiled (3-vectors as plain
+floats, already). A kernel takes preallocated arrays and plain floats, writes its results into
+arrays it is handed, and allocates nothing.
 
-Numba compiles a kernel at its first call and caches the machine code beside this module
-(``__pycache__``; ``NUMBA_CACHE_DIR`` elsewhere), so that only the first process on a machine
-pays the compilation (a few seconds).
+Numba compiles a kernel at its first call (about 1.7 s for all of them) and caches the machine
+code beside this module (``__pycache__``), or in Numba's user cache or ``NUMBA_CACHE_DIR``
+where that is not writable, so that a later process loads it in about 0.3 s. With no writable
+place at all (a read-only installation and home), the kernels compile in every process instead.
 """
 
 from __future__ import annotations
@@ -21,7 +22,13 @@ import numpy as np
 
 __all__ = ["dls_track", "elbow_xyz", "person_separation", "whole_body_sets"]
 
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+def _jit(fn):
+    """``numba.njit``, cached where Numba finds a writable place for its cache."""
+    try:
+        return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    except RuntimeError:  # "cannot cache function ...: no locator available"
+        return numba.njit(cache=False, nogil=True, error_model="numpy")(fn)
 
 
 @_jit
