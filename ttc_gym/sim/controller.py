@@ -126,10 +126,12 @@ class Gen3Controller:
         self._joints = np.ascontiguousarray(
             np.stack([self._inv_speed_limits, self.lo, self.hi, self.feedforward], axis=1)
         )
-        self._ctrl = np.zeros(7)
         act = self.act.tolist()
-        contiguous = act == list(range(act[0], act[0] + 7))
-        self._act = slice(act[0], act[0] + 7) if contiguous else self.act
+        if act != list(range(act[0], act[0] + 7)):
+            raise ValueError(f"the arm's actuators must be contiguous, got {act}")
+        # the kernel writes the servo commands straight into this slice of data.ctrl (a view
+        # taken each tick: a copy of the controller, as deepcopy makes, has data of its own)
+        self._act = slice(act[0], act[0] + 7)
         self.reset()
 
     def __getstate__(self) -> dict:
@@ -253,10 +255,9 @@ class Gen3Controller:
             self._joints,
             self._q,
             self._qdot,
-            self._ctrl,
+            d.ctrl[self._act],
             dt,
         )
-        d.ctrl[self._act] = self._ctrl
 
     @property
     def q_cmd(self) -> NDArray[np.float64]:
