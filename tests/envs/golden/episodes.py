@@ -8,6 +8,12 @@ git log); ``tests/envs/test_golden.py`` checks that today's code reproduces it b
 Where the physics changes on purpose, rewrite it once, in a commit of its own, with
 
     python -m tests.envs.golden.episodes --write
+
+The file records the MuJoCo release it was written with (``{"mujoco": ..., "episodes": ...}``):
+bit for bit holds for that release only (a newer one rounds its contact solver differently:
+MuJoCo 4.2.0 moves 2 of the 18 episodes by at most 4e-13 m). The ``test`` extra pins that
+release; under another one the test compares within :data:`FLOAT_TOLERANCE` instead, and says
+which releases it compared.
 """
 
 from __future__ import annotations
@@ -16,9 +22,11 @@ import argparse
 import base64
 import gzip
 import json
+import math
 from pathlib import Path
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from ttc_gym.agents.scripted import make_planner
 
@@ -58,6 +66,10 @@ EPISODES = (
     ("ttc", "coworker", "whole_body", "high", "nearest", 17, {"substeps": 5}),
 )
 MAX_EPISODE_S = 20.0
+FLOAT_TOLERANCE = 1e-9
+"""Under another MuJoCo release than the file's: each float of the info within this (absolute,
+and relative to its size), each observation element within 1e-6 of its size or this; every
+other value (action, flags, counts, outcome) equal."""
 
 
 def _plain(value):
@@ -106,6 +118,10 @@ def record(spec) -> list[dict]:
     return steps
 
 
+def _floats32(text: str) -> np.ndarray:
+    return np.frombuffer(base64.b64decode(text), np.float32)
+
+
 def _b64(obs: np.ndarray) -> str:
     return base64.b64encode(np.asarray(obs, dtype=np.float32).tobytes()).decode()
 
@@ -115,16 +131,62 @@ def dumps(episodes: list[list[dict]]) -> str:
     return json.dumps(episodes, sort_keys=True, separators=(",", ":"))
 
 
+def load() -> tuple[str, list[list[dict]]]:
+    """The golden file: the MuJoCo release it was written with, and its episodes."""
+    golden = json.loads(gzip.decompress(FILE.read_bytes()))
+    return golden["mujoco"], golden["episodes"]
+
+
+def difference(now, then, exact: bool, where: str = "") -> str | None:
+    """Where ``now`` (one step, as :func:`record` gives it) differs from ``then``: None if
+    nowhere. ``exact``: bit for bit (the canonical text); else floats within
+    :data:`FLOAT_TOLERANCE` (observations: float32, within 1e-6 of their size) and everything
+    else equal."""
+    if exact:
+        return None if dumps(now) == dumps(then) else where or "the step"
+    if isinstance(now, dict) and isinstance(then, dict):
+        if now.keys() != then.keys():
+            return f"{where}: keys {sorted(now.keys() ^ then.keys())}"
+        for key in sorted(now):
+            if key == "obs":
+                a, b = (_floats32(x) for x in (now[key], then[key]))
+                if a.shape != b.shape or not np.allclose(a, b, rtol=1e-6, atol=FLOAT_TOLERANCE):
+                    return f"{where}/obs"
+                continue
+            found = difference(now[key], then[key], False, f"{where}/{key}")
+            if found:
+                return found
+        return None
+    if isinstance(now, list) and isinstance(then, list):
+        if len(now) != len(then):
+            return f"{where}: {len(now)} items against {len(then)}"
+        for k, (a, b) in enumerate(zip(now, then, strict=True)):
+            found = difference(a, b, False, f"{where}[{k}]")
+            if found:
+                return found
+        return None
+    if type(now) is float and type(then) is float:
+        if now == then or (math.isnan(now) and math.isnan(then)):
+            return None
+        ok = math.isclose(now, then, rel_tol=FLOAT_TOLERANCE, abs_tol=FLOAT_TOLERANCE)
+        return None if ok else f"{where}: {now!r} against {then!r}"
+    return None if now == then and type(now) is type(then) else f"{where}: {now!r} against {then!r}"
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--write", action="store_true", help=f"rewrite {FILE.name}")
     args = parser.parse_args(argv)
-    text = dumps([record(spec) for spec in EPISODES])
+    episodes = [record(spec) for spec in EPISODES]
     if args.write:
+        text = dumps({"mujoco": mujoco.__version__, "episodes": episodes})
         FILE.write_bytes(gzip.compress(text.encode(), mtime=0))
-        print(f"wrote {FILE} ({len(EPISODES)} episodes)")
+        print(f"wrote {FILE} ({len(EPISODES)} episodes, MuJoCo {mujoco.__version__})")
     else:
-        print("matches" if gzip.decompress(FILE.read_bytes()).decode() == text else "differs")
+        version, golden = load()
+        same = dumps(episodes) == dumps(golden)
+        print(f"{'matches' if same else 'differs'} (file: MuJoCo {version}; "
+              f"running {mujoco.__version__})")  # fmt: skip
 
 
 if __name__ == "__main__":
