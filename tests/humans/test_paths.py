@@ -9,7 +9,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ttc_gym.humans.paths import PathFollower, clearance, plan_detour, point_clearance, smooth
+from ttc_gym.humans.paths import (
+    _RINGS,
+    PathFollower,
+    _length,
+    clearance,
+    plan_detour,
+    point_clearance,
+    smooth,
+)
 
 coord = st.floats(-1.0, 1.0, allow_nan=False)
 point = st.tuples(coord, coord, coord).map(np.array)
@@ -70,6 +78,74 @@ def test_a_hand_starting_close_may_leave_without_entering():
     goal = np.array([0.5, 0.0, 0.5])
     path = plan_detour(start, goal, *WALL, clear_m=0.08)
     assert path is not None and clearance(path, *WALL) > 0
+
+
+def detour_oracle(start, goal, centres, radii, clear_m, ceiling_z=0.65):
+    """plan_detour by its definition, one candidate and one leg at a time: the straight line;
+    over; of the nearest ring with a via whose two legs are both free, the 3 shortest vias."""
+    need = max(
+        min(clear_m, point_clearance(start, centres, radii), point_clearance(goal, centres, radii))
+        - 1e-6,
+        1e-6,
+    )
+    if clearance(np.vstack((start, goal)), centres, radii) >= need:
+        return np.vstack((start, goal))
+    ab = goal - start
+    t = np.clip((centres - start) @ ab / max(float(ab @ ab), 1e-18), 0.0, 1.0)
+    closest = start + t[:, None] * ab
+    block = np.linalg.norm(centres - closest, axis=1) - radii < clear_m
+    candidates = []
+    z_over = float((centres[block, 2] + radii[block]).max()) + clear_m
+    if z_over <= ceiling_z:
+        up_a = np.array([start[0], start[1], max(z_over, start[2])])
+        up_b = np.array([goal[0], goal[1], max(z_over, goal[2])])
+        candidates.append(np.vstack((start, up_a, up_b, goal)))
+    hub = closest[block].mean(axis=0)
+    for ring in _RINGS:
+        vias = [v for v in hub + ring if 0.03 <= v[2] <= ceiling_z]
+        free = [
+            v
+            for v in vias
+            if clearance(np.vstack((start, v)), centres, radii) >= need
+            and clearance(np.vstack((v, goal)), centres, radii) >= need
+        ]
+        if free:
+            length = [np.linalg.norm(v - start) + np.linalg.norm(goal - v) for v in free]
+            candidates += [np.vstack((start, free[k], goal)) for k in np.argsort(length)[:3]]
+            break
+    best, best_len = None, math.inf
+    for c in candidates:
+        for path in (smooth(c), c):
+            if clearance(path, centres, radii) >= need:
+                if _length(path) < best_len:
+                    best, best_len = path, _length(path)
+                break
+    return best
+
+
+def test_the_detour_planner_is_its_definition_on_random_robot_scenes():
+    """A chain of 12 spheres (an arm) and its copy 0.3 s on, between a hand and its goal: the
+    planner, which tries the legs to the goal of every ring at once and the legs from the start
+    only where needed, gives the path of the definition, one leg at a time."""
+    rng = np.random.default_rng(7)
+    kinds = {"straight": 0, "around": 0, "over": 0, "none": 0}
+    for _ in range(300):
+        base = rng.uniform([0.3, -0.3, 0.05], [0.7, 0.3, 0.3])
+        chain = base + np.cumsum(rng.normal(0.0, 0.05, (12, 3)), axis=0)
+        centres = np.vstack((chain, chain + rng.normal(0.0, 0.05, 3)))
+        radii = np.tile(rng.uniform(0.03, 0.07, 12), 2)
+        start = rng.uniform([0.0, -0.5, 0.05], [0.3, 0.5, 0.4])
+        goal = rng.uniform([0.5, -0.5, 0.05], [1.0, 0.5, 0.4])
+        clear_m = rng.uniform(0.05, 0.15)
+        got = plan_detour(start, goal, centres, radii, clear_m)
+        want = detour_oracle(start, goal, centres, radii, clear_m)
+        assert (got is None) == (want is None)
+        if got is not None:
+            np.testing.assert_array_equal(got, want)
+            kinds["straight" if len(got) == 2 else "over" if len(got) in (4, 10) else "around"] += 1
+        else:
+            kinds["none"] += 1
+    assert min(kinds.values()) >= 2, kinds  # every branch is taken
 
 
 def test_smoothing_keeps_the_ends_and_cuts_the_corner():

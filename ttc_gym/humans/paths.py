@@ -126,18 +126,21 @@ def plan_detour(
         up_b = np.array([goal[0], goal[1], max(z_over, goal[2])])
         candidates.append(np.vstack((start, up_a, up_b, goal)))
     # around: one via point on rings about the middle of where the line meets the spheres, the
-    # nearest ring with a free via point first (each ring's points tried at once)
+    # nearest ring with a free via point first. The vias' legs to the goal are tried for every
+    # ring at once, and the legs from the start only on a ring with a free leg to the goal: the
+    # robot near the goal blocks the second legs far more often than the first (the same
+    # clearances, each leg's computed on its own row, as when both legs were tried together)
     hub = closest[block].mean(axis=0)
-    for ring in _RINGS:
-        vias = hub + ring
-        vias = vias[(vias[:, 2] <= ceiling_z) & (vias[:, 2] >= 0.03)]
-        both = _segments_clearance(
-            np.vstack((np.broadcast_to(start, vias.shape), vias)),
-            np.vstack((vias, np.broadcast_to(goal, vias.shape))),
-            centres,
-            radii,
-        ).reshape(2, -1)
-        ok = (both >= need).all(axis=0)
+    rings = [hub + ring for ring in _RINGS]
+    rings = [v[(v[:, 2] <= ceiling_z) & (v[:, 2] >= 0.03)] for v in rings]
+    every = np.vstack(rings)
+    to_goal = _segments_clearance(every, np.broadcast_to(goal, every.shape), centres, radii)
+    ends = np.cumsum([len(v) for v in rings])
+    for vias, end in zip(rings, ends, strict=True):
+        ok = to_goal[end - len(vias) : end] >= need
+        if not ok.any():
+            continue
+        ok &= _segments_clearance(np.broadcast_to(start, vias.shape), vias, centres, radii) >= need
         if ok.any():
             v = vias[ok]
             length = np.linalg.norm(v - start, axis=1) + np.linalg.norm(goal - v, axis=1)
