@@ -1,9 +1,9 @@
 """TrayCollab-v0 reproduces its golden episodes bit for bit (see ``golden/episodes.py``): the
 reorganisation of the env changed no observation, reward, flag or info of any step.
 
-Bit for bit holds under the MuJoCo release the file was written with, which the ``test`` extra
-pins; under another release the floats are compared within ``FLOAT_TOLERANCE`` and the failure
-names both releases."""
+Bit for bit holds under the releases of MuJoCo, NumPy and Numba the file was written with (the
+``test`` extra pins MuJoCo's); under another release of any of them the floats are compared
+within ``FLOAT_TOLERANCE``, and a failure names the releases that differ."""
 
 import base64
 import copy
@@ -11,11 +11,18 @@ import re
 import sys
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 
-from tests.envs.golden.episodes import EPISODES, FLOAT_TOLERANCE, difference, load, record
+from tests.envs.golden.episodes import (
+    EPISODES,
+    FLOAT_TOLERANCE,
+    ROUNDING,
+    difference,
+    load,
+    record,
+    versions,
+)
 
 RECORDED_WITH, GOLDEN = load()
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,16 +44,23 @@ def test_the_test_extra_pins_the_mujoco_release_of_the_golden_file():
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     pins = [r for r in project["optional-dependencies"]["test"] if re.match(r"mujoco\b", r)]
-    assert pins == [f"mujoco=={RECORDED_WITH}"]
+    assert pins == [f"mujoco=={RECORDED_WITH['mujoco']}"]
+    assert set(RECORDED_WITH) == set(ROUNDING)
 
 
 @pytest.mark.parametrize(
     "index", range(len(EPISODES)), ids=lambda i: "-".join(map(str, EPISODES[i][:4]))
 )
 def test_each_golden_episode_is_reproduced_bit_for_bit(index):
-    exact = mujoco.__version__ == RECORDED_WITH
+    now = versions()
+    exact = now == RECORDED_WITH
     how = "bit for bit" if exact else f"within {FLOAT_TOLERANCE:g}"
-    releases = f"the file is MuJoCo {RECORDED_WITH}'s, this is {mujoco.__version__}"
+    differ = [
+        f"{k} {RECORDED_WITH[k]} in the file, {now[k]} here"
+        for k in now
+        if now[k] != RECORDED_WITH[k]
+    ]
+    releases = "; ".join(differ) or f"the file's releases: {RECORDED_WITH}"
     steps = record(EPISODES[index])
     assert len(steps) == len(GOLDEN[index]), f"{len(steps)} steps ({releases})"
     for k, (now, then) in enumerate(zip(steps, GOLDEN[index], strict=True)):

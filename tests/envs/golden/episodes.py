@@ -9,11 +9,12 @@ Where the physics changes on purpose, rewrite it once, in a commit of its own, w
 
     python -m tests.envs.golden.episodes --write
 
-The file records the MuJoCo release it was written with (``{"mujoco": ..., "episodes": ...}``):
-bit for bit holds for that release only (a newer one rounds its contact solver differently:
-MuJoCo 4.2.0 moves 2 of the 18 episodes by at most 4e-13 m). The ``test`` extra pins that
-release; under another one the test compares within :data:`FLOAT_TOLERANCE` instead, and says
-which releases it compared.
+The file records the releases it was written with of the packages that decide the last bits
+(:data:`ROUNDING`: MuJoCo's solver, NumPy's reductions, Numba's kernels), as
+``{"versions": {...}, "episodes": [...]}``: bit for bit holds for those releases only (MuJoCo
+4.2.0 rounds its contact solver differently and moves 2 of the 18 episodes by at most 4e-13 m).
+The ``test`` extra pins the MuJoCo release; under any other release of the three the test
+compares within :data:`FLOAT_TOLERANCE` instead, and names the releases that differ.
 """
 
 from __future__ import annotations
@@ -23,10 +24,10 @@ import base64
 import gzip
 import json
 import math
+from importlib.metadata import version
 from pathlib import Path
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 from ttc_gym.agents.scripted import make_planner
 
@@ -66,6 +67,8 @@ EPISODES = (
     ("ttc", "coworker", "whole_body", "high", "nearest", 17, {"substeps": 5}),
 )
 MAX_EPISODE_S = 20.0
+ROUNDING = ("mujoco", "numpy", "numba")
+"""The packages whose releases decide the episodes' last bits."""
 FLOAT_TOLERANCE = 1e-9
 """Under another MuJoCo release than the file's: each float of the info within this (absolute,
 and relative to its size), each observation element within 1e-6 of its size or this; every
@@ -131,10 +134,15 @@ def dumps(episodes: list[list[dict]]) -> str:
     return json.dumps(episodes, sort_keys=True, separators=(",", ":"))
 
 
-def load() -> tuple[str, list[list[dict]]]:
-    """The golden file: the MuJoCo release it was written with, and its episodes."""
+def versions() -> dict[str, str]:
+    """The installed releases of the :data:`ROUNDING` packages."""
+    return {name: version(name) for name in ROUNDING}
+
+
+def load() -> tuple[dict[str, str], list[list[dict]]]:
+    """The golden file: the releases it was written with (:func:`versions`), its episodes."""
     golden = json.loads(gzip.decompress(FILE.read_bytes()))
-    return golden["mujoco"], golden["episodes"]
+    return golden["versions"], golden["episodes"]
 
 
 def difference(now, then, exact: bool, where: str = "") -> str | None:
@@ -179,14 +187,13 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     episodes = [record(spec) for spec in EPISODES]
     if args.write:
-        text = dumps({"mujoco": mujoco.__version__, "episodes": episodes})
+        text = dumps({"versions": versions(), "episodes": episodes})
         FILE.write_bytes(gzip.compress(text.encode(), mtime=0))
-        print(f"wrote {FILE} ({len(EPISODES)} episodes, MuJoCo {mujoco.__version__})")
+        print(f"wrote {FILE} ({len(EPISODES)} episodes, {versions()})")
     else:
-        version, golden = load()
+        recorded, golden = load()
         same = dumps(episodes) == dumps(golden)
-        print(f"{'matches' if same else 'differs'} (file: MuJoCo {version}; "
-              f"running {mujoco.__version__})")  # fmt: skip
+        print(f"{'matches' if same else 'differs'} (file: {recorded}; running {versions()})")
 
 
 if __name__ == "__main__":
