@@ -108,8 +108,12 @@ def timed_decisions(env, planner, n: int, seed: int) -> tuple[float, float, int]
 
 def env_vs_raw(
     shield: str, decisions: int, repeat: int, sleep: bool = True, human: str = "coworker",
-    substeps: int = SimConfig.substeps,
+    substeps: int = SimConfig.substeps, seed: int | None = None,
 ) -> dict[str, float]:  # fmt: skip
+    """The env's tick against its raw physics, best of ``repeat`` rounds of ``decisions``
+    decisions: round r from seed r (different stretches of episode), or every round from
+    ``seed`` (the same stretch each time, so that the best round filters the machine's noise
+    only: for comparing two checkouts)."""
     env = _Recording(
         shield=shield, interaction="medium", sleep=sleep, human=human, substeps=substeps
     )
@@ -118,6 +122,7 @@ def env_vs_raw(
     best_env = best_raw = float("inf")
     sim_s = wall_s = human_frac = 0.0
     for r in range(repeat):
+        r = r if seed is None else seed
         # the env, recording; then the same ticks as bare physics from the same start
         env.tape = []
         env.reset(seed=r)
@@ -159,6 +164,7 @@ def env_vs_raw(
         "ratio": best_env / best_raw,
         "human_frac": human_frac,
         "substeps": substeps,
+        "sim_s": sim_s,
     }
 
 
@@ -262,13 +268,23 @@ def main(argv: list[str] | None = None) -> dict:
         help="steps per async measurement (default 200: decisions vary in length, fewer "
         "steps leave the ratios to chance; 0: skip)",
     )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="every round from this seed, the same stretch of episode (default: round r from "
+        "seed r); for comparing two checkouts side by side",
+    )
     args = parser.parse_args(argv)
     if args.decisions < 1 or args.repeat < 1 or args.async_steps < 0:
         parser.error("--decisions and --repeat must be >= 1 and --async-steps >= 0")
-    r = env_vs_raw(args.shield, args.decisions, args.repeat)
-    awake = env_vs_raw(args.shield, args.decisions, args.repeat, sleep=False)
-    blind = env_vs_raw(args.shield, args.decisions, args.repeat, human="coworker:blind")
-    fine = env_vs_raw(args.shield, args.decisions, args.repeat, substeps=OLD_SUBSTEPS)
+    if args.seed is not None and args.seed < 0:
+        parser.error(f"--seed must be >= 0, got {args.seed}")
+    run = {"seed": args.seed}
+    r = env_vs_raw(args.shield, args.decisions, args.repeat, **run)
+    awake = env_vs_raw(args.shield, args.decisions, args.repeat, sleep=False, **run)
+    blind = env_vs_raw(args.shield, args.decisions, args.repeat, human="coworker:blind", **run)
+    fine = env_vs_raw(args.shield, args.decisions, args.repeat, substeps=OLD_SUBSTEPS, **run)
     pusher = pusher_overhead(2000, args.repeat)
     rows = (
         ("reactive co-worker (default)", r),

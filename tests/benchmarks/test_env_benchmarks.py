@@ -21,6 +21,15 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     assert f"the default {SimConfig().substeps} substeps against 5, same run:" in out
 
 
+def test_a_seed_runs_every_round_on_the_same_stretch_of_episode(capsys):
+    once, twice = (perf_env.env_vs_raw("ttc", 2, n, seed=2) for n in (1, 2))
+    assert once["sim_s"] == twice["sim_s"] > 0  # the best of two rounds: the same stretch
+    assert perf_env.env_vs_raw("ttc", 2, 1, seed=1)["sim_s"] != once["sim_s"]
+    with pytest.raises(SystemExit) as exc:
+        perf_env.main(["--seed", "-1"])
+    assert exc.value.code == 2 and "--seed must be >= 0, got -1" in capsys.readouterr().err
+
+
 def test_lockstep_bound_by_hand():
     """Steps of 1 or 3 s, half each: two envs in lockstep wait max(X1, X2), 1 s with
     probability 1/4 and 3 s with 3/4, E = 2.5 s, for 2 E[X] = 4 s of work: 1.6x. Equal steps
