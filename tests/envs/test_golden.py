@@ -1,8 +1,8 @@
 """TrayCollab-v0 reproduces its golden episodes bit for bit (see ``golden/episodes.py``): the
 reorganisation of the env changed no observation, reward, flag or info of any step.
 
-Bit for bit holds under the releases of MuJoCo, NumPy and Numba the file was written with (the
-``test`` extra pins MuJoCo's); under another release of any of them the floats are compared
+Bit for bit holds under the releases of MuJoCo, NumPy and Numba the file was written with
+(the ``test`` extra pins them); under another release of any of them the floats are compared
 within ``FLOAT_TOLERANCE``, and a failure names the releases that differ."""
 
 import base64
@@ -39,12 +39,15 @@ def test_the_golden_file_covers_every_shield_human_sphere_set_and_level():
 
 
 @pytest.mark.skipif(sys.version_info < (3, 11), reason="tomllib is Python 3.11's")
-def test_the_test_extra_pins_the_mujoco_release_of_the_golden_file():
+def test_the_test_extra_pins_the_releases_of_the_golden_file():
     import tomllib
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    pins = [r for r in project["optional-dependencies"]["test"] if re.match(r"mujoco\b", r)]
-    assert pins == [f"mujoco=={RECORDED_WITH['mujoco']}"]
+    pins = {
+        name: r for r in project["optional-dependencies"]["test"] for name in ROUNDING
+        if re.match(rf"{name}\b", r)
+    }  # fmt: skip
+    assert pins == {name: f"{name}=={RECORDED_WITH[name]}" for name in ROUNDING}
     assert set(RECORDED_WITH) == set(ROUNDING)
 
 

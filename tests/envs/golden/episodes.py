@@ -13,8 +13,8 @@ The file records the releases it was written with of the packages that decide th
 (:data:`ROUNDING`: MuJoCo's solver, NumPy's reductions, Numba's kernels), as
 ``{"versions": {...}, "episodes": [...]}``: bit for bit holds for those releases only (MuJoCo
 4.2.0 rounds its contact solver differently and moves 2 of the 18 episodes by at most 4e-13 m).
-The ``test`` extra pins the MuJoCo release; under any other release of the three the test
-compares within :data:`FLOAT_TOLERANCE` instead, and names the releases that differ.
+The ``test`` extra pins the three releases; under any other release of them the test compares
+within :data:`FLOAT_TOLERANCE` instead, and names the releases that differ.
 """
 
 from __future__ import annotations
