@@ -2,8 +2,9 @@
 reorganisation of the env changed no observation, reward, flag or info of any step.
 
 Bit for bit holds under the releases of MuJoCo, NumPy and Numba the file was written with
-(the ``test`` extra pins them); under another release of any of them the floats are compared
-within ``FLOAT_TOLERANCE``, and a failure names the releases that differ."""
+(the ``test`` extra pins them), on the processor it was written on; under another release of
+any of them, or on another processor, the floats are compared within ``FLOAT_TOLERANCE``, and
+a failure names the releases or the processor that differ."""
 
 import base64
 import copy
@@ -20,11 +21,12 @@ from tests.envs.golden.episodes import (
     ROUNDING,
     difference,
     load,
+    machine,
     record,
     versions,
 )
 
-RECORDED_WITH, GOLDEN = load()
+RECORDED_WITH, RECORDED_ON, GOLDEN = load()
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -55,15 +57,17 @@ def test_the_test_extra_pins_the_releases_of_the_golden_file():
     "index", range(len(EPISODES)), ids=lambda i: "-".join(map(str, EPISODES[i][:4]))
 )
 def test_each_golden_episode_is_reproduced_bit_for_bit(index):
-    now = versions()
-    exact = now == RECORDED_WITH
+    now, here = versions(), machine()
+    exact = now == RECORDED_WITH and here == RECORDED_ON
     how = "bit for bit" if exact else f"within {FLOAT_TOLERANCE:g}"
     differ = [
         f"{k} {RECORDED_WITH[k]} in the file, {now[k]} here"
         for k in now
         if now[k] != RECORDED_WITH[k]
     ]
-    releases = "; ".join(differ) or f"the file's releases: {RECORDED_WITH}"
+    if here != RECORDED_ON:
+        differ.append(f"written on {RECORDED_ON}, run on {here}")
+    releases = "; ".join(differ) or f"the file's releases: {RECORDED_WITH} on {here}"
     steps = record(EPISODES[index])
     assert len(steps) == len(GOLDEN[index]), f"{len(steps)} steps ({releases})"
     for k, (now, then) in enumerate(zip(steps, GOLDEN[index], strict=True)):
@@ -110,3 +114,9 @@ def test_the_tolerant_comparison_passes_rounding_and_nothing_else(path, value, t
     assert difference(STEP, STEP, exact=False) is None
     assert (difference(now, STEP, exact=False) is None) is tolerated
     assert difference(now, STEP, exact=True) is not None  # every case changes the step
+
+
+def test_the_golden_file_records_the_processor_it_was_written_on():
+    here = machine()
+    assert set(here) == {"arch", "cpu", "numpy_simd"} and all(here.values())
+    assert RECORDED_ON is not None and set(RECORDED_ON) == set(here)

@@ -15,6 +15,13 @@ The file records the releases it was written with of the packages that decide th
 4.2.0 rounds its contact solver differently and moves 2 of the 18 episodes by at most 4e-13 m).
 The ``test`` extra pins the three releases; under any other release of them the test compares
 within :data:`FLOAT_TOLERANCE` instead, and names the releases that differ.
+
+The processor decides last bits too, under the very same releases: the file written on an
+Intel machine with AVX-512 and read on an AMD EPYC with AVX2 (NumPy 2.4.6 dispatching
+``X86_V3`` there, ``X86_V4`` before; OpenBLAS picks its kernels by processor as well) differed
+in the last bits of all 18 episodes, every step within 1e-9 and every discrete value equal.
+So the file records the processor it was written on (:func:`machine`): bit for bit holds on
+that processor with those releases, and elsewhere the comparison is tolerant, naming why.
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ import base64
 import gzip
 import json
 import math
+import platform
 from importlib.metadata import version
 from pathlib import Path
 
@@ -139,10 +147,32 @@ def versions() -> dict[str, str]:
     return {name: version(name) for name in ROUNDING}
 
 
-def load() -> tuple[dict[str, str], list[list[dict]]]:
-    """The golden file: the releases it was written with (:func:`versions`), its episodes."""
+def machine() -> dict[str, str]:
+    """The processor, as far as it decides rounding: its model name (``/proc/cpuinfo``, or
+    :func:`platform.processor`), its architecture, and the highest SIMD targets NumPy
+    dispatches to on it."""
+    model = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    except ImportError:  # another NumPy layout: no dispatch to compare
+        simd = "unknown"
+    else:
+        simd = ",".join(t for t in __cpu_dispatch__ if __cpu_features__.get(t))
+    return {"arch": platform.machine(), "cpu": model, "numpy_simd": simd}
+
+
+def load() -> tuple[dict[str, str], dict[str, str] | None, list[list[dict]]]:
+    """The golden file: the releases it was written with (:func:`versions`), the processor
+    (:func:`machine`; None in a file that did not record it), its episodes."""
     golden = json.loads(gzip.decompress(FILE.read_bytes()))
-    return golden["versions"], golden["episodes"]
+    return golden["versions"], golden.get("machine"), golden["episodes"]
 
 
 def difference(now, then, exact: bool, where: str = "") -> str | None:
@@ -187,13 +217,16 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     episodes = [record(spec) for spec in EPISODES]
     if args.write:
-        text = dumps({"versions": versions(), "episodes": episodes})
+        text = dumps({"versions": versions(), "machine": machine(), "episodes": episodes})
         FILE.write_bytes(gzip.compress(text.encode(), mtime=0))
-        print(f"wrote {FILE} ({len(EPISODES)} episodes, {versions()})")
+        print(f"wrote {FILE} ({len(EPISODES)} episodes, {versions()}, {machine()})")
     else:
-        recorded, golden = load()
+        recorded, on, golden = load()
         same = dumps(episodes) == dumps(golden)
-        print(f"{'matches' if same else 'differs'} (file: {recorded}; running {versions()})")
+        print(
+            f"{'matches' if same else 'differs'} (file: {recorded} on {on}; running "
+            f"{versions()} on {machine()})"
+        )
 
 
 if __name__ == "__main__":
