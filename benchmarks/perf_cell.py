@@ -10,7 +10,10 @@ moves along a 0.5 m segment and the human's hand moves, so that no work is skipp
 physics replays the same commands, so both do the same physical work. Each
 timing is the best of ``--repeat`` interleaved rounds (the machine is shared and noisy).
 Goal: the tick costs at most 1.3 times its raw substeps. With both sets, it also prints each
-shield's whole-body tick against its effector tick (goal: at most 1.3 times).
+shield's whole-body tick against its effector tick (goal: at most 1.3 times), and the
+whole-body tick with the shield's own NumPy decision instead of its compiled twin
+(:mod:`ttc_gym.sim.compiled_sets`). Every configuration runs once in every round, in turn, so
+that the machine's slow spells fall on all of them alike.
 """
 
 from __future__ import annotations
@@ -47,44 +50,70 @@ HAND = np.array([0.9, -0.1, 0.15])
 HAND_VELOCITY = np.array([-0.05, 0.0, 0.0])
 
 
+class _Bench:
+    """One configuration, ready to time: its cell, and the raw physics replaying the very
+    commands its ticks sent (recorded in an untimed pass; the cell is deterministic), from the
+    same start: the same trajectory, contacts and solver work, nothing computed between steps.
+
+    ``compiled=False`` makes the whole-body cell decide with the shield's own NumPy
+    ``decide_sets_one`` instead of its compiled twin (:mod:`ttc_gym.sim.compiled_sets`)."""
+
+    def __init__(self, shield, sphere_set, ticks, substeps, compiled=True):
+        self.cell = Cell(shield, sim=SimConfig(sphere_set=sphere_set, substeps=substeps))
+        self.ticks, self.substeps = ticks, substeps
+        if not compiled:
+            self.cell.sensing.compiled = False
+        m, nu = self.cell.model, self.cell.model.nu
+        commands = _run_ticks(self.cell, ticks, record=True)
+        self.ctrl = commands[:, :nu]
+        self.mocap_pos = commands[:, nu : nu + 3 * m.nmocap].reshape(ticks, m.nmocap, 3)
+        self.mocap_quat = commands[:, nu + 3 * m.nmocap :].reshape(ticks, m.nmocap, 4)
+        self.cell.reset()
+        self.cell.move_to(GOAL)
+        self.start = mujoco.MjData(m)
+        mujoco.mj_copyData(self.start, m, self.cell.data)
+        self.raw = mujoco.MjData(m)
+        self.step_s = self.tick_s = float("inf")
+
+    def round(self) -> float:
+        """Time the ticks once and the raw physics once; keep the best of each. Returns this
+        round's seconds per tick."""
+        m, raw = self.cell.model, self.raw
+        t0 = time.perf_counter()
+        _run_ticks(self.cell, self.ticks)
+        tick_s = (time.perf_counter() - t0) / self.ticks
+        self.tick_s = min(self.tick_s, tick_s)
+        mujoco.mj_copyData(raw, m, self.start)
+        t0 = time.perf_counter()
+        for k in range(self.ticks):
+            raw.ctrl[:] = self.ctrl[k]
+            raw.mocap_pos[:] = self.mocap_pos[k]
+            raw.mocap_quat[:] = self.mocap_quat[k]
+            mujoco.mj_step(m, raw, nstep=self.substeps)
+        self.step_s = min(self.step_s, (time.perf_counter() - t0) / (self.ticks * self.substeps))
+        return tick_s
+
+    def result(self) -> dict[str, float]:
+        return {
+            "step_s": self.step_s,
+            "tick_s": self.tick_s,
+            "ratio": self.tick_s / (self.substeps * self.step_s),
+            "substeps": self.substeps,
+        }
+
+
 def measure(
     shield: str, sphere_set: str, ticks: int, repeat: int, substeps: int = SimConfig.substeps
 ) -> dict[str, float]:
-    """Seconds per raw ``mj_step``, per tick, and their ratio (tick / (substeps x step)).
-
-    The raw physics replays the very commands the ticks sent (recorded in an untimed pass; the
-    cell is deterministic), from the same start: the same trajectory, contacts and solver work,
-    with nothing computed between the steps."""
-    cell = Cell(shield, sim=SimConfig(sphere_set=sphere_set, substeps=substeps))
-    m, nu = cell.model, cell.model.nu
-    commands = _run_ticks(cell, ticks, record=True)
-    ctrl = commands[:, :nu]
-    mocap_pos = commands[:, nu : nu + 3 * m.nmocap].reshape(ticks, m.nmocap, 3)
-    mocap_quat = commands[:, nu + 3 * m.nmocap :].reshape(ticks, m.nmocap, 4)
-    cell.reset()
-    cell.move_to(GOAL)
-    start = mujoco.MjData(m)
-    mujoco.mj_copyData(start, m, cell.data)
-    raw = mujoco.MjData(m)
-    best_step = best_tick = float("inf")
+    """Seconds per raw ``mj_step``, per tick, and their ratio (tick / (substeps x step)),
+    best of ``repeat`` interleaved rounds of one configuration."""
+    bench = _Bench(shield, sphere_set, ticks, substeps)
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        _run_ticks(cell, ticks)
-        best_tick = min(best_tick, (time.perf_counter() - t0) / ticks)
-        mujoco.mj_copyData(raw, m, start)
-        t0 = time.perf_counter()
-        for k in range(ticks):
-            raw.ctrl[:] = ctrl[k]
-            raw.mocap_pos[:] = mocap_pos[k]
-            raw.mocap_quat[:] = mocap_quat[k]
-            mujoco.mj_step(m, raw, nstep=substeps)
-        best_step = min(best_step, (time.perf_counter() - t0) / (ticks * substeps))
-    return {
-        "step_s": best_step,
-        "tick_s": best_tick,
-        "ratio": best_tick / (substeps * best_step),
-        "substeps": substeps,
-    }
+        bench.round()
+    return bench.result()
+
+
+SHIELDS = ("ttc", "iso", "fuzzy_iso")
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
@@ -120,25 +149,48 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
         f"{'shield':<10} {'spheres':<11} {'mj_step us':>10} {'tick us':>9} "
         f"{'tick / raw substeps':>20}"
     )
+    # every configuration runs once in every round, in turn: the machine's slow and fast
+    # spells fall on all of them alike, and each ratio compares rounds run side by side
+    configs = [(shield, sphere_set, True) for sphere_set in sets for shield in SHIELDS]
+    if len(sets) == 2:
+        configs += [(shield, "whole_body", False) for shield in SHIELDS]
+    benches = {c: _Bench(c[0], c[1], args.ticks, sim.substeps, c[2]) for c in configs}
+    per_round = {shield: [] for shield in SHIELDS}
+    for _ in range(args.repeat):
+        ticks = {c: bench.round() for c, bench in benches.items()}
+        if len(sets) == 2:
+            for shield in SHIELDS:
+                per_round[shield].append(
+                    ticks[(shield, "whole_body", True)] / ticks[(shield, "effector", True)]
+                )
     results = {}
-    for sphere_set in sets:
-        for shield in ("ttc", "iso", "fuzzy_iso"):
-            r = measure(shield, sphere_set, args.ticks, args.repeat, sim.substeps)
-            results[f"{shield}/{sphere_set}"] = r
-            flag = "" if r["ratio"] <= GOAL_RATIO else f"  (goal <= {GOAL_RATIO})"
-            print(
-                f"{shield:<10} {sphere_set:<11} {r['step_s'] * 1e6:>10.1f} "
-                f"{r['tick_s'] * 1e6:>9.1f} "
-                f"{r['ratio']:>19.2f}x{flag}"
-            )
+    for (shield, sphere_set, compiled), bench in benches.items():
+        r = bench.result()
+        key = f"{shield}/{sphere_set}" + ("" if compiled else "/numpy")
+        results[key] = r
+        label = sphere_set if compiled else "whole/numpy"
+        flag = "" if r["ratio"] <= GOAL_RATIO else f"  (goal <= {GOAL_RATIO})"
+        print(
+            f"{shield:<10} {label:<11} {r['step_s'] * 1e6:>10.1f} "
+            f"{r['tick_s'] * 1e6:>9.1f} "
+            f"{r['ratio']:>19.2f}x{flag}"
+        )
     if len(sets) == 2:  # the whole-body sets against the effector pair, tick for tick
-        print("whole-body tick / effector tick (goal <= 1.3):")
-        for shield in ("ttc", "iso", "fuzzy_iso"):
-            ratio = (
-                results[f"{shield}/whole_body"]["tick_s"] / results[f"{shield}/effector"]["tick_s"]
+        print(
+            "whole-body tick / effector tick (goal <= 1.3): best against best; each round's, "
+            "median [range]; with the shield's NumPy decision instead of its compiled twin:"
+        )
+        for shield in SHIELDS:
+            whole, effector = results[f"{shield}/whole_body"], results[f"{shield}/effector"]
+            whole["vs_effector"] = ratio = whole["tick_s"] / effector["tick_s"]
+            rounds = sorted(per_round[shield])
+            whole["vs_effector_rounds"] = rounds
+            numpy = results[f"{shield}/whole_body/numpy"]
+            numpy["vs_effector"] = numpy["tick_s"] / effector["tick_s"]
+            print(
+                f"  {shield:<10} {ratio:.2f}x   rounds {float(np.median(rounds)):.2f}x "
+                f"[{rounds[0]:.2f}, {rounds[-1]:.2f}]   numpy decision {numpy['vs_effector']:.2f}x"
             )
-            results[f"{shield}/whole_body"]["vs_effector"] = ratio
-            print(f"  {shield:<10} {ratio:.2f}x")
     return results
 
 

@@ -1,6 +1,7 @@
 """perf_cell runs and reports a ratio for each shield (the speed itself is not asserted
 here: timings belong to the benchmark's own run, not to CI)."""
 
+import numpy as np
 import pytest
 from ttc_gym.benchmarks import perf_cell
 
@@ -37,3 +38,25 @@ def test_both_sets_report_the_whole_body_ratio(capsys):
         whole, effector = results[f"{shield}/whole_body"], results[f"{shield}/effector"]
         assert whole["vs_effector"] == whole["tick_s"] / effector["tick_s"]
     assert "whole-body tick / effector tick" in capsys.readouterr().out
+
+
+def test_the_whole_body_rows_include_the_numpy_decision_and_each_rounds_ratio():
+    results = perf_cell.main(["--ticks", "5", "--repeat", "2"])
+    for shield in ("ttc", "iso", "fuzzy_iso"):
+        whole, numpy = results[f"{shield}/whole_body"], results[f"{shield}/whole_body/numpy"]
+        assert len(whole["vs_effector_rounds"]) == 2
+        assert numpy["vs_effector"] == numpy["tick_s"] / results[f"{shield}/effector"]["tick_s"]
+
+
+def test_the_numpy_row_decides_without_the_twin_and_the_same(monkeypatch):
+    from ttc_gym.sim.compiled_sets import CompiledSets
+
+    calls = []
+    decide = CompiledSets.decide
+    monkeypatch.setattr(CompiledSets, "decide", lambda *a: calls.append(1) or decide(*a))
+    twin = perf_cell._Bench("iso", "whole_body", 30, 2, compiled=True)
+    assert calls  # the recording pass decided with the twin
+    calls.clear()
+    numpy = perf_cell._Bench("iso", "whole_body", 30, 2, compiled=False)
+    assert not calls
+    assert np.array_equal(twin.ctrl, numpy.ctrl)  # the same commands, tick for tick

@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 from ttc_gym.safety import _checks
 from ttc_gym.safety.spheres import SphereSet
 
-__all__ = ["BatchDecision", "Shield", "ShieldDecision"]
+__all__ = ["BatchDecision", "Shield", "ShieldDecision", "verdict"]
 
 CLEAR, THRESHOLD, INVALID, DISABLED = "clear", "threshold", "invalid_input", "disabled"
 
@@ -134,9 +134,10 @@ def _finite12(p_r, v_r, p_h, v_h) -> bool:
     return all(math.isfinite(x) for vec in (p_r, v_r, p_h, v_h) for x in vec)
 
 
-def _verdict(value: float, threshold: float, clear_scale: float, r: int, h: int) -> ShieldDecision:
+def verdict(value: float, threshold: float, clear_scale: float, r: int, h: int) -> ShieldDecision:
     """The decision for one pair's value and threshold (the rule of the module docstring of
-    :mod:`~ttc_gym.safety.shields`). Built with ``tuple.__new__``: a NamedTuple's own
+    :mod:`~ttc_gym.safety.shields`), the speed scale it has when clear, and the indices of
+    the pair in its sets (0, 0 for a single pair). Built with ``tuple.__new__``: a NamedTuple's own
     constructor is Python code, a third of a single decision's cost."""
     margin = value - threshold
     if margin > 0.0:
@@ -202,7 +203,7 @@ class Shield(ABC):
             # criterion reads; the sum is the fast test, each difference is looked at only then
             return ShieldDecision(True, math.nan, math.nan, math.nan, INVALID, speed_scale=0.0)
         value, threshold = self._pair(p_r, v_r, p_h, v_h, self._radius_sum)
-        return _verdict(value, threshold, self._clear_scale(value), 0, 0)
+        return verdict(value, threshold, self._clear_scale(value), 0, 0)
 
     def _clear_scale(self, value: float) -> float:
         """The speed scale of a clear decision: 1 (a stop-only shield); a speed-scaling
@@ -316,7 +317,7 @@ class Shield(ABC):
         if self.scales:  # the batch rule's scale, for the very same number
             scale = float(self._clear_scale_batch(np.array([value]))[0])
         r, h = divmod(k, n_h)
-        return _verdict(value, threshold, scale, r, h)
+        return verdict(value, threshold, scale, r, h)
 
     def _instant(self, p, v, v_r, v_h, radius):
         """(value, threshold) on a grid of pairs at one instant, for :meth:`decide_sets_one`:

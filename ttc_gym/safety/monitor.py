@@ -98,13 +98,17 @@ class SafetyMonitor:
 
     def step(self, p_r: ArrayLike, v_r: ArrayLike, p_h: ArrayLike, v_h: ArrayLike) -> MonitorOutput:
         """One tick for the robot sphere (p_r m, v_r m/s) and the human sphere (p_h, v_h)."""
-        return self._advance(self.shield.decide(p_r, v_r, p_h, v_h))
+        return self.advance(self.shield.decide(p_r, v_r, p_h, v_h))
 
     def step_sets(self, robot: SphereSet, human: SphereSet) -> MonitorOutput:
         """One tick over whole-body sphere sets (the pair with the smallest margin decides)."""
-        return self._advance(self.shield.decide_sets_one(robot, human))
+        return self.advance(self.shield.decide_sets_one(robot, human))
 
-    def _advance(self, decision: ShieldDecision) -> MonitorOutput:
+    def advance(self, decision: ShieldDecision) -> MonitorOutput:
+        """One tick on a decision of this monitor's shield made by its caller: what
+        :meth:`step` and :meth:`step_sets` do once the shield has decided (the whole-body
+        cell hands it the decision of the shield's compiled twin,
+        :mod:`ttc_gym.sim.compiled_sets`)."""
         event = MonitorEvent.NONE
         if self.stopped:
             if self._automatic:

@@ -270,11 +270,25 @@ class FuzzyISOShield(ISOShield):
         bound = value - threshold
         if not math.isfinite(bound.sum()):  # an overflow somewhere: the batch path decides
             return self._batch(p, v, v_r, v_h, radius)
-        pv, vv = _dot(p, v).ravel(), _dot(v_r, v_h).ravel()
-        centres, values, parts, bounds = centre.ravel(), value.ravel(), part.ravel(), bound.ravel()
-        threshold = threshold.ravel()  # a view: the visited pairs get their exact threshold
-        evaluate, best = self.fuzzy._evaluate_finite, math.inf
-        for k in np.argsort(bounds, kind="stable").tolist():
+        bounds = bound.ravel()
+        order = np.argsort(bounds, kind="stable").tolist()
+        flat = threshold.ravel()  # a view: the visited pairs get their exact threshold
+        args = (value.ravel(), part.ravel(), bounds, centre.ravel())
+        if not self.tighten(order, *args, _dot(p, v).ravel(), _dot(v_r, v_h).ravel(), floor, flat):
+            return self._batch(p, v, v_r, v_h, radius)  # invalid: the batch path names the pair
+        return value, threshold
+
+    def tighten(self, order, values, parts, bounds, centres, pv, vv, floor, threshold) -> bool:
+        """The branch and bound of :meth:`decide_sets_one` (flat arrays over the pairs): visit
+        the pairs in ``order`` (of increasing ``bounds``, the margins at the worse end of
+        alpha), write each visited pair's exact S into ``threshold`` (which holds the bounds'
+        S), and stop at the first bound above the smallest margin found. ``values``: the
+        distances (m); ``parts``: S's speed parts (m); ``centres``: the centre distances (m);
+        ``pv``, ``vv``: p . v and v_r . v_h; ``floor``: contact (0, or the radius sums).
+        False when a visited pair's margin is not a number (then the batch path decides).
+        The whole-body cell's compiled twin (:mod:`ttc_gym.sim.compiled_sets`) calls it too."""
+        evaluate, best, c = self.fuzzy._evaluate_finite, math.inf, self.params.constant_m
+        for k in order:
             if bounds.item(k) > best:
                 break
             centre_k, v_dot = centres.item(k), vv.item(k)
@@ -286,9 +300,9 @@ class FuzzyISOShield(ISOShield):
             margin = values.item(k) - s
             if margin < best:
                 best = margin
-            elif math.isnan(margin):  # invalid: the batch path names the first such pair
-                return self._batch(p, v, v_r, v_h, radius)
-        return value, threshold.reshape(centre.shape)
+            elif math.isnan(margin):
+                return False
+        return True
 
     def alpha(self, p_r, v_r, p_h, v_h) -> float:
         """The alpha this shield applies for one pair (for plots and logs)."""

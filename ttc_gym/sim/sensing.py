@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ttc_gym.safety import SafetyMonitor, SphereSet, _checks
+from ttc_gym.sim.compiled_sets import CompiledSets
 from ttc_gym.sim.human_body import FOREARM_M, POLE, UPPER_ARM_M, HumanBody
 from ttc_gym.sim.kernels import whole_body_sets
 
@@ -183,6 +184,13 @@ class WholeBodySensing(Sensing):
         self._hand, self._hand_v = np.zeros(3), np.zeros(3)
         self._arm_prev = np.zeros((n, 3))
         self._have_prev = False
+        # the shield's decision over the 60 pairs, compiled, for the built-in shields (the same
+        # decision as the shield's decide_sets_one, to the bit; others take that path)
+        self._twin = CompiledSets(self.robot_radii, self.human_radii)
+        self._twins, self._twin_ok = None, False
+        self.compiled = True
+        """Decide with the compiled twin where it twins the shield; False: with the shield's
+        own ``decide_sets_one`` (the same decision; for benchmarks and tests)."""
 
     def reset(self) -> None:
         """Forget the arm's previous centres (the next tick's arm velocities are 0)."""
@@ -205,6 +213,14 @@ class WholeBodySensing(Sensing):
             p_r, v_r, p_h, v_h,
         )  # fmt: skip
         self._have_prev = True
+        shield = monitor.shield
+        if self._twins is not shield:  # whether the compiled twin decides for this shield
+            self._twin_ok = CompiledSets.twins(shield)
+            self._twins = shield
+        if self._twin_ok and self.compiled:
+            decision = self._twin.decide(shield, p_r, v_r, p_h, v_h)
+            if decision is not None:
+                return monitor.advance(decision)
         return monitor.step_sets(self._robot_set.moved(p_r, v_r), self._human_set.moved(p_h, v_h))
 
     def human_set(self, arm: NDArray[np.float64], hand_velocity) -> SphereSet:

@@ -1,0 +1,211 @@
+"""The whole-body cell's compiled shield decision against the safety layer's own
+``decide_sets_one``, to the bit, and the cell deciding with it as without it."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ttc_gym.safety import SafetyMonitor, SphereSet, make_shield
+from ttc_gym.safety.scaled import SCALED_SHIELD_NAMES
+from ttc_gym.sim import compiled_sets
+from ttc_gym.sim.cell import Cell, SimConfig
+from ttc_gym.sim.compiled_sets import CompiledSets
+from ttc_gym.sim.sensing import HUMAN_SPHERE_RADII, ROBOT_SPHERE_RADII
+
+R_R, R_H = ROBOT_SPHERE_RADII, HUMAN_SPHERE_RADII
+SHIELDS = {
+    "ttc": dict(),
+    "ttc_1s": dict(ttstop_s=1.0),
+    "iso": dict(),
+    "iso_clamped_centres": dict(speed_mode="directed_clamped", surface_distance=False),
+    "iso_magnitude_terms": dict(
+        speed_mode="magnitude", intrusion_m=0.02, sensor_uncertainty_m=0.01
+    ),
+    "iso_stopping_speed": dict(stopping_speed_mps=0.3, reaction_time_s=0.1),
+    "fuzzy_iso": dict(),
+    "fuzzy_iso_clamped": dict(speed_mode="directed_clamped"),
+    "fuzzy_iso_centres": dict(surface_distance=False, intrusion_m=0.05),
+}
+
+
+def _shield(key):
+    return make_shield(key.split("_")[0] if not key.startswith("fuzzy") else "fuzzy_iso",
+                       **SHIELDS[key])  # fmt: skip
+
+
+def _scene(rng):
+    """12 robot and 5 human spheres at scales from touching to far apart, some at rest."""
+    scale = 10 ** rng.uniform(-2.0, 0.5)
+    p_r = rng.normal(size=(12, 3)) * 0.3
+    p_h = rng.normal(size=(5, 3)) * 0.3 + rng.normal(size=3) * scale
+    v_r = rng.normal(size=(12, 3)) * 0.3 * rng.integers(0, 2)
+    v_h = rng.normal(size=(5, 3)) * rng.uniform(0.0, 2.0)
+    return p_r, v_r, p_h, v_h
+
+
+def _both(shield, p_r, v_r, p_h, v_h):
+    want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
+    got = CompiledSets(R_R, R_H).decide(shield, p_r, v_r, p_h, v_h)
+    return want, got
+
+
+@pytest.mark.parametrize("key", sorted(SHIELDS))
+def test_the_twin_is_the_shields_decision_to_the_bit_on_random_scenes(key):
+    shield, twin, rng = _shield(key), CompiledSets(R_R, R_H), np.random.default_rng(7)
+    stops = 0
+    for _ in range(400):
+        p_r, v_r, p_h, v_h = _scene(rng)
+        want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
+        got = twin.decide(shield, p_r, v_r, p_h, v_h)
+        assert got is not None
+        assert tuple(got) == tuple(want)  # value, threshold and margin to the bit, the pair
+        stops += want.stop
+    assert 40 < stops < 360  # the scenes hold both verdicts
+
+
+@pytest.mark.parametrize("key", ["ttc", "iso", "iso_magnitude_terms", "fuzzy_iso"])
+@settings(max_examples=60, deadline=None)
+@given(
+    r=st.integers(0, 11),
+    h=st.integers(0, 4),
+    gap=st.sampled_from([-0.2, -0.05, 0.0, 1e-12, 0.01, 0.3]),
+    speed=st.sampled_from([0.0, 0.2, 1.6]),
+    seed=st.integers(0, 2**31),
+)
+def test_the_twin_agrees_on_contact_rest_ties_and_coincident_centres(key, r, h, gap, speed, seed):
+    """One pair placed at a chosen gap (overlapping, touching, just clear), everything else far,
+    duplicated spheres that tie, and a human sphere on a robot sphere's centre."""
+    rng = np.random.default_rng(seed)
+    p_r = rng.normal(size=(12, 3)) * 0.1
+    p_h = p_r[rng.integers(0, 12, 5)] + 2.0  # far
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    p_h[h] = p_r[r] + direction * (R_R[r] + R_H[h] + gap)
+    p_r[(r + 1) % 12] = p_r[r]  # a tie: the first of the pairs with the smallest margin decides
+    v_r = np.zeros((12, 3))
+    v_r[r] = -direction * speed
+    v_h = np.zeros((5, 3))
+    v_h[h] = direction * speed * rng.uniform(-1.0, 1.0)
+    if gap == 0.0:
+        p_h[(h + 1) % 5] = p_r[(r + 5) % 12]  # coincident centres
+    want, got = _both(_shield(key), p_r, v_r, p_h, v_h)
+    assert got is not None and tuple(got) == tuple(want)
+
+
+@pytest.mark.parametrize("key", ["ttc", "iso", "fuzzy_iso"])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e155, 1e200, 1e300])
+@pytest.mark.parametrize("where", ["p_r", "v_r", "p_h", "v_h"])
+def test_readings_that_are_not_finite_go_to_the_shields_own_path_and_huge_ones_agree(
+    key, bad, where
+):
+    """A reading that is not finite leaves the decision to the shield's own path, which stops;
+    a huge finite one (whose squares may overflow) is decided the same by both, or left to it."""
+    arrays = dict(zip(("p_r", "v_r", "p_h", "v_h"), _scene(np.random.default_rng(3)), strict=True))
+    arrays[where][2, 1] = bad
+    want, got = _both(_shield(key), *arrays.values())
+    if math.isfinite(bad):
+        assert got is None or tuple(got) == tuple(want)
+    else:
+        assert got is None and want.stop
+
+
+@pytest.mark.parametrize("name", ["none", *SCALED_SHIELD_NAMES])
+def test_shields_it_does_not_twin_are_left_to_their_own_path(name):
+    shield = make_shield(name)
+    p_r, v_r, p_h, v_h = _scene(np.random.default_rng(0))
+    assert not CompiledSets.twins(shield)
+    assert CompiledSets(R_R, R_H).decide(shield, p_r, v_r, p_h, v_h) is None
+
+
+def test_a_subclass_of_a_twinned_shield_is_not_twinned():
+    class Stricter(type(make_shield("ttc"))):
+        def _pair(self, *args):
+            value, threshold = super()._pair(*args)
+            return value, 2 * threshold
+
+    assert not CompiledSets.twins(Stricter())
+    assert CompiledSets.twins(make_shield("fuzzy_iso"))
+
+
+def test_the_twin_reads_the_shields_parameters_at_every_call():
+    shield, twin, rng = make_shield("ttc"), CompiledSets(R_R, R_H), np.random.default_rng(11)
+    first = None
+    while first is None or first.stop or not math.isfinite(first.value):  # clear, approaching
+        p_r, v_r, p_h, v_h = _scene(rng)
+        first = twin.decide(shield, p_r, v_r, p_h, v_h)
+    shield.ttstop_s = first.value + 0.1  # now the deciding pair stops
+    second = twin.decide(shield, p_r, v_r, p_h, v_h)
+    assert second.threshold == shield.ttstop_s and second.stop and not first.stop
+
+
+def test_the_order_found_at_import_is_the_one_numpy_adds_in_on_random_grids():
+    rng = np.random.default_rng(5)
+    p = rng.normal(size=(400, 12, 5, 3)) * 10 ** rng.uniform(-3, 1, size=(400, 1, 1, 1))
+    v_r, v_h = rng.normal(size=(400, 12, 1, 3)), rng.normal(size=(400, 1, 5, 3))
+    for a, b in ((p, p), (v_r, v_h), (np.broadcast_to(v_r, p.shape), p)):
+        numpy = np.einsum("...i,...i->...", a, b)
+        x, y, z = (a[..., i] * b[..., i] for i in range(3))
+        sums = [(x + y) + z, (x + z) + y, x + (y + z)]
+        assert [np.array_equal(numpy, s) for s in sums] == [
+            k == compiled_sets.EINSUM_ORDER for k in range(3)
+        ]
+    assert compiled_sets.einsum_order() == compiled_sets.EINSUM_ORDER >= 0
+
+
+@pytest.mark.parametrize("wrong", [0, 1, 2])
+def test_another_order_of_the_sums_moves_the_decisions_bits(wrong, monkeypatch):
+    """What makes the twin exact is the order it adds in: any other order moves some value by an
+    ulp in these scenes (and an order it does not know turns it off)."""
+    if wrong == compiled_sets.EINSUM_ORDER:
+        wrong = -1
+    monkeypatch.setattr(compiled_sets, "EINSUM_ORDER", wrong)
+    shield, rng, differ = make_shield("iso"), np.random.default_rng(9), 0
+    for _ in range(200):
+        want, got = _both(shield, *_scene(rng))
+        if wrong < 0:
+            assert got is None and not CompiledSets.twins(shield)
+            return
+        differ += tuple(got) != tuple(want)
+    assert differ > 0
+
+
+@pytest.mark.parametrize("shield", ["ttc", "iso", "fuzzy_iso"])
+def test_a_whole_body_cell_ticks_the_same_with_and_without_the_twin(shield, monkeypatch):
+    """The hand walks into the moving arm: clear ticks, warnings and a latched stop, with the
+    compiled decision and with the shield's own, tick for tick."""
+
+    def run(compiled):
+        cell = Cell(shield, sim=SimConfig(sphere_set="whole_body"))
+        cell.sensing.compiled = compiled
+        cell.reset()
+        cell.move_to((0.20, 0.30, 0.20))
+        hand, velocity = np.array([0.75, 0.1, 0.25]), np.array([-0.25, 0.05, 0.0])
+        ticks = []
+        for _ in range(160):
+            hand = hand + velocity * cell.sim_cfg.dt_s
+            t = cell.tick(hand, velocity)
+            ticks.append((t.decision, t.event, t.speed_mps, t.tcp_m.tolist()))
+        return ticks
+
+    calls = []
+    decide = CompiledSets.decide
+    monkeypatch.setattr(CompiledSets, "decide", lambda *a: calls.append(1) or decide(*a))
+    with_twin = run(True)
+    assert len(calls) == 160
+    without = run(False)
+    assert len(calls) == 160
+    assert with_twin == without
+    assert any(d.stop for d, *_ in with_twin) and not with_twin[0][0].stop
+
+
+def test_the_monitor_advances_on_a_decision_as_step_sets_does():
+    shield = make_shield("iso")
+    p_r, v_r, p_h, v_h = _scene(np.random.default_rng(2))
+    sets = SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H)
+    a, b = SafetyMonitor(shield), SafetyMonitor(shield)
+    for _ in range(3):
+        assert a.step_sets(*sets) == b.advance(shield.decide_sets_one(*sets))
+    assert a.n_stops == b.n_stops
