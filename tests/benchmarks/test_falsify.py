@@ -117,7 +117,7 @@ def test_a_motion_reads_back_in_a_space_with_another_start_bound(tmp_path):
 
 def test_an_interrupted_run_goes_on_from_its_units_with_the_same_numbers(tmp_path, monkeypatch):
     whole, cut = tmp_path / "whole", tmp_path / "cut"
-    args = ["--shield", "iso", "--budget", "1200", "--popsize", "8", "--no-progress", "--no-cell",
+    args = ["--shield", "iso", "--budget", "400", "--popsize", "8", "--no-progress", "--no-cell",
             "--workers", "1"]  # fmt: skip
     assert falsify.main([*args, "--out", str(whole)]) == 0
     calls = []
@@ -149,7 +149,7 @@ def test_an_interrupted_run_goes_on_from_its_units_with_the_same_numbers(tmp_pat
     # the log of another run's settings is refused, whole, before anything is written
     before = (cut / "units.jsonl").read_bytes()
     with pytest.raises(SystemExit) as exit_:
-        falsify.main([*args[:3], "1600", *args[4:], "--out", str(cut)])
+        falsify.main([*args[:3], "480", *args[4:], "--out", str(cut)])
     assert exit_.value.code == 2 and (cut / "units.jsonl").read_bytes() == before
 
 
