@@ -12,6 +12,7 @@
     ttc-gym perf env              the env's tick vs raw physics   (ttc_gym.benchmarks.perf_env)
     ttc-gym perf timestep         fidelity and speed per timestep (ttc_gym.benchmarks.perf_timestep)
     ttc-gym perf eval1            Evaluation I vs bare NumPy      (ttc_gym.benchmarks.perf_eval1)
+    ttc-gym perf against REV      the env vs an earlier revision  (ttc_gym.benchmarks.perf_against)
     ttc-gym train [...]           train MaskablePPO planners      (ttc_gym.benchmarks.train_grid)
     ttc-gym evaluate [...]        evaluate a planner              (ttc_gym.agents.evaluate)
 
@@ -39,6 +40,7 @@ COMMANDS = {
     ("perf", "env"): "ttc_gym.benchmarks.perf_env",
     ("perf", "timestep"): "ttc_gym.benchmarks.perf_timestep",
     ("perf", "eval1"): "ttc_gym.benchmarks.perf_eval1",
+    ("perf", "against"): "ttc_gym.benchmarks.perf_against",
     ("train",): "ttc_gym.benchmarks.train_grid",
     ("evaluate",): "ttc_gym.agents.evaluate",
 }

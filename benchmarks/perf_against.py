@@ -1,0 +1,142 @@
+"""``TrayCollab-v0`` of this checkout against an earlier revision of it, side by side.
+
+    python -m ttc_gym.benchmarks.perf_against REV [--decisions 20] [--rounds 3] [--pairs 3]
+
+A speed goal set as "n times today" needs today's code measured on the machine that measures
+the new code: figures from another session's machine do not compare (the machines here differ
+by 2-3x in speed). This extracts ``REV`` with ``git archive`` into a temporary folder and runs
+the same measurement on both, each in a fresh process, alternating ``--pairs`` times: the
+default ``TrayCollab-v0`` (whatever each revision's defaults are: that is what a user of each
+got), random legal actions from one seed, ``--rounds`` rounds of ``--decisions`` decisions
+after a warm-up (Numba's compilation, caches), the best round's simulated seconds per wall
+second kept. It prints each pair's ratio and their median.
+
+The measurement is the code of :data:`CHILD`, which uses only what every revision has
+(``gym.make("TrayCollab-v0")``, ``action_masks()``, the env's MuJoCo ``data.time``). Needs a
+git checkout of ttc-gym (with ``REV`` in its history); bad arguments are a one-line error,
+exit code 2.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+from pathlib import Path
+
+from ttc_gym.utils.cli import Parser, fail
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CHILD = """
+import json, sys, time
+import gymnasium as gym
+import numpy as np
+import ttc_gym
+
+decisions, rounds = int(sys.argv[1]), int(sys.argv[2])
+env = gym.make("TrayCollab-v0").unwrapped
+rng = np.random.default_rng(0)
+
+
+def run(n, seed):
+    env.reset(seed=seed)
+    sim = wall = 0.0
+    for _ in range(n):
+        action = int(rng.choice(np.flatnonzero(env.action_masks())))
+        before = env.data.time
+        t0 = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(action)
+        wall += time.perf_counter() - t0
+        sim += env.data.time - before
+        if terminated or truncated:
+            env.reset()
+    return sim, wall
+
+
+run(3, 99)  # warm-up: compilation and caches
+rates = []
+for r in range(rounds):
+    sim, wall = run(decisions, 1 + r)
+    rates.append(sim / wall)
+print(json.dumps({"package": ttc_gym.__file__, "rates": rates}))
+"""
+"""The measurement each process runs: argv decisions, rounds; prints JSON (the package it
+imported, each round's simulated seconds per wall second)."""
+
+
+def extract(rev: str, into: Path) -> str:
+    """``git archive rev`` of this checkout unpacked into ``into``; returns the commit's hash."""
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
+            capture_output=True, text=True, check=False,
+        )  # fmt: skip
+    except FileNotFoundError:
+        fail("perf_against needs git (REV is read from this checkout's history)")
+    if commit.returncode != 0:
+        if not (ROOT / ".git").exists():
+            fail(f"perf_against needs a git checkout of ttc-gym; {ROOT} is not one")
+        fail(f"REV must be a commit of this checkout's history, got {rev!r}")
+    sha = commit.stdout.strip()
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", "--format=tar", sha], capture_output=True, check=True
+    )
+    with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+        tar.extractall(into, filter="data")
+    return sha
+
+
+def measure(pythonpath: Path | None, decisions: int, rounds: int) -> dict:
+    """One fresh process running :data:`CHILD`, importing ``ttc_gym`` from ``pythonpath``
+    (None: this checkout's package, as installed)."""
+    env = dict(os.environ)
+    if pythonpath is not None:
+        env["PYTHONPATH"] = str(pythonpath) + os.pathsep + env.get("PYTHONPATH", "")
+    done = subprocess.run(
+        [sys.executable, "-c", CHILD, str(decisions), str(rounds)],
+        capture_output=True, text=True, env=env, cwd=tempfile.gettempdir(), check=False,
+    )  # fmt: skip
+    if done.returncode != 0:
+        last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RuntimeError(f"the measurement failed ({pythonpath or 'this checkout'}): {last}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = Parser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("rev", help="the earlier revision (a commit, tag or branch)")
+    parser.add_argument("--decisions", type=int, default=20, help="per round (default 20)")
+    parser.add_argument("--rounds", type=int, default=3, help="per process, best kept (default 3)")
+    parser.add_argument("--pairs", type=int, default=3, help="alternating pairs (default 3)")
+    args = parser.parse_args(argv)
+    for name in ("decisions", "rounds", "pairs"):
+        if getattr(args, name) < 1:
+            fail(f"--{name} must be >= 1, got {getattr(args, name)}")
+    with tempfile.TemporaryDirectory(prefix="ttc-gym-rev-") as tmp:
+        sha = extract(args.rev, Path(tmp))
+        print(f"this checkout against {args.rev} ({sha[:10]}): simulated s per wall s, best of")
+        print(f"{args.rounds} rounds of {args.decisions} decisions, each in its own process")
+        print(f"{'pair':>4} {'this checkout':>14} {args.rev[:14]:>14} {'ratio':>7}")
+        pairs = []
+        for k in range(args.pairs):
+            now = max(measure(None, args.decisions, args.rounds)["rates"])
+            then_run = measure(Path(tmp), args.decisions, args.rounds)
+            if not Path(then_run["package"]).resolve().is_relative_to(Path(tmp).resolve()):
+                raise RuntimeError(f"{args.rev} was not the package imported: {then_run}")
+            then = max(then_run["rates"])
+            pairs.append({"now": now, "then": then, "ratio": now / then})
+            print(f"{k + 1:>4} {now:>14.1f} {then:>14.1f} {now / then:>6.2f}x")
+    ratios = sorted(p["ratio"] for p in pairs)
+    median = statistics.median(ratios)
+    print(f"ratio median {median:.2f}x [{ratios[0]:.2f}, {ratios[-1]:.2f}]")
+    return {"rev": sha, "pairs": pairs, "median": median}
+
+
+if __name__ == "__main__":
+    main()

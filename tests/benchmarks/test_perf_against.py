@@ -1,0 +1,55 @@
+"""perf_against measures this checkout and an earlier revision, each in its own process, the
+revision's package imported from its own extracted tree (the speed itself belongs to the
+benchmark's own run, not to CI)."""
+
+import subprocess
+
+import pytest
+from ttc_gym.benchmarks import perf_against
+
+
+def test_it_measures_both_and_the_revision_is_the_package_it_imported(capsys, monkeypatch):
+    imported = []
+    measure = perf_against.measure
+
+    def spy(pythonpath, decisions, rounds):
+        result = measure(pythonpath, decisions, rounds)
+        imported.append((pythonpath, result["package"]))
+        return result
+
+    monkeypatch.setattr(perf_against, "measure", spy)
+    out = perf_against.main(["HEAD", "--decisions", "1", "--rounds", "2", "--pairs", "1"])
+    head = subprocess.run(
+        ["git", "-C", str(perf_against.ROOT), "rev-parse", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    assert out["rev"] == head and len(out["pairs"]) == 1
+    pair = out["pairs"][0]
+    assert pair["now"] > 0 and pair["then"] > 0 and pair["ratio"] == pair["now"] / pair["then"]
+    (now, now_pkg), (then, then_pkg) = imported
+    assert now is None and then is not None
+    assert then_pkg.startswith(str(then)) and not now_pkg.startswith(str(then))
+    assert "ratio median" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["no-such-revision"], "REV must be a commit of this checkout's history"),
+        (["HEAD", "--pairs", "0"], "--pairs must be >= 1, got 0"),
+        (["HEAD", "--decisions", "-1"], "--decisions must be >= 1, got -1"),
+    ],
+)
+def test_bad_arguments_are_one_line_and_exit_2(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        perf_against.main(argv)
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_outside_a_git_checkout_it_says_so(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(perf_against, "ROOT", tmp_path)
+    with pytest.raises(SystemExit) as exit_:
+        perf_against.main(["HEAD"])
+    assert exit_.value.code == 2
+    assert "needs a git checkout of ttc-gym" in capsys.readouterr().err
