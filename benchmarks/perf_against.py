@@ -12,7 +12,9 @@ after a warm-up (Numba's compilation, caches), the best round's simulated second
 second kept. It prints each pair's ratio and their median.
 
 The measurement is the code of :data:`CHILD`, which uses only what every revision has
-(``gym.make("TrayCollab-v0")``, ``action_masks()``, the env's MuJoCo ``data.time``). Needs a
+(``gym.make("TrayCollab-v0")``, ``action_masks()``, the env's MuJoCo ``data.time``), and the
+revision's process is checked to have loaded every ``ttc_gym`` module (its MJCF included) from
+the revision's own tree. Needs a
 git checkout of ttc-gym (with ``REV`` in its history); bad arguments are a one-line error,
 exit code 2.
 """
@@ -64,10 +66,15 @@ rates = []
 for r in range(rounds):
     sim, wall = run(decisions, 1 + r)
     rates.append(sim / wall)
-print(json.dumps({"package": ttc_gym.__file__, "rates": rates}))
+files = sorted(
+    m.__file__ for n, m in list(sys.modules.items())
+    if (n == "ttc_gym" or n.startswith("ttc_gym.")) and getattr(m, "__file__", None)
+)
+print(json.dumps({"package": ttc_gym.__file__, "files": files, "rates": rates}))
 """
 """The measurement each process runs: argv decisions, rounds; prints JSON (the package it
-imported, each round's simulated seconds per wall second)."""
+imported, every ``ttc_gym`` module file it loaded, each round's simulated seconds per wall
+second)."""
 
 
 def extract(rev: str, into: Path) -> str:
@@ -89,6 +96,12 @@ def extract(rev: str, into: Path) -> str:
     )
     with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
         tar.extractall(into, filter="data")
+    # the installed package maps ttc_gym.assets (and .agents, .benchmarks) to this checkout's
+    # top-level folders; the revision's own, beside its package, come first on its path
+    for name in ("assets", "agents", "benchmarks"):
+        inside = into / "ttc_gym" / name
+        if (into / name).is_dir() and not inside.exists():
+            inside.symlink_to(Path("..") / name, target_is_directory=True)
     return sha
 
 
@@ -127,8 +140,10 @@ def main(argv: list[str] | None = None) -> dict:
         for k in range(args.pairs):
             now = max(measure(None, args.decisions, args.rounds)["rates"])
             then_run = measure(Path(tmp), args.decisions, args.rounds)
-            if not Path(then_run["package"]).resolve().is_relative_to(Path(tmp).resolve()):
-                raise RuntimeError(f"{args.rev} was not the package imported: {then_run}")
+            root = Path(tmp).resolve()
+            mixed = [f for f in then_run["files"] if not Path(f).resolve().is_relative_to(root)]
+            if mixed or not Path(then_run["package"]).resolve().is_relative_to(root):
+                raise RuntimeError(f"{args.rev}'s process imported this checkout's {mixed}")
             then = max(then_run["rates"])
             pairs.append({"now": now, "then": then, "ratio": now / then})
             print(f"{k + 1:>4} {now:>14.1f} {then:>14.1f} {now / then:>6.2f}x")

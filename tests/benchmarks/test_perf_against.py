@@ -31,6 +31,14 @@ def test_it_measures_both_and_the_revision_is_the_package_it_imported(capsys, mo
     assert "ratio median" in capsys.readouterr().out
 
 
+def test_the_revisions_process_loads_its_own_assets_not_this_checkouts(tmp_path):
+    perf_against.extract("HEAD", tmp_path)
+    result = perf_against.measure(tmp_path, 1, 1)
+    assets = [f for f in result["files"] if "/assets/" in f]
+    assert assets and all(f.startswith(str(tmp_path)) for f in assets)
+    assert all(f.startswith(str(tmp_path)) for f in result["files"])
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
