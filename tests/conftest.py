@@ -4,6 +4,8 @@
 - A home folder of the run's own: the tests read nothing from the user's ``~`` (a Ray token, a
   Matplotlib or torch cache) and write nothing there, so a run on a developer's machine proves
   what a fresh machine would. Ray's variables of the user's shell are dropped too.
+- Under pytest-xdist (``-n auto --dist loadgroup``, as the README runs the suite), the tests
+  that use the local Ray cluster share one worker, and so one cluster.
 """
 
 import atexit
@@ -25,3 +27,14 @@ for _name, _sub in (
     os.environ[_name] = os.path.join(_HOME, _sub)
 for _name in [k for k in os.environ if k.startswith("RAY_")]:
     del os.environ[_name]
+
+
+def pytest_collection_modifyitems(config, items):
+    """The Ray cluster's tests in one xdist group: one worker starts one head node for them."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    import pytest
+
+    for item in items:
+        if "ray_cluster" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("ray"))
