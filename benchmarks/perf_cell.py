@@ -12,8 +12,9 @@ timing is the best of ``--repeat`` interleaved rounds (the machine is shared and
 Goal: the tick costs at most 1.3 times its raw substeps. With both sets, it also prints each
 shield's whole-body tick against its effector tick (goal: at most 1.3 times), and the
 whole-body tick with the shield's own NumPy decision instead of its compiled twin
-(:mod:`ttc_gym.sim.compiled_sets`). Every configuration runs once in every round, in turn, so
-that the machine's slow spells fall on all of them alike.
+(:mod:`ttc_gym.sim.compiled_sets`), and the raw physics of the same run with no tokens in
+the feeders (what the resting, sleeping tokens still cost). Every configuration runs once in
+every round, in turn, so that the machine's slow spells fall on all of them alike.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import mujoco
 import numpy as np
 
 from ttc_gym.sim.cell import Cell, SimConfig
+from ttc_gym.sim.scene import CellConfig
 from ttc_gym.utils.cli import Parser
 
 GOAL_RATIO = 1.3
@@ -58,8 +60,10 @@ class _Bench:
     ``compiled=False`` makes the whole-body cell decide with the shield's own NumPy
     ``decide_sets_one`` instead of its compiled twin (:mod:`ttc_gym.sim.compiled_sets`)."""
 
-    def __init__(self, shield, sphere_set, ticks, substeps, compiled=True):
-        self.cell = Cell(shield, sim=SimConfig(sphere_set=sphere_set, substeps=substeps))
+    def __init__(self, shield, sphere_set, ticks, substeps, compiled=True, tokens=None):
+        cell = None if tokens is None else CellConfig(tokens_per_feeder=tokens)
+        sim = SimConfig(sphere_set=sphere_set, substeps=substeps)
+        self.cell = Cell(shield, cell=cell, sim=sim)
         self.ticks, self.substeps = ticks, substeps
         if not compiled:
             self.cell.sensing.compiled = False
@@ -155,6 +159,10 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     if len(sets) == 2:
         configs += [(shield, "whole_body", False) for shield in SHIELDS]
     benches = {c: _Bench(c[0], c[1], args.ticks, sim.substeps, c[2]) for c in configs}
+    # the same run with no tokens in the feeders: what the resting (sleeping) tokens still cost
+    # the physics
+    empty = _Bench("ttc", sets[0], args.ticks, sim.substeps, tokens=0)
+    benches[("ttc", sets[0], "empty")] = empty
     per_round = {shield: [] for shield in SHIELDS}
     for _ in range(args.repeat):
         ticks = {c: bench.round() for c, bench in benches.items()}
@@ -164,6 +172,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
                     ticks[(shield, "whole_body", True)] / ticks[(shield, "effector", True)]
                 )
     results = {}
+    del benches[("ttc", sets[0], "empty")]
     for (shield, sphere_set, compiled), bench in benches.items():
         r = bench.result()
         key = f"{shield}/{sphere_set}" + ("" if compiled else "/numpy")
@@ -175,6 +184,18 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
             f"{r['tick_s'] * 1e6:>9.1f} "
             f"{r['ratio']:>19.2f}x{flag}"
         )
+    full, none = results[f"ttc/{sets[0]}"], empty.result()
+    n_tokens = sum(model.body(i).name.startswith("token_") for i in range(model.nbody))
+    results["tokens"] = {
+        "step_s": full["step_s"], "empty_step_s": none["step_s"],
+        "share": 1.0 - none["step_s"] / full["step_s"],
+    }  # fmt: skip
+    print(
+        f"raw mj_step with the {n_tokens} resting tokens "
+        f"{full['step_s'] * 1e6:.1f} us, with none {none['step_s'] * 1e6:.1f} us "
+        f"(ttc, {sets[0]}): the sleeping tokens' share of the physics "
+        f"{results['tokens']['share']:.0%}"
+    )
     if len(sets) == 2:  # the whole-body sets against the effector pair, tick for tick
         print(
             "whole-body tick / effector tick (goal <= 1.3): best against best; each round's, "

@@ -10,13 +10,16 @@ from ttc_gym.sim.tick import SimConfig
 
 def test_reports_step_tick_and_ratio(capsys):
     results = perf_cell.main(["--ticks", "20", "--repeat", "1", "--sphere-set", "effector"])
+    tokens = results.pop("tokens")
     assert set(results) == {"ttc/effector", "iso/effector", "fuzzy_iso/effector"}
+    assert tokens["share"] == 1.0 - tokens["empty_step_s"] / tokens["step_s"]
     for r in results.values():
         assert r["step_s"] > 0 and r["tick_s"] > 0
         assert r["substeps"] == SimConfig().substeps
         assert r["ratio"] == r["tick_s"] / (r["substeps"] * r["step_s"])
     out = capsys.readouterr().out
     assert "tick / raw substeps" in out
+    assert "raw mj_step with the 24 resting tokens" in out
     assert f"{SimConfig().substeps} substeps per 10 ms tick" in out
 
 
@@ -24,7 +27,7 @@ def test_takes_the_substeps_and_names_a_bad_value(capsys):
     results = perf_cell.main(
         ["--ticks", "5", "--repeat", "1", "--sphere-set", "effector", "--substeps", "5"]
     )
-    assert {r["substeps"] for r in results.values()} == {5}
+    assert {r["substeps"] for k, r in results.items() if k != "tokens"} == {5}
     assert "timestep 2 ms, 5 substeps" in capsys.readouterr().out
     with pytest.raises(SystemExit) as exc:
         perf_cell.main(["--substeps", "0"])
@@ -60,3 +63,10 @@ def test_the_numpy_row_decides_without_the_twin_and_the_same(monkeypatch):
     numpy = perf_cell._Bench("iso", "whole_body", 30, 2, compiled=False)
     assert not calls
     assert np.array_equal(twin.ctrl, numpy.ctrl)  # the same commands, tick for tick
+
+
+def test_the_empty_cell_has_no_tokens_and_records_its_own_commands():
+    empty = perf_cell._Bench("ttc", "effector", 10, 2, tokens=0)
+    names = [empty.cell.model.body(i).name for i in range(empty.cell.model.nbody)]
+    assert not [n for n in names if n.startswith("token_")]
+    assert empty.ctrl.shape == (10, empty.cell.model.nu)
