@@ -209,6 +209,13 @@ vector = st.tuples(extreme, extreme, extreme)
 # found by hypothesis: the spheres at one place, the relative velocity overflows; the pair path
 # read it as a threshold stop (directed speeds 0), the batch path as invalid input
 @example((0, 0, 1e291), (0, 0, 1e291), (0, 0, 1e291), (0, 0, -1.7976931348623157e308), "iso")
+# found by hypothesis: a huge finite hand speed; the pair path divided its dot product by the
+# distance, the batch path multiplied it by the distance's inverse, which overflowed (both
+# paths now divide, and add the three products in one order)
+@example((0.45, 0, 0.45), (0, 0, 0), (0.45, 0.45, 0.45), (0, 1.7976931348623157e308, 0), "iso")
+@example(
+    (0.45, 0, 0.45), (0, 0, 0), (0.45, 0.45, 0.45), (0, 1.7976931348623157e308, 0), "fuzzy_iso"
+)
 def test_a_shield_never_clears_on_anything_it_could_not_compute(p_r, v_r, p_h, v_h, name):
     """Over the whole finite range, on both paths: "clear" only with a real margin > 0 (and for
     the distance criteria a finite distance and protective distance); any NaN among value,

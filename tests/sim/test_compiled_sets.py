@@ -141,35 +141,17 @@ def test_the_twin_reads_the_shields_parameters_at_every_call():
     assert second.threshold == shield.ttstop_s and second.stop and not first.stop
 
 
-def test_the_order_found_at_import_is_the_one_numpy_adds_in_on_random_grids():
+def test_the_dot_product_is_added_in_the_order_the_twin_adds_it():
+    """What makes the twin exact: the safety layer's dot products are (x + y) + z on every path
+    (einsum adds them in an order of its own, and moves some values by an ulp here)."""
+    from ttc_gym.safety.base import _dot
+
     rng = np.random.default_rng(5)
     p = rng.normal(size=(400, 12, 5, 3)) * 10 ** rng.uniform(-3, 1, size=(400, 1, 1, 1))
-    v_r, v_h = rng.normal(size=(400, 12, 1, 3)), rng.normal(size=(400, 1, 5, 3))
-    for a, b in ((p, p), (v_r, v_h), (np.broadcast_to(v_r, p.shape), p)):
-        numpy = np.einsum("...i,...i->...", a, b)
-        x, y, z = (a[..., i] * b[..., i] for i in range(3))
-        sums = [(x + y) + z, (x + z) + y, x + (y + z)]
-        assert [np.array_equal(numpy, s) for s in sums] == [
-            k == compiled_sets.EINSUM_ORDER for k in range(3)
-        ]
-    assert compiled_sets.einsum_order() == compiled_sets.EINSUM_ORDER >= 0
-
-
-@pytest.mark.parametrize("wrong", [0, 1, 2])
-def test_another_order_of_the_sums_moves_the_decisions_bits(wrong, monkeypatch):
-    """What makes the twin exact is the order it adds in: any other order moves some value by an
-    ulp in these scenes (and an order it does not know turns it off)."""
-    if wrong == compiled_sets.EINSUM_ORDER:
-        wrong = -1
-    monkeypatch.setattr(compiled_sets, "EINSUM_ORDER", wrong)
-    shield, rng, differ = make_shield("iso"), np.random.default_rng(9), 0
-    for _ in range(200):
-        want, got = _both(shield, *_scene(rng))
-        if wrong < 0:
-            assert got is None and not CompiledSets.twins(shield)
-            return
-        differ += tuple(got) != tuple(want)
-    assert differ > 0
+    x, y, z = (p[..., i] * p[..., i] for i in range(3))
+    assert np.array_equal(_dot(p, p), (x + y) + z)
+    assert not np.array_equal((x + z) + y, (x + y) + z)  # the order matters on these numbers
+    assert compiled_sets._dot3.py_func(1e16, 1.0, -1e16, 1.0, 1.0, 1.0) == 0.0  # (x + y) + z
 
 
 @pytest.mark.parametrize("shield", ["ttc", "iso", "fuzzy_iso"])

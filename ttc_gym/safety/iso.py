@@ -97,6 +97,11 @@ class ISOParams:
         )
 
 
+def _dot3(a, b):
+    """a . b over the last axis of three, (x + y) + z: the single-pair code's order."""
+    return (a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]
+
+
 def directed_speeds(
     p_r: ArrayLike,
     v_r: ArrayLike,
@@ -119,16 +124,18 @@ def directed_speeds(
     p_r, v_r = _checks.vec3("p_r", p_r), _checks.vec3("v_r", v_r)
     p_h, v_h = _checks.vec3("p_h", p_h), _checks.vec3("v_h", v_h)
     _checks.broadcast_batch(p_r=p_r, v_r=v_r, p_h=p_h, v_h=v_h)
-    if mode == "magnitude":
-        vh = np.sqrt(np.einsum("...i,...i->...", v_h, v_h))
-        vr = np.sqrt(np.einsum("...i,...i->...", v_r, v_r))
-        return np.broadcast_arrays(vh, vr)
-    d = p_h - p_r
-    norm = np.sqrt(np.einsum("...i,...i->...", d, d))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        inv = np.where(norm == 0.0, 0.0, 1.0 / norm)  # NaN stays NaN
-    vr = np.einsum("...i,...i->...", v_r, d) * inv
-    vh = -np.einsum("...i,...i->...", v_h, d) * inv
+    # the products added and divided as directed_speeds_pair does: the same numbers (inf * 0
+    # and overflows give NaN or inf, as there)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        if mode == "magnitude":
+            vh = np.sqrt(_dot3(v_h, v_h))
+            vr = np.sqrt(_dot3(v_r, v_r))
+            return np.broadcast_arrays(vh, vr)
+        d = p_h - p_r
+        norm = np.sqrt(_dot3(d, d))
+        zero = norm == 0.0  # NaN stays NaN
+        vr = np.where(zero, 0.0, _dot3(v_r, d) / norm)
+        vh = np.where(zero, 0.0, -_dot3(v_h, d) / norm)
     if mode == "directed_clamped":
         vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
     return vh, vr

@@ -156,8 +156,10 @@ class ISOShield(Shield):
         mode = self.params.speed_mode
         if mode == "magnitude":
             return np.sqrt(_dot(v_h, v_h)), np.sqrt(_dot(v_r, v_r))
-        inv = np.where(centre == 0.0, 0.0, 1.0 / centre)  # u = -p / |p| points robot -> human
-        vr, vh = -_dot(v_r, p) * inv, _dot(v_h, p) * inv
+        # u = -p / |p| points robot -> human; divided as the single-pair path divides
+        zero = centre == 0.0
+        vr = np.where(zero, 0.0, -_dot(v_r, p) / centre)
+        vh = np.where(zero, 0.0, _dot(v_h, p) / centre)
         if mode == "directed_clamped":
             vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
         return vh, vr

@@ -75,13 +75,16 @@ def ttc_relative(
     """The kernel of :func:`time_to_contact`, unchecked: relative position p = p_r - p_h and
     velocity v = v_r - v_h of shape (n..., 3) with at least one batch axis, radius sums
     broadcasting with the batch. Returns a new array (NaN where p or v is not finite)."""
-    a = np.einsum("...i,...i->...", v, v)
-    beta = np.einsum("...i,...i->...", p, v)
-    c = np.einsum("...i,...i->...", p, p)
-    c = c - radius * radius
-    disc = beta * beta
-    disc -= a * c
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):  # huge c / tiny root: inf
+    # each dot product added as time_to_contact_pair adds it, (x + y) + z: the same numbers
+    px, py, pz, vx, vy, vz = p[..., 0], p[..., 1], p[..., 2], v[..., 0], v[..., 1], v[..., 2]
+    # inf * 0 and overflows are NaN or inf here, and flagged below; huge c / tiny root: inf
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        a = (vx * vx + vy * vy) + vz * vz
+        beta = (px * vx + py * vy) + pz * vz
+        c = (px * px + py * py) + pz * pz
+        c = c - radius * radius
+        disc = beta * beta
+        disc -= a * c
         root = np.sqrt(disc)
         root -= beta
         ttc = np.divide(c, root)

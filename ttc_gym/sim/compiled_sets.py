@@ -5,9 +5,9 @@ sphere grid (12 robot spheres x 5 of the person's, 60 pairs) in one Numba call a
 NumPy as the safety layer has it (usable on a real robot's control loop as it is); on 60 pairs
 each of its two dozen NumPy calls costs more than its arithmetic, so that a whole-body tick cost
 about twice an effector tick. :class:`CompiledSets` is its twin for the cell: the very IEEE
-operations in the very order, pair by pair, so the decision is the same to the bit. (The order
-in which NumPy's ``einsum`` adds the three products of a dot product is found at import,
-:func:`einsum_order`; NumPy 2.4.6 adds the first and the last, then the middle one.)
+operations in the very order, pair by pair (the safety layer adds a dot product's three
+products in the single-pair code's order, (x + y) + z, on every path), so the decision is the
+same to the bit.
 ``tests/sim/test_compiled_sets.py`` holds the two together on random and edge-case scenes for
 every built-in shield and speed reading, and a whole-body cell tick for tick. It twins
 :class:`~ttc_gym.safety.TTCShield`, :class:`~ttc_gym.safety.ISOShield` and
@@ -29,37 +29,12 @@ from ttc_gym.safety.base import verdict
 from ttc_gym.safety.iso import SPEED_MODES
 from ttc_gym.sim.kernels import _jit
 
-__all__ = ["EINSUM_ORDER", "CompiledSets", "einsum_order", "first_min", "iso_grid", "ttc_grid"]
-
-
-def einsum_order() -> int:
-    """The order in which this NumPy's ``einsum("...i,...i->...")`` (the safety layer's dot
-    product) adds three products x, y, z, found on probes that tell the orders apart, on the
-    grid shapes the shields use (a contiguous grid, and rows against columns broadcast):
-    0 for (x + y) + z, 1 for (x + z) + y (NumPy 2.4.6 here), 2 for x + (y + z); -1 for none
-    of them (then the twin stays off)."""
-    big = 1e16  # 1e16 + 1 rounds to 1e16: each order leaves a different sum
-    probes = np.array([[big, 1.0, -big], [1.0, big, -big], [-big, big, 1.0]])
-    orders = {(0.0, 0.0, 1.0): 0, (1.0, 0.0, 0.0): 1, (0.0, 1.0, 0.0): 2}
-    ones = np.ones((3, 4, 3))
-    grid = np.broadcast_to(probes[:, None, :], (3, 4, 3)).copy()
-    found = {tuple(np.einsum("...i,...i->...", grid, ones)[:, k].tolist()) for k in range(4)} | {
-        tuple(np.einsum("...i,...i->...", probes[:, None, :], ones[:1, :, :])[:, 0].tolist())
-    }
-    return orders.get(found.pop(), -1) if len(found) == 1 else -1
-
-
-EINSUM_ORDER = einsum_order()
-"""This NumPy's order of three products in a dot product (:func:`einsum_order`)."""
+__all__ = ["CompiledSets", "first_min", "iso_grid", "ttc_grid"]
 
 
 @_jit
-def _dot3(ax, ay, az, bx, by, bz, order):
-    """a . b, its three products added in NumPy's ``order`` (:func:`einsum_order`)."""
-    if order == 1:
-        return (ax * bx + az * bz) + ay * by
-    if order == 2:
-        return ax * bx + (ay * by + az * bz)
+def _dot3(ax, ay, az, bx, by, bz):
+    """a . b as the safety layer adds it, (x + y) + z (:func:`ttc_gym.safety.base._dot`)."""
     return (ax * bx + ay * by) + az * bz
 
 
@@ -72,23 +47,22 @@ def ttc_grid(
     v_h: np.ndarray,
     r_h: np.ndarray,
     ttstop: float,
-    order: int,
     out: np.ndarray,
 ) -> int:
     """The TTC shield over all pairs (:func:`~ttc_gym.safety.ttc.ttc_relative`'s cases): the
     flat index ``i * len(p_h) + j`` of the first pair with the smallest margin, its TTC (s)
     written to ``out[0]``; -1 when a reading or an intermediate is not finite (the shield's
-    own path decides then). ``order``: :func:`einsum_order`'s."""
+    own path decides then)."""
     n_h = p_h.shape[0]
     best_k, best, best_t = -1, math.inf, math.inf
     for i in range(p_r.shape[0]):
         for j in range(n_h):
             px, py, pz = p_r[i, 0] - p_h[j, 0], p_r[i, 1] - p_h[j, 1], p_r[i, 2] - p_h[j, 2]
             vx, vy, vz = v_r[i, 0] - v_h[j, 0], v_r[i, 1] - v_h[j, 1], v_r[i, 2] - v_h[j, 2]
-            a = _dot3(vx, vy, vz, vx, vy, vz, order)
-            beta = _dot3(px, py, pz, vx, vy, vz, order)
+            a = _dot3(vx, vy, vz, vx, vy, vz)
+            beta = _dot3(px, py, pz, vx, vy, vz)
             radius = r_r[i] + r_h[j]
-            c = _dot3(px, py, pz, px, py, pz, order) - radius * radius
+            c = _dot3(px, py, pz, px, py, pz) - radius * radius
             disc = beta * beta - a * c
             # a finite disc means finite a, beta and c, and so finite readings
             if not math.isfinite(disc + px + py + pz + vx + vy + vz):
@@ -129,7 +103,6 @@ def iso_grid(
     centre: np.ndarray,
     pv: np.ndarray,
     vv: np.ndarray,
-    order: int,
     visit: np.ndarray,
 ) -> int:
     """The ISO shield's grid (:meth:`ISOShield._batch <ttc_gym.safety.ISOShield>`), flat over
@@ -147,7 +120,6 @@ def iso_grid(
             below contact, and S's speed part (m).
         bound, centre, pv, vv: written: value - threshold, the centre distance (m), p . v
             and v_r . v_h (Fuzzy ISO's inputs).
-        order: the order of a dot product's three products (:func:`einsum_order`).
         visit: written unless empty (Fuzzy ISO's): the pairs by increasing ``bound``, ties
             in flat order (a stable sort, as ``np.argsort(bound, kind="stable")``).
 
@@ -164,16 +136,15 @@ def iso_grid(
             vhx, vhy, vhz = v_h[j, 0], v_h[j, 1], v_h[j, 2]
             px, py, pz = p_r[i, 0] - p_h[j, 0], p_r[i, 1] - p_h[j, 1], p_r[i, 2] - p_h[j, 2]
             vx, vy, vz = vrx - vhx, vry - vhy, vrz - vhz
-            c = math.sqrt(_dot3(px, py, pz, px, py, pz, order))
+            c = math.sqrt(_dot3(px, py, pz, px, py, pz))
             radius = r_r[i] + r_h[j]
             d, floor = (c - radius, 0.0) if surface else (c, radius)
             if mode == 2:  # magnitude
-                vh = math.sqrt(_dot3(vhx, vhy, vhz, vhx, vhy, vhz, order))
-                vr = math.sqrt(_dot3(vrx, vry, vrz, vrx, vry, vrz, order))
+                vh = math.sqrt(_dot3(vhx, vhy, vhz, vhx, vhy, vhz))
+                vr = math.sqrt(_dot3(vrx, vry, vrz, vrx, vry, vrz))
             else:
-                inv = 0.0 if c == 0.0 else 1.0 / c
-                vr = -_dot3(vrx, vry, vrz, px, py, pz, order) * inv
-                vh = _dot3(vhx, vhy, vhz, px, py, pz, order) * inv
+                vr = 0.0 if c == 0.0 else -_dot3(vrx, vry, vrz, px, py, pz) / c
+                vh = 0.0 if c == 0.0 else _dot3(vhx, vhy, vhz, px, py, pz) / c
                 if mode == 1:  # directed_clamped, as np.maximum(x, 0.0) on numbers
                     vr = vr if vr >= 0.0 else 0.0
                     vh = vh if vh >= 0.0 else 0.0
@@ -187,8 +158,8 @@ def iso_grid(
             if not (abs(margin) <= 1e300 and math.isfinite(vx + vy + vz + vhx + vhy + vhz)):
                 return -1
             value[k], threshold[k], part[k], bound[k], centre[k] = d, s, s_part, margin, c
-            pv[k] = _dot3(px, py, pz, vx, vy, vz, order)
-            vv[k] = _dot3(vrx, vry, vrz, vhx, vhy, vhz, order)
+            pv[k] = _dot3(px, py, pz, vx, vy, vz)
+            vv[k] = _dot3(vrx, vry, vrz, vhx, vhy, vhz)
             if best_k < 0 or margin < best:
                 best_k, best = k, margin
     if visit.shape[0]:
@@ -230,9 +201,8 @@ class CompiledSets:
 
     @staticmethod
     def twins(shield: Shield) -> bool:
-        """Whether :meth:`decide` twins this shield: its exact class is a built-in one, and
-        this NumPy adds a dot product's terms in an order the twin knows."""
-        return EINSUM_ORDER >= 0 and type(shield) in (TTCShield, ISOShield, FuzzyISOShield)
+        """Whether :meth:`decide` twins this shield: its exact class is a built-in one."""
+        return type(shield) in (TTCShield, ISOShield, FuzzyISOShield)
 
     def decide(
         self,
@@ -246,12 +216,8 @@ class CompiledSets:
         (m, 3), C-contiguous), or None when the shield's own path must decide (a shield it
         does not twin, a value that is not finite)."""
         kind = type(shield)
-        if EINSUM_ORDER < 0:
-            return None
         if kind is TTCShield:
-            k = ttc_grid(
-                p_r, v_r, self.r_r, p_h, v_h, self.r_h, shield.ttstop_s, EINSUM_ORDER, self._out
-            )
+            k = ttc_grid(p_r, v_r, self.r_r, p_h, v_h, self.r_h, shield.ttstop_s, self._out)
             if k < 0:
                 return None
             return verdict(self._out.item(0), float(shield.ttstop_s), 1.0, *divmod(k, self.n_h))
@@ -266,7 +232,7 @@ class CompiledSets:
             p_r, v_r, self.r_r, p_h, v_h, self.r_h, SPEED_MODES.index(params.speed_mode),
             shield.surface_distance, params.reaction_time_s, params.stopping_time_s,
             math.nan if v_s is None else float(v_s), params.constant_m, low, high,
-            value, threshold, part, bound, centre, pv, vv, EINSUM_ORDER, visit,
+            value, threshold, part, bound, centre, pv, vv, visit,
         )  # fmt: skip
         if k < 0:
             return None
