@@ -202,6 +202,7 @@ def test_overflowing_protective_distance_stops_for_invalid_input():
 
 extreme = st.floats(allow_nan=False, allow_infinity=False)  # the whole finite range, 1e308 too
 vector = st.tuples(extreme, extreme, extreme)
+mixed = st.one_of(st.floats(-2.0, 2.0), extreme)  # the cell's range, and beyond
 
 
 @settings(max_examples=400, deadline=None)
@@ -232,6 +233,40 @@ def test_a_shield_never_clears_on_anything_it_could_not_compute(p_r, v_r, p_h, v
         if any(map(math.isnan, numbers)):
             assert d.stop and d.reason == "invalid_input"
     assert (single.reason == "invalid_input") == (batch.reason == "invalid_input"), (single, batch)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.sampled_from(["ttc", "iso", "none"]),
+    st.sampled_from(["directed", "directed_clamped", "magnitude"]),
+    st.tuples(*(st.tuples(c, c, c) for c in (mixed, mixed) * 2)),
+)
+def test_the_two_paths_compute_the_same_numbers_to_the_bit(name, mode, s):
+    """TTC, ISO (each speed reading) and "none" compute the very numbers on the single-pair and
+    the batch path (the same operations in the same order, each dot product (x + y) + z), over
+    small and extreme finite readings; Fuzzy ISO differs only by its two inference engines."""
+    shield = make_shield(name, speed_mode=mode) if name == "iso" else make_shield(name)
+    one = shield.decide(*s)
+    many = shield.decide_batch(*(np.array([v] * 7) for v in s)).at(3)  # a batch, as used
+    for field in ("value", "threshold", "margin"):
+        a, b = getattr(one, field), getattr(many, field)
+        assert a == b or (math.isnan(a) and math.isnan(b)), (field, a, b)
+    assert one.stop == many.stop and (name == "none" or one.reason == many.reason)
+
+
+@pytest.mark.parametrize("mode", ["directed", "directed_clamped", "magnitude"])
+@pytest.mark.parametrize("name", ["ttc", "iso", "none"])
+def test_the_two_paths_are_the_same_to_the_bit_on_random_states(name, mode):
+    """The same on 2000 random states of the cell's scale (hypothesis favours round numbers,
+    whose dot products round alike in any order)."""
+    shield = make_shield(name, speed_mode=mode) if name == "iso" else make_shield(name)
+    rng = np.random.default_rng(17)
+    p_r, p_h = rng.normal(scale=0.4, size=(2, 2000, 3))
+    v_r, v_h = rng.normal(scale=0.3, size=(2, 2000, 3))
+    batch = shield.decide_batch(p_r, v_r, p_h, v_h)
+    for k in range(0, 2000, 7):
+        one, many = shield.decide(p_r[k], v_r[k], p_h[k], v_h[k]), batch.at(k)
+        assert (one.value, one.threshold, one.margin) == (many.value, many.threshold, many.margin)
 
 
 # -- whole-body sets at one instant: the control loop's path (decide_sets_one) ---------------
