@@ -162,17 +162,16 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     # the same run with no tokens in the feeders: what the resting (sleeping) tokens still cost
     # the physics
     empty = _Bench("ttc", sets[0], args.ticks, sim.substeps, tokens=0)
-    benches[("ttc", sets[0], "empty")] = empty
     per_round = {shield: [] for shield in SHIELDS}
     for _ in range(args.repeat):
         ticks = {c: bench.round() for c, bench in benches.items()}
+        empty.round()
         if len(sets) == 2:
             for shield in SHIELDS:
                 per_round[shield].append(
                     ticks[(shield, "whole_body", True)] / ticks[(shield, "effector", True)]
                 )
     results = {}
-    del benches[("ttc", sets[0], "empty")]
     for (shield, sphere_set, compiled), bench in benches.items():
         r = bench.result()
         key = f"{shield}/{sphere_set}" + ("" if compiled else "/numpy")

@@ -144,12 +144,12 @@ def test_the_twin_reads_the_shields_parameters_at_every_call():
 def test_the_dot_product_is_added_in_the_order_the_twin_adds_it():
     """What makes the twin exact: the safety layer's dot products are (x + y) + z on every path
     (einsum adds them in an order of its own, and moves some values by an ulp here)."""
-    from ttc_gym.safety.base import _dot
+    from ttc_gym.safety._vec import dot3
 
     rng = np.random.default_rng(5)
     p = rng.normal(size=(400, 12, 5, 3)) * 10 ** rng.uniform(-3, 1, size=(400, 1, 1, 1))
     x, y, z = (p[..., i] * p[..., i] for i in range(3))
-    assert np.array_equal(_dot(p, p), (x + y) + z)
+    assert np.array_equal(dot3(p, p), (x + y) + z)
     assert not np.array_equal((x + z) + y, (x + y) + z)  # the order matters on these numbers
     assert compiled_sets._dot3.py_func(1e16, 1.0, -1e16, 1.0, 1.0, 1.0) == 0.0  # (x + y) + z
 

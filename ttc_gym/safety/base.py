@@ -157,14 +157,6 @@ def _item(x, k: int) -> float:
     return x.item(k) if type(x) is np.ndarray and x.ndim else float(x)
 
 
-def _dot(a, b):
-    """a . b over the last axis of three, added in the single-pair paths' order, (x + y) + z:
-    the batch paths then compute the very numbers the single-pair paths do (``einsum`` adds
-    the three products in an order of its own, so that the two paths could differ by an ulp,
-    and on which inputs overflow)."""
-    return (a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]
-
-
 class Shield(ABC):
     """The interface of all shields (see the module docstring)."""
 

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
+from ttc_gym.safety._vec import dot3
 
 __all__ = [
     "SPEED_MODES",
@@ -97,11 +98,6 @@ class ISOParams:
         )
 
 
-def _dot3(a, b):
-    """a . b over the last axis of three, (x + y) + z: the single-pair code's order."""
-    return (a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]
-
-
 def directed_speeds(
     p_r: ArrayLike,
     v_r: ArrayLike,
@@ -128,14 +124,14 @@ def directed_speeds(
     # and overflows give NaN or inf, as there)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         if mode == "magnitude":
-            vh = np.sqrt(_dot3(v_h, v_h))
-            vr = np.sqrt(_dot3(v_r, v_r))
+            vh = np.sqrt(dot3(v_h, v_h))
+            vr = np.sqrt(dot3(v_r, v_r))
             return np.broadcast_arrays(vh, vr)
         d = p_h - p_r
-        norm = np.sqrt(_dot3(d, d))
+        norm = np.sqrt(dot3(d, d))
         zero = norm == 0.0  # NaN stays NaN
-        vr = np.where(zero, 0.0, _dot3(v_r, d) / norm)
-        vh = np.where(zero, 0.0, -_dot3(v_h, d) / norm)
+        vr = np.where(zero, 0.0, dot3(v_r, d) / norm)
+        vh = np.where(zero, 0.0, -dot3(v_h, d) / norm)
     if mode == "directed_clamped":
         vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
     return vh, vr

@@ -30,7 +30,8 @@ import math
 import numpy as np
 
 from ttc_gym.safety import _checks
-from ttc_gym.safety.base import Shield, _dot
+from ttc_gym.safety._vec import dot3
+from ttc_gym.safety.base import Shield
 from ttc_gym.safety.iso import directed_speeds_pair
 from ttc_gym.safety.scaling import iso_scale_kernel, ttc_scale_kernel, ttc_scale_pair
 from ttc_gym.safety.shields import FuzzyISOShield, ISOShield
@@ -115,7 +116,7 @@ class _ScaledISO:
         return float(iso_scale_kernel(value, floor, vh, vr, self.params, alpha)), self.floor
 
     def _batch(self, p, v, v_r, v_h, radius):
-        centre = np.sqrt(_dot(p, p))
+        centre = np.sqrt(dot3(p, p))
         value, floor = (centre - radius, 0.0) if self.surface_distance else (centre, radius)
         vh, vr = self._speeds_batch(p, v_r, v_h, centre)
         alpha = self._scale_batch(p, v, v_r, v_h)

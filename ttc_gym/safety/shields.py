@@ -27,13 +27,13 @@ import math
 import numpy as np
 
 from ttc_gym.safety import _checks
+from ttc_gym.safety._vec import dot3
 from ttc_gym.safety.base import (
     DISABLED,
     BatchDecision,
     Shield,
     ShieldDecision,
     _as3,
-    _dot,
     _item,
     _numbers12,
 )
@@ -141,7 +141,7 @@ class ISOShield(Shield):
         return value, (s if s > floor else floor)
 
     def _batch(self, p, v, v_r, v_h, radius):
-        centre = np.sqrt(_dot(p, p))
+        centre = np.sqrt(dot3(p, p))
         value, floor = (centre - radius, 0.0) if self.surface_distance else (centre, radius)
         vh, vr = self._speeds_batch(p, v_r, v_h, centre)
         s = (
@@ -155,11 +155,11 @@ class ISOShield(Shield):
         """The directed speeds (v_h, v_r) of a batch in this shield's speed reading."""
         mode = self.params.speed_mode
         if mode == "magnitude":
-            return np.sqrt(_dot(v_h, v_h)), np.sqrt(_dot(v_r, v_r))
+            return np.sqrt(dot3(v_h, v_h)), np.sqrt(dot3(v_r, v_r))
         # u = -p / |p| points robot -> human; divided as the single-pair path divides
         zero = centre == 0.0
-        vr = np.where(zero, 0.0, -_dot(v_r, p) / centre)
-        vh = np.where(zero, 0.0, _dot(v_h, p) / centre)
+        vr = np.where(zero, 0.0, -dot3(v_r, p) / centre)
+        vh = np.where(zero, 0.0, dot3(v_h, p) / centre)
         if mode == "directed_clamped":
             vr, vh = np.maximum(vr, 0.0), np.maximum(vh, 0.0)
         return vh, vr
@@ -249,9 +249,9 @@ class FuzzyISOShield(ISOShield):
         return value, (s if s > floor else floor)
 
     def _scale_batch(self, p, v, v_r, v_h):
-        norm = np.sqrt(_dot(p, p))
-        d_dot = np.where(norm > 0.0, _dot(p, v) / np.where(norm > 0.0, norm, 1.0), 0.0)
-        return self.fuzzy.evaluate(d_dot, _dot(v_r, v_h))
+        norm = np.sqrt(dot3(p, p))
+        d_dot = np.where(norm > 0.0, dot3(p, v) / np.where(norm > 0.0, norm, 1.0), 0.0)
+        return self.fuzzy.evaluate(d_dot, dot3(v_r, v_h))
 
     def _instant(self, p, v, v_r, v_h, radius):
         """Branch and bound over the pairs: S with alpha at either end of the system's
@@ -260,7 +260,7 @@ class FuzzyISOShield(ISOShield):
         pairs are visited by increasing bound, alpha is evaluated (the single-pair engine) until
         the next bound exceeds the smallest margin found. In the whole-body cell, 1.1 evaluations
         per tick on average instead of a batch inference over all 60 pairs."""
-        centre = np.sqrt(_dot(p, p))
+        centre = np.sqrt(dot3(p, p))
         value, floor = (centre - radius, 0.0) if self.surface_distance else (centre, radius)
         vh, vr = self._speeds_batch(p, v_r, v_h, centre)
         part = self.params.speed_part(vh, vr)
@@ -276,7 +276,7 @@ class FuzzyISOShield(ISOShield):
         order = np.argsort(bounds, kind="stable").tolist()
         flat = threshold.ravel()  # a view: the visited pairs get their exact threshold
         args = (value.ravel(), part.ravel(), bounds, centre.ravel())
-        if not self.tighten(order, *args, _dot(p, v).ravel(), _dot(v_r, v_h).ravel(), floor, flat):
+        if not self.tighten(order, *args, dot3(p, v).ravel(), dot3(v_r, v_h).ravel(), floor, flat):
             return self._batch(p, v, v_r, v_h, radius)  # invalid: the batch path names the pair
         return value, threshold
 
@@ -336,7 +336,7 @@ class NoShield(Shield):
         return math.sqrt(dx * dx + dy * dy + dz * dz) - radius_sum, -math.inf
 
     def _batch(self, p, v, v_r, v_h, radius):
-        value = np.sqrt(_dot(p, p)) - radius
+        value = np.sqrt(dot3(p, p)) - radius
         return value, np.full_like(value, -np.inf)
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
+from ttc_gym.safety._vec import dot3
 
 __all__ = ["time_to_contact", "time_to_contact_pair", "ttc_relative"]
 
@@ -75,13 +76,10 @@ def ttc_relative(
     """The kernel of :func:`time_to_contact`, unchecked: relative position p = p_r - p_h and
     velocity v = v_r - v_h of shape (n..., 3) with at least one batch axis, radius sums
     broadcasting with the batch. Returns a new array (NaN where p or v is not finite)."""
-    # each dot product added as time_to_contact_pair adds it, (x + y) + z: the same numbers
-    px, py, pz, vx, vy, vz = p[..., 0], p[..., 1], p[..., 2], v[..., 0], v[..., 1], v[..., 2]
-    # inf * 0 and overflows are NaN or inf here, and flagged below; huge c / tiny root: inf
+    # each dot product added as time_to_contact_pair adds it (dot3): the same numbers; inf * 0
+    # and overflows are NaN or inf here, and flagged below; huge c / tiny root: inf
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        a = (vx * vx + vy * vy) + vz * vz
-        beta = (px * vx + py * vy) + pz * vz
-        c = (px * px + py * py) + pz * pz
+        a, beta, c = dot3(v, v), dot3(p, v), dot3(p, p)
         c = c - radius * radius
         disc = beta * beta
         disc -= a * c

@@ -34,7 +34,7 @@ __all__ = ["CompiledSets", "first_min", "iso_grid", "ttc_grid"]
 
 @_jit
 def _dot3(ax, ay, az, bx, by, bz):
-    """a . b as the safety layer adds it, (x + y) + z (:func:`ttc_gym.safety.base._dot`)."""
+    """a . b as the safety layer adds it, (x + y) + z (:func:`ttc_gym.safety._vec.dot3`)."""
     return (ax * bx + ay * by) + az * bz
 
 

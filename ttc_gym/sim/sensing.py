@@ -187,7 +187,6 @@ class WholeBodySensing(Sensing):
         # the shield's decision over the 60 pairs, compiled, for the built-in shields (the same
         # decision as the shield's decide_sets_one, to the bit; others take that path)
         self._twin = CompiledSets(self.robot_radii, self.human_radii)
-        self._twins, self._twin_ok = None, False
         self.compiled = True
         """Decide with the compiled twin where it twins the shield; False: with the shield's
         own ``decide_sets_one`` (the same decision; for benchmarks and tests)."""
@@ -213,12 +212,8 @@ class WholeBodySensing(Sensing):
             p_r, v_r, p_h, v_h,
         )  # fmt: skip
         self._have_prev = True
-        shield = monitor.shield
-        if self._twins is not shield:  # whether the compiled twin decides for this shield
-            self._twin_ok = CompiledSets.twins(shield)
-            self._twins = shield
-        if self._twin_ok and self.compiled:
-            decision = self._twin.decide(shield, p_r, v_r, p_h, v_h)
+        if self.compiled:  # None for a shield it does not twin, or bad data
+            decision = self._twin.decide(monitor.shield, p_r, v_r, p_h, v_h)
             if decision is not None:
                 return monitor.advance(decision)
         return monitor.step_sets(self._robot_set.moved(p_r, v_r), self._human_set.moved(p_h, v_h))
