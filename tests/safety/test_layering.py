@@ -70,7 +70,10 @@ def test_each_layer_imports_only_the_layers_below_it(index, layer):
 def test_safety_and_utils_import_numpy_and_the_standard_library_only():
     assert roots(imports_of("ttc_gym/safety")) <= STDLIB_AND_NUMPY | {"ttc_gym"}
     allowed = STDLIB_AND_NUMPY | {"ttc_gym", "argparse", "os", "sys", "tempfile", "pathlib"}
-    assert roots(imports_of("ttc_gym/utils")) - allowed <= {"importlib", "scipy"}
+    # the compiled kernels' njit (utils/jit.py, for humans/ and sim/) imports Numba, and the
+    # safety core never imports it
+    assert roots(imports_of("ttc_gym/utils")) - allowed <= {"importlib", "scipy", "numba"}
+    assert "ttc_gym.utils.jit" not in imports_of("ttc_gym/safety")
 
 
 def test_humans_use_no_simulator_and_the_sim_no_environment():
@@ -89,7 +92,7 @@ HEAVY = ("gymnasium", "mujoco", "torch", "scipy", "stable_baselines3")
 
 def test_importing_the_safety_core_pulls_no_simulator_gymnasium_or_learning_stack():
     """On a robot: ``import ttc_gym.safety`` loads NumPy and the standard library only."""
-    assert _imported("import ttc_gym.safety", HEAVY) == ""
+    assert _imported("import ttc_gym.safety", (*HEAVY, "numba")) == ""
     assert _imported("import ttc_gym.humans", HEAVY) == ""
     assert _imported("import ttc_gym", HEAVY) == ""
 

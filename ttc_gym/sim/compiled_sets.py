@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from ttc_gym.safety import FuzzyISOShield, ISOShield, Shield, ShieldDecision, TTCShield
 from ttc_gym.safety.base import verdict
 from ttc_gym.safety.iso import SPEED_MODES
-from ttc_gym.sim.kernels import _jit
+from ttc_gym.utils.jit import njit as _jit
 
 __all__ = ["CompiledSets", "first_min", "iso_grid", "ttc_grid"]
 

@@ -8,27 +8,18 @@ floats, already). A kernel takes preallocated arrays and plain floats, writes it
 arrays it is handed, and allocates nothing.
 
 Numba compiles a kernel at its first call (about 1.7 s for all of them) and caches the machine
-code beside this module (``__pycache__``), or in Numba's user cache or ``NUMBA_CACHE_DIR``
-where that is not writable, so that a later process loads it in about 0.3 s. With no writable
-place at all (a read-only installation and home), the kernels compile in every process instead.
+code (:func:`ttc_gym.utils.jit.njit`), so that a later process loads it in about 0.3 s.
 """
 
 from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from ttc_gym.utils.jit import njit as _jit
+
 __all__ = ["dls_track", "elbow_xyz", "person_separation", "whole_body_sets"]
-
-
-def _jit(fn):
-    """``numba.njit``, cached where Numba finds a writable place for its cache."""
-    try:
-        return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
-    except RuntimeError:  # "cannot cache function ...: no locator available"
-        return numba.njit(cache=False, nogil=True, error_model="numpy")(fn)
 
 
 @_jit
