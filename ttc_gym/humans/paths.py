@@ -10,12 +10,14 @@ moves along a path with the minimum-jerk timing of a reach of its length (Flash 
 1985; duration T = 1.875 L / v_peak), at a speed factor the person may lower (slowing for
 comfort) or set to 0 (pausing); the velocity stays continuous when the factor changes smoothly.
 
-Pure NumPy; the per-tick path (:meth:`PathFollower.advance`) uses plain floats.
+NumPy, with the clearances compiled (:mod:`~ttc_gym.humans.kernels`); the per-tick path
+(:meth:`PathFollower.advance`) uses plain floats.
 """
 
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 
 import numpy as np
@@ -24,26 +26,45 @@ from numpy.typing import NDArray
 __all__ = ["PathFollower", "clearance", "plan_detour", "point_clearance", "smooth"]
 
 
+@functools.cache
+def compiled():
+    """The compiled kernels (:mod:`~ttc_gym.humans.kernels`), imported at their first use:
+    Numba, and the SciPy it loads, stay out of ``import ttc_gym.humans``."""
+    from ttc_gym.humans import kernels
+
+    return kernels
+
+
+def _points(name: str, x, shape: tuple) -> NDArray[np.float64]:
+    """``x`` as a C-contiguous float64 array of ``shape`` (None: any length), for the kernels
+    (which do not check their bounds)."""
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    if a.ndim != len(shape) or any(
+        n is not None and n != k for n, k in zip(shape, a.shape, strict=True)
+    ):
+        dims = ["n" if n is None else str(n) for n in shape]
+        want = f"({dims[0]},)" if len(dims) == 1 else f"({', '.join(dims)})"
+        raise ValueError(f"{name} must have shape {want}, got {a.shape}")
+    return a
+
+
+def _spheres(centres, radii) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    c = _points("centres", centres, (None, 3))
+    return c, _points("radii", radii, (len(c),))
+
+
 def clearance(points: NDArray, centres: NDArray, radii: NDArray) -> float:
     """The smallest distance between the polyline ``points`` (k, 3) and the surfaces of the
-    spheres (``centres`` (m, 3), ``radii`` (m,)), m; inf with no spheres."""
-    if len(centres) == 0:
-        return math.inf
-    a = points[:-1, None, :]  # (k-1, 1, 3)
-    ab = (points[1:] - points[:-1])[:, None, :]
-    ac = centres[None, :, :] - a  # (k-1, m, 3)
-    len2 = np.maximum(np.einsum("skd,skd->sk", ab, ab), 1e-18)
-    t = np.clip(np.einsum("smd,skd->sm", ac, ab) / len2, 0.0, 1.0)
-    d = ac - t[..., None] * ab
-    return float((np.sqrt(np.einsum("smd,smd->sm", d, d)) - radii[None, :]).min())
+    spheres (``centres`` (m, 3), ``radii`` (m,)), m; inf with no spheres (compiled:
+    :func:`~ttc_gym.humans.kernels.polyline_clearance`)."""
+    return compiled().polyline_clearance(
+        _points("points", points, (None, 3)), *_spheres(centres, radii)
+    )
 
 
 def point_clearance(p: NDArray, centres: NDArray, radii: NDArray) -> float:
     """Distance from the point ``p`` (3,) to the nearest sphere surface, m (inf if none)."""
-    if len(centres) == 0:
-        return math.inf
-    d = centres - p
-    return float((np.sqrt(np.einsum("md,md->m", d, d)) - radii).min())
+    return compiled().point_clearance(_points("p", p, (3,)), *_spheres(centres, radii))
 
 
 def smooth(points: NDArray, iterations: int = 2) -> NDArray:
@@ -73,13 +94,13 @@ _RINGS = _rings()
 
 
 def _segments_clearance(a: NDArray, b: NDArray, centres: NDArray, radii: NDArray) -> NDArray:
-    """Clearance of each segment ``a[i]``-``b[i]`` ((n, 3) each) from the spheres, (n,)."""
-    ab = (b - a)[:, None, :]
-    ac = centres[None, :, :] - a[:, None, :]
-    len2 = np.maximum(np.einsum("nkd,nkd->nk", ab, ab), 1e-18)
-    t = np.clip(np.einsum("nmd,nkd->nm", ac, ab) / len2, 0.0, 1.0)
-    d = ac - t[..., None] * ab
-    return (np.sqrt(np.einsum("nmd,nmd->nm", d, d)) - radii[None, :]).min(axis=1)
+    """Clearance of each segment ``a[i]``-``b[i]`` ((n, 3) each) from the spheres, (n,): each
+    the very number :func:`clearance` gives for that segment alone."""
+    a, b = np.broadcast_arrays(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
+    a, b = _points("a", a, (None, 3)), _points("b", b, (None, 3))  # a broadcast view: a copy
+    out = np.empty(len(a))
+    compiled().segments_clearance(a, b, *_spheres(centres, radii), out)
+    return out
 
 
 def _length(points: NDArray) -> float:
@@ -169,6 +190,7 @@ class PathFollower:
 
     def __init__(self, points: NDArray, peak_speed_mps: float, dt_s: float):
         self.points = [tuple(float(c) for c in p) for p in points]
+        self._array = np.array(self.points, dtype=np.float64).reshape(-1, 3)
         seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
         self.cum = [0.0, *np.cumsum(seg).tolist()]
         self.length = self.cum[-1]
@@ -185,7 +207,10 @@ class PathFollower:
         """The path still ahead, from the current point to the end, (j, 3)."""
         s = self._s(self.tau)
         i = min(bisect.bisect_right(self.cum, s), len(self.points) - 1)
-        return np.array([self.at(self.tau)[0], *self.points[i:]])
+        rem = np.empty((len(self.points) - i + 1, 3))
+        rem[0] = self.at(self.tau)[0]
+        rem[1:] = self._array[i:]
+        return rem
 
     def _s(self, tau: float) -> float:
         t = min(max(tau, 0.0), 1.0)

@@ -58,7 +58,13 @@ from ttc_gym.humans.base import (
     _ResumeClock,
 )
 from ttc_gym.humans.coworker import HOVER_M
-from ttc_gym.humans.paths import PathFollower, clearance, plan_detour, point_clearance
+from ttc_gym.humans.paths import (
+    PathFollower,
+    clearance,
+    compiled,
+    plan_detour,
+    point_clearance,
+)
 from ttc_gym.humans.population import PersonParams, Population, check_person, check_population
 
 __all__ = ["ReactiveCoWorker"]
@@ -121,6 +127,7 @@ class ReactiveCoWorker(HumanModel):
     def _reset(self) -> NDArray[np.float64]:
         self.person: PersonParams = self.population.draw(self.rng, self.fixed)
         p = self.person
+        self._compartments_xy = np.ascontiguousarray(self.layout.compartments[:, :2], dtype=float)
         self._resume = _ResumeClock(ResumePolicy(self.resume_policy.withdraw_m, p.reaction_time_s))
         self.pos = self.layout.rest.astype(np.float64).tolist()
         self.offset = [0.0, 0.0, 0.0]
@@ -170,32 +177,24 @@ class ReactiveCoWorker(HumanModel):
         c = world.robot_spheres_m
         if c is None or len(self.layout.robot_radii_m) == 0:
             return
-        c = np.array(c, dtype=float)
+        c = np.array(c, dtype=np.float64)  # a copy: the velocities at the next look need it
         t = world.time_s
-        if self.seen is not None and t > self.seen_t:
-            v = (c - self.seen) / (t - self.seen_t)
-        else:
-            v = np.zeros_like(c)
-        self.seen, self.seen_t = c, t
-        r = self.layout.robot_radii_m
+        fresh = self.seen is not None and t > self.seen_t
         p = self.person
-        speeds = np.sqrt(np.einsum("md,md->m", v, v))
-        self.robot_speed = float(speeds.max())
-        comfort = p.comfort_m + p.comfort_speed_s * self.robot_speed
-        if t < self.caution_until:
-            comfort *= p.caution_gain
-        # a moving part is avoided by its pause distance (40 % of the comfort distance) more
-        bubble = np.where(speeds > MOVING_MPS, r + PAUSE_FRACTION * comfort, r)
-        both = np.concatenate((c, c + v * LOOKAHEAD_S))  # (2m, 3): now and 0.3 s ahead
-        self.obstacles = (both, np.concatenate((bubble, bubble)))
-        self.bodies = (both, np.concatenate((r, r)))
         hand = np.array(self._hand())
-        rel = hand - c
-        dist = np.sqrt(np.einsum("md,md->m", rel, rel))
-        gaps = dist - r - self.layout.hand_radius_m
-        i = int(np.argmin(gaps))
-        gap, away = float(gaps[i]), rel[i] / max(float(dist[i]), 1e-9)
-        closing = float(v[i] @ away)  # the nearest part's speed toward the hand, m/s
+        (
+            both, bubble, bare, self.robot_speed, comfort, i, gap, ax, ay, az, closing
+        ) = compiled().look_at_spheres(
+            c, self.seen if fresh else c, t - self.seen_t if fresh else 0.0,
+            self.layout.robot_radii_m, hand, self.layout.hand_radius_m,
+            p.comfort_m, p.comfort_speed_s, p.caution_gain if t < self.caution_until else 1.0,
+            MOVING_MPS, PAUSE_FRACTION, LOOKAHEAD_S,
+        )  # fmt: skip
+        self.seen, self.seen_t = c, t
+        # a moving part is avoided by its pause distance (40 % of the comfort distance) more,
+        # where it is and where it will be 0.3 s on
+        self.obstacles, self.bodies = (both, bubble), (both, bare)
+        away = np.array([ax, ay, az])
         # 4. startle: once per encounter of an approaching robot part
         if gap > 1.5 * STARTLE_RANGE_M:
             self.encounter = False
@@ -288,22 +287,13 @@ class ReactiveCoWorker(HumanModel):
 
     def _robot_heading(self, world: WorldView) -> int:
         """The compartment the robot's motion points at: the nearest one ahead of the TCP
-        within 5 cm of its segment's line (or under it, on a vertical segment); -1 if none."""
-        u = np.asarray(world.segment_direction, dtype=float)
-        comp = self.layout.compartments[:, :2] - np.asarray(world.tcp_m[:2])
-        uxy = u[:2]
-        n = float(np.linalg.norm(uxy))
-        if n < 0.3:  # vertical (or at rest): the compartment right under the TCP
-            d = np.linalg.norm(comp, axis=1)
-            k = int(np.argmin(d))
-            return k if d[k] < 0.05 and n > 0 else -1
-        uxy = uxy / n
-        along = comp @ uxy
-        perp = np.abs(comp @ np.array([-uxy[1], uxy[0]]))
-        ok = (along > -0.02) & (perp < 0.05) & (along < world.segment_length_m + 0.05)
-        if not ok.any():
-            return -1
-        return int(np.flatnonzero(ok)[np.argmin(along[ok])])
+        within 5 cm of its segment's line (or under it, on a vertical segment); -1 if none
+        (:func:`~ttc_gym.humans.kernels.robot_heading`)."""
+        u, tcp = world.segment_direction, world.tcp_m
+        return compiled().robot_heading(
+            float(u[0]), float(u[1]), float(tcp[0]), float(tcp[1]),
+            self._compartments_xy, float(world.segment_length_m),
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ choosing
     def _choose(self, world: WorldView, avoid: int = -1, from_reach: bool = False) -> None:
