@@ -264,7 +264,8 @@ class Cell:
             self._arm_stale = True
         t = float(d.time)
         tp, tv = self.sensing.tcp_floats()
-        body_xpos = d.site_xpos[self._body_sites]  # a copy (fancy index), as of now
+        # a copy, as of now (take: a quarter of a fancy index's time, the same numbers)
+        body_xpos = d.site_xpos.take(self._body_sites, axis=0)
         # a speed-scaling shield scales the TCP's velocity at nominal speed, not the slowed one
         v_shield = self.controller.nominal_velocity() if self._scales else tv
         out = self.sensing.decide(self.monitor, (tp, v_shield), seen, seen_v, valid)
