@@ -12,8 +12,8 @@ Prints, all measured in this process:
 - the raw physics of the same episode: the very commands of the timed ticks (servo targets,
   mocap poses, weld switches, the human's token placements) replayed with bare ``mj_step``,
   and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick);
-- the same with ``substeps=5``, the 2 ms physics of the results recorded before the 5 ms
-  default, and the default's speed against it;
+- the same with ``substeps=5``, the 2 ms physics of the results recorded before the 5 ms and
+  the 10 ms defaults, and the default's speed against it;
 - Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
   ``mj_step`` calls (Gymnasium's own MuJoCo overhead, for scale);
 - the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1, 2 and 4 envs,
@@ -39,7 +39,8 @@ from ttc_gym.utils.cli import Parser
 
 GOAL_RATIO = 1.3
 OLD_SUBSTEPS = 5
-"""The physics substeps of the results recorded before 2 became the default (2 ms)."""
+"""The physics substeps of the results recorded before 2 (and then 1) became the default: 2 ms,
+the physics of the day the speed goals were set."""
 
 
 class _TimedHuman:

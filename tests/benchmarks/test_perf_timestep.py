@@ -25,7 +25,8 @@ def test_at_both_timesteps_the_arm_tracks_stops_in_time_and_tokens_stay_where_th
         assert r["sim_s_per_wall_s"] > 0
     assert out[values[0]]["speed_vs_first"] == 1.0
     printed = capsys.readouterr().out
-    assert "sim s/wall s" in printed and "5.0 |" in printed
+    dt_ms = f"{1000 * SimConfig().timestep_s:.1f} |"  # the default's row
+    assert "sim s/wall s" in printed and dt_ms in printed and "2.0 |" in printed
 
 
 @pytest.mark.parametrize("text", ["0", "2,2", "x", "101", ""])

@@ -161,8 +161,8 @@ class TrayCollabEnv(gym.Env):
     ``wait_s``, ``moving_threshold_mps``, ``render_mode`` ("rgb_array", "human"), ``width``,
     ``height``, ``camera``, ``sleep`` (MuJoCo's sleeping islands for resting bodies:
     :attr:`~ttc_gym.sim.tick.SimConfig.sleep`, on by default), ``substeps`` (physics steps per
-    0.01 s tick, default 2: a 5 ms timestep, :attr:`~ttc_gym.sim.tick.SimConfig.substeps`; 5
-    gives the 2 ms of the results recorded before it became the default). A bad value raises
+    0.01 s tick, default 1: a 10 ms timestep, :attr:`~ttc_gym.sim.tick.SimConfig.substeps`; 2
+    gives the 5 ms and 5 the 2 ms of the results recorded before). A bad value raises
     ``ValueError`` naming it. The attribute ``on_tick`` (default None) takes a callable run with
     the env after every 100 Hz tick, for videos and logs (``ttc-gym render --out episode.mp4``
     records its frames so).

@@ -35,16 +35,20 @@ class SimConfig:
 
     control_hz: float = 100.0
     """Rate of Algorithm 1 and the controller, Hz (chapter: 100)."""
-    substeps: int = 2
+    substeps: int = 1
     """Physics steps per control period, 1..:data:`MAX_SUBSTEPS`; the model's timestep is
-    1 / (control_hz * substeps): 5 ms by default. ``python -m ttc_gym.benchmarks.perf_timestep``
-    measures what the timestep changes, side by side: at 5 ms (2 substeps) the TCP tracks its
-    line, stops in the same tick and holds as at 2 ms (5 substeps, the default before), resting
-    tokens do not drift, a dropped token lands in its compartment, and the deepest contact
-    (a gripper pad grazing the tray's wall while placing) sinks 3.9 mm against 2.9 mm; at
-    10 ms (1 substep) 5.0 mm. Contacts are soft in MuJoCo: their time constant (``solref``,
-    0.02 s by default) should stay at least twice the timestep, which 10 ms only just keeps.
-    The env runs 1.35-1.4x as many simulated seconds per wall second at 5 ms as at 2 ms."""
+    1 / (control_hz * substeps): 10 ms by default (5 ms, 2 substeps, before; 2 ms, 5 substeps,
+    before that). ``python -m ttc_gym.benchmarks.perf_timestep`` measures what the timestep
+    changes, side by side: at 10 ms the TCP tracks its line (0.8 mm lag), stops in the same
+    tick (28 ticks to rest against the 30 of ``stopping_time_s``) and holds as at 5 ms and 2 ms,
+    resting tokens do not drift, a dropped token lands in its compartment (1.6 mm off centre
+    against 1.4 and 1.2 mm), and the deepest contact (a gripper pad grazing the tray's wall
+    while placing) sinks 5.0 mm against 3.9 and 2.9 mm. MuJoCo's contacts are soft: their time
+    constant (``solref``, 0.02 s by default) should be at least twice the timestep, which 10 ms
+    keeps exactly (MuJoCo raises a smaller one to twice the timestep, ``mjENBL_REFSAFE``). The
+    contacts evaluation (200 episodes per shield) gives the same contacts, stops, fill times and
+    time moving at 10 ms as at 5 ms, within their 95 % intervals; the env runs about 1.3x as many
+    simulated seconds per wall second as at 5 ms. Set 2 (or 5) where contact depth matters."""
     sphere_set: str = "effector"
     """``"effector"``: the chapter's TCP-and-hand pair; ``"whole_body"``: robot links against
     the human's arm (module :mod:`ttc_gym.sim.sensing`)."""

@@ -71,8 +71,9 @@ EPISODES = (
     ("ttc", "coworker", "effector", "high", "nearest", 14, {}),
     ("fuzzy_iso", "coworker", "whole_body", "medium", "human_aware", 15, {}),
     ("none", "coworker", "effector", "high", "random", 16, {"population": "test"}),
-    # the 2 ms physics of the results recorded before 5 ms became the default
+    # the 2 ms and the 5 ms physics of the results recorded before 10 ms became the default
     ("ttc", "coworker", "whole_body", "high", "nearest", 17, {"substeps": 5}),
+    ("iso", "coworker", "effector", "high", "nearest", 18, {"substeps": 2}),
 )
 MAX_EPISODE_S = 20.0
 ROUNDING = ("mujoco", "numpy", "numba")
