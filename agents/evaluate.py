@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ttc_gym.humans.population import POPULATIONS
+from ttc_gym.sim.tick import MAX_SUBSTEPS, SimConfig
 from ttc_gym.utils.resources import data_path
 from ttc_gym.utils.stats import mean_ci95
 
@@ -272,6 +273,7 @@ def evaluate(
         "shield": shield,
         "interaction": interaction,
         "population": (env_kwargs or {}).get("population", "train"),
+        "substeps": (env_kwargs or {}).get("substeps", SimConfig.substeps),
         "episodes": episodes,
         "seed": seed,
         "metrics": {k: mean_ci95([r[k] for r in rows]) for k in METRICS},
@@ -317,8 +319,16 @@ def main(argv: list[str] | None = None) -> dict:
     )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--max-episode-s", type=float, default=180.0)
+    parser.add_argument(
+        "--substeps",
+        type=int,
+        help=f"physics substeps per 10 ms tick, 1..{MAX_SUBSTEPS} (default: the env's, "
+        f"{SimConfig.substeps}; 2: the 5 ms and 5: the 2 ms of the results recorded before)",
+    )
     parser.add_argument("--out", type=Path, help="folder for evaluation.json (default: print only)")
     args = parser.parse_args(argv)
+    if args.substeps is not None and not 1 <= args.substeps <= MAX_SUBSTEPS:
+        fail(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {args.substeps}")
     if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not args.max_episode_s > 0:
         fail(
             "--episodes and --workers must be >= 1, --seed >= 0 and --max-episode-s > 0, "
@@ -328,6 +338,8 @@ def main(argv: list[str] | None = None) -> dict:
         fail(f"--out must be a folder, got the file {args.out}")
     try:  # everything an episode needs, once here: a bad model ends in one line, not N workers
         env_kwargs = {"max_episode_s": args.max_episode_s, "population": args.population}
+        if args.substeps is not None:
+            env_kwargs["substeps"] = args.substeps
         env = make_env(args.shield, args.interaction, env_kwargs)
         try:
             obs, _ = env.reset(seed=args.seed)

@@ -11,6 +11,7 @@ import yaml
 from ttc_gym.agents import evaluate, train
 
 from tests.agents.tiny import TINY_HYPERPARAMS
+from ttc_gym.sim.tick import SimConfig
 
 ROOT = Path(__file__).parents[2]
 
@@ -114,6 +115,14 @@ def test_evaluate_writes_metrics_with_confidence_intervals(tmp_path):
         assert 0.0 <= row["robot_idle_frac"] <= 1.0 and 0.0 <= row["human_idle_frac"] <= 1.0
 
 
+def test_evaluate_runs_and_records_the_physics_substeps_asked_for():
+    common = ["--planner", "nearest", "--episodes", "1", "--workers", "1", "--max-episode-s", "8"]
+    default, fine = evaluate.main(common), evaluate.main([*common, "--substeps", "5"])
+    assert default["substeps"] == SimConfig.substeps and fine["substeps"] == 5
+    # the same seed at another timestep: the same decisions, other physics
+    assert default["per_episode"] != fine["per_episode"]
+
+
 def test_evaluate_on_the_held_out_population_meets_other_people(tmp_path):
     common = ["--planner", "nearest", "--episodes", "2", "--workers", "1", "--max-episode-s", "15"]
     train = evaluate.main(common)
@@ -135,6 +144,11 @@ def test_evaluate_on_the_held_out_population_meets_other_people(tmp_path):
         ("train", ["--shield", "laser"], "argument --shield: invalid choice: 'laser'"),
         ("train", ["--timesteps", "0"], "--timesteps must be >= 1, got 0"),
         ("train", ["--substeps", "0"], "--substeps must be an integer from 1 to 100, got 0"),
+        (
+            "evaluate",
+            ["--planner", "nearest", "--substeps", "101"],
+            "--substeps must be an integer from 1 to 100, got 101",
+        ),
     ],
 )
 def test_cli_errors_are_one_line_and_exit_2(tmp_path, command, args, match):
