@@ -31,6 +31,12 @@ __all__ = [
 
 
 @njit
+def _lower(best, g):
+    """NumPy's minimum of ``best`` and ``g``: NaN once either is NaN."""
+    return g if (g != g or g < best) else best
+
+
+@njit
 def _segment_clearance(ax, ay, az, bx, by, bz, centres, radii):
     """The smallest distance between the segment a-b and the spheres' surfaces, m (NaN if a
     distance is NaN, inf with no spheres)."""
@@ -42,11 +48,7 @@ def _segment_clearance(ax, ay, az, bx, by, bz, centres, radii):
         t = ((acx * abx + acy * aby) + acz * abz) / len2
         t = min(max(t, 0.0), 1.0)
         dx, dy, dz = acx - t * abx, acy - t * aby, acz - t * abz
-        g = math.sqrt((dx * dx + dy * dy) + dz * dz) - radii[j]
-        if g != g:
-            return g
-        if g < best:
-            best = g
+        best = _lower(best, math.sqrt((dx * dx + dy * dy) + dz * dz) - radii[j])
     return best
 
 
@@ -57,15 +59,11 @@ def polyline_clearance(points: np.ndarray, centres: np.ndarray, radii: np.ndarra
     distance is NaN."""
     best = math.inf
     for i in range(points.shape[0] - 1):
-        g = _segment_clearance(
+        best = _lower(best, _segment_clearance(
             points[i, 0], points[i, 1], points[i, 2],
             points[i + 1, 0], points[i + 1, 1], points[i + 1, 2],
             centres, radii,
-        )  # fmt: skip
-        if g != g:
-            return g
-        if g < best:
-            best = g
+        ))  # fmt: skip
     return best
 
 

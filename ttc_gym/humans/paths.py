@@ -35,36 +35,41 @@ def compiled():
     return kernels
 
 
-def _points(name: str, x, shape: tuple) -> NDArray[np.float64]:
-    """``x`` as a C-contiguous float64 array of ``shape`` (None: any length), for the kernels
-    (which do not check their bounds)."""
-    a = np.ascontiguousarray(x, dtype=np.float64)
-    if a.ndim != len(shape) or any(
-        n is not None and n != k for n, k in zip(shape, a.shape, strict=True)
-    ):
-        dims = ["n" if n is None else str(n) for n in shape]
-        want = f"({dims[0]},)" if len(dims) == 1 else f"({', '.join(dims)})"
-        raise ValueError(f"{name} must have shape {want}, got {a.shape}")
+def _f64(x) -> NDArray[np.float64]:
+    """``x`` as a C-contiguous float64 array (itself when it is one: this runs on hot paths)."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous:
+        return x
+    return np.ascontiguousarray(x, dtype=np.float64)
+
+
+def _rows(name: str, x) -> NDArray[np.float64]:
+    """``x`` as an (n, 3) array for the kernels, which do not check their bounds."""
+    a = _f64(x)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (n, 3), got {a.shape}")
     return a
 
 
 def _spheres(centres, radii) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    c = _points("centres", centres, (None, 3))
-    return c, _points("radii", radii, (len(c),))
+    c, r = _rows("centres", centres), _f64(radii)
+    if r.shape != (len(c),):
+        raise ValueError(f"radii must have shape ({len(c)},), got {r.shape}")
+    return c, r
 
 
 def clearance(points: NDArray, centres: NDArray, radii: NDArray) -> float:
     """The smallest distance between the polyline ``points`` (k, 3) and the surfaces of the
     spheres (``centres`` (m, 3), ``radii`` (m,)), m; inf with no spheres (compiled:
     :func:`~ttc_gym.humans.kernels.polyline_clearance`)."""
-    return compiled().polyline_clearance(
-        _points("points", points, (None, 3)), *_spheres(centres, radii)
-    )
+    return compiled().polyline_clearance(_rows("points", points), *_spheres(centres, radii))
 
 
 def point_clearance(p: NDArray, centres: NDArray, radii: NDArray) -> float:
     """Distance from the point ``p`` (3,) to the nearest sphere surface, m (inf if none)."""
-    return compiled().point_clearance(_points("p", p, (3,)), *_spheres(centres, radii))
+    q = _f64(p)
+    if q.shape != (3,):
+        raise ValueError(f"p must have shape (3,), got {q.shape}")
+    return compiled().point_clearance(q, *_spheres(centres, radii))
 
 
 def smooth(points: NDArray, iterations: int = 2) -> NDArray:
@@ -97,7 +102,7 @@ def _segments_clearance(a: NDArray, b: NDArray, centres: NDArray, radii: NDArray
     """Clearance of each segment ``a[i]``-``b[i]`` ((n, 3) each) from the spheres, (n,): each
     the very number :func:`clearance` gives for that segment alone."""
     a, b = np.broadcast_arrays(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
-    a, b = _points("a", a, (None, 3)), _points("b", b, (None, 3))  # a broadcast view: a copy
+    a, b = _rows("a", a), _rows("b", b)  # a broadcast view: a copy
     out = np.empty(len(a))
     compiled().segments_clearance(a, b, *_spheres(centres, radii), out)
     return out
