@@ -106,17 +106,6 @@ class _Bench:
         }
 
 
-def measure(
-    shield: str, sphere_set: str, ticks: int, repeat: int, substeps: int = SimConfig.substeps
-) -> dict[str, float]:
-    """Seconds per raw ``mj_step``, per tick, and their ratio (tick / (substeps x step)),
-    best of ``repeat`` interleaved rounds of one configuration."""
-    bench = _Bench(shield, sphere_set, ticks, substeps)
-    for _ in range(repeat):
-        bench.round()
-    return bench.result()
-
-
 SHIELDS = ("ttc", "iso", "fuzzy_iso")
 
 
