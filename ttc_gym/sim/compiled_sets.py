@@ -178,6 +178,10 @@ def first_min(value: np.ndarray, threshold: np.ndarray) -> int:
     return best_k
 
 
+_TWINNED = (TTCShield, ISOShield, FuzzyISOShield)
+"""The shield classes the twin computes (exactly these: a subclass may decide otherwise)."""
+
+
 class CompiledSets:
     """The compiled twin of ``shield.decide_sets_one`` for sets of fixed sizes and radii.
 
@@ -202,7 +206,7 @@ class CompiledSets:
     @staticmethod
     def twins(shield: Shield) -> bool:
         """Whether :meth:`decide` twins this shield: its exact class is a built-in one."""
-        return type(shield) in (TTCShield, ISOShield, FuzzyISOShield)
+        return type(shield) in _TWINNED
 
     def decide(
         self,
@@ -216,13 +220,13 @@ class CompiledSets:
         (m, 3), C-contiguous), or None when the shield's own path must decide (a shield it
         does not twin, a value that is not finite)."""
         kind = type(shield)
+        if kind not in _TWINNED:
+            return None
         if kind is TTCShield:
             k = ttc_grid(p_r, v_r, self.r_r, p_h, v_h, self.r_h, shield.ttstop_s, self._out)
             if k < 0:
                 return None
             return verdict(self._out.item(0), float(shield.ttstop_s), 1.0, *divmod(k, self.n_h))
-        if kind is not ISOShield and kind is not FuzzyISOShield:
-            return None
         params = shield.params
         low, high = shield.fuzzy.output_range if kind is FuzzyISOShield else (1.0, 1.0)
         v_s = params.stopping_speed_mps
