@@ -300,7 +300,7 @@ def table(doc: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from ttc_gym.utils.cli import Parser, fail
+    from ttc_gym.utils.cli import Parser, check_int_range, fail
 
     parser = Parser(prog="ttc-gym evaluate", description=__doc__.split("\n\n")[0])
     parser.add_argument(
@@ -327,8 +327,7 @@ def main(argv: list[str] | None = None) -> dict:
     )
     parser.add_argument("--out", type=Path, help="folder for evaluation.json (default: print only)")
     args = parser.parse_args(argv)
-    if args.substeps is not None and not 1 <= args.substeps <= MAX_SUBSTEPS:
-        fail(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {args.substeps}")
+    check_int_range("--substeps", args.substeps, 1, MAX_SUBSTEPS)
     if args.episodes < 1 or args.workers < 1 or args.seed < 0 or not args.max_episode_s > 0:
         fail(
             "--episodes and --workers must be >= 1, --seed >= 0 and --max-episode-s > 0, "

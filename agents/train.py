@@ -215,7 +215,7 @@ def train(
 
 def main(argv: list[str] | None = None) -> Path:
     from ttc_gym.sim.tick import MAX_SUBSTEPS
-    from ttc_gym.utils.cli import Parser, fail
+    from ttc_gym.utils.cli import Parser, check_int_range, fail
 
     parser = Parser(prog="ttc-gym train", description=__doc__.split("\n\n")[0])
     parser.add_argument("--shield", choices=("ttc", "iso", "fuzzy_iso", "none"), default="ttc")
@@ -249,8 +249,7 @@ def main(argv: list[str] | None = None) -> Path:
     args = parser.parse_args(argv)
     if args.frame_stack is not None and args.frame_stack < 1:
         fail(f"--frame-stack must be >= 1, got {args.frame_stack}")
-    if args.substeps is not None and not 1 <= args.substeps <= MAX_SUBSTEPS:
-        fail(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {args.substeps}")
+    check_int_range("--substeps", args.substeps, 1, MAX_SUBSTEPS)
     for name in ("timesteps", "n_envs"):
         v = getattr(args, name)
         if v is not None and v < 1:

@@ -36,7 +36,7 @@ from ttc_gym.humans.factory import check_human
 from ttc_gym.humans.population import POPULATIONS
 from ttc_gym.safety import ALL_SHIELD_NAMES
 from ttc_gym.sim.tick import MAX_SUBSTEPS, SimConfig
-from ttc_gym.utils.cli import Parser, atomic_write_bytes, fail
+from ttc_gym.utils.cli import Parser, atomic_write_bytes, check_int_range, fail
 from ttc_gym.utils.stats import mean_ci95
 
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
@@ -329,8 +329,7 @@ def main(argv: list[str] | None = None) -> dict:
         return {"comparison": _compare_files(args.compare, args.out)}
     if args.episodes < 1 or args.workers < 1:
         fail(f"--episodes and --workers must be >= 1, got {args.episodes} and {args.workers}")
-    if not 1 <= args.substeps <= MAX_SUBSTEPS:
-        fail(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {args.substeps}")
+    check_int_range("--substeps", args.substeps, 1, MAX_SUBSTEPS)
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out must be a folder, got the file {args.out}")
     t0 = time.perf_counter()

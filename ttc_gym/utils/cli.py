@@ -37,6 +37,13 @@ def fail(message: str) -> NoReturn:
     sys.exit(2)
 
 
+def check_int_range(option: str, value: int | None, lo: int, hi: int) -> None:
+    """:func:`fail` unless ``value`` (None: the option was not given) is from ``lo`` to
+    ``hi``: one message for every command's integer options with a range."""
+    if value is not None and not lo <= value <= hi:
+        fail(f"{option} must be an integer from {lo} to {hi}, got {value}")
+
+
 class Parser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one line (``error: ...``, exit code 2), like
     :func:`fail`'s, instead of the usage line and the error."""
