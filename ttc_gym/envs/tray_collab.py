@@ -35,6 +35,8 @@ from ttc_gym.sim.viewer import open_viewer
 
 __all__ = ["TrayCollabEnv"]
 
+_new_tuple = tuple.__new__
+
 _READY_Q: dict[tuple[CellConfig, int, bool], NDArray[np.float64]] = {}
 
 
@@ -317,18 +319,24 @@ class TrayCollabEnv(gym.Env):
 
     def _world(self) -> WorldView:
         """What the human model perceives this tick."""
-        tick, ctl = self._last_tick, self.cell.controller
-        return WorldView(
-            time_s=float(self.data.time),
-            tcp_m=tick.tcp_m if tick else self.cell.tcp()[0],
-            robot_stopped=self.cell.monitor.stopped,
-            separation_m=tick.separation_m if tick else math.inf,
-            occupancy=self.tray.occupancy,
-            robot_target=self.plan.target,
-            segment_index=self.plan.segment_index,
-            segment_direction=ctl.direction,
-            segment_length_m=ctl.length,
-            robot_spheres_m=tick.robot_spheres_m if tick else self.cell.robot_spheres(),
+        tick, cell = self._last_tick, self.cell
+        ctl, plan = cell.controller, self.plan
+        # the fields in WorldView's order, built with tuple.__new__ (this runs every tick: the
+        # NamedTuple's own constructor is Python code, four times as long with ten keywords)
+        return _new_tuple(
+            WorldView,
+            (
+                float(self.data.time),  # time_s
+                tick.tcp_m if tick else cell.tcp()[0],  # tcp_m
+                cell.monitor.stopped,  # robot_stopped
+                tick.separation_m if tick else math.inf,  # separation_m
+                self.tray.occupancy,  # occupancy
+                plan.target,  # robot_target
+                plan.segment_index,  # segment_index
+                ctl.direction,  # segment_direction
+                ctl.length,  # segment_length_m
+                tick.robot_spheres_m if tick else cell.robot_spheres(),  # robot_spheres_m
+            ),
         )
 
     def _human_fill(self, k: int) -> None:

@@ -178,12 +178,16 @@ class Shield(ABC):
     ) -> ShieldDecision:
         """Decide one tick for the robot sphere (centre p_r in m, velocity v_r in m/s) and the
         human sphere (p_h, v_h), with this shield's radii."""
-        # NumPy 3-vectors, the common case, become lists here; anything else goes through _as3
-        nd = np.ndarray
-        p_r = p_r.tolist() if type(p_r) is nd and p_r.shape == (3,) else _as3("p_r", p_r)
-        v_r = v_r.tolist() if type(v_r) is nd and v_r.shape == (3,) else _as3("v_r", v_r)
-        p_h = p_h.tolist() if type(p_h) is nd and p_h.shape == (3,) else _as3("p_h", p_h)
-        v_h = v_h.tolist() if type(v_h) is nd and v_h.shape == (3,) else _as3("v_h", v_h)
+        # lists of three (the cell's tick) pass as they are, as _as3 would pass them; NumPy
+        # 3-vectors become lists here; anything else goes through _as3
+        if not (type(p_r) is type(v_r) is type(p_h) is type(v_h) is list) or (
+            len(p_r) != 3 or len(v_r) != 3 or len(p_h) != 3 or len(v_h) != 3
+        ):
+            nd = np.ndarray
+            p_r = p_r.tolist() if type(p_r) is nd and p_r.shape == (3,) else _as3("p_r", p_r)
+            v_r = v_r.tolist() if type(v_r) is nd and v_r.shape == (3,) else _as3("v_r", v_r)
+            p_h = p_h.tolist() if type(p_h) is nd and p_h.shape == (3,) else _as3("p_h", p_h)
+            v_h = v_h.tolist() if type(v_h) is nd and v_h.shape == (3,) else _as3("v_h", v_h)
         try:
             total = (p_r[0] - p_h[0]) + (p_r[1] - p_h[1]) + (p_r[2] - p_h[2]) + (
                 v_r[0] - v_h[0]) + (v_r[1] - v_h[1]) + (v_r[2] - v_h[2])  # fmt: skip

@@ -53,6 +53,10 @@ class MonitorOutput(NamedTuple):
     decision: ShieldDecision
 
 
+_NONE = MonitorEvent.NONE
+_new_tuple = tuple.__new__
+
+
 def _shield(shield: Shield | str, params: dict) -> Shield:
     if isinstance(shield, Shield):
         if params:
@@ -109,7 +113,7 @@ class SafetyMonitor:
         :meth:`step` and :meth:`step_sets` do once the shield has decided (the whole-body
         cell hands it the decision of the shield's compiled twin,
         :mod:`ttc_gym.sim.compiled_sets`)."""
-        event = MonitorEvent.NONE
+        event = _NONE
         if self.stopped:
             if self._automatic:
                 if not decision.stop:
@@ -127,7 +131,8 @@ class SafetyMonitor:
             self.n_stops += 1
             event = MonitorEvent.STOP_ISSUED
         speed = 0.0 if self.stopped else self.nominal_speed_mps * decision.speed_scale
-        return MonitorOutput(speed, self.stopped, event, decision)
+        # tuple.__new__: the NamedTuple's own constructor is Python code (this runs every tick)
+        return _new_tuple(MonitorOutput, (speed, self.stopped, event, decision))
 
 
 class BatchOutput(NamedTuple):

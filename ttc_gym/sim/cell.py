@@ -45,6 +45,8 @@ from ttc_gym.sim.sensing import (
 from ttc_gym.sim.tick import HAND_REST, LAMP_COLOURS, SimConfig, Tick
 from ttc_gym.sim.tokens import Tokens
 
+_new_tuple = tuple.__new__
+
 
 def _floats3(name: str, x) -> list[float]:
     t = type(x)
@@ -259,9 +261,14 @@ class Cell:
         if valid:  # an invalid reading moves nothing; the shield sees it and stops
             # the hand's mocap body every tick (a token may be welded to it); the arm, which
             # touches nothing, only when a picture is taken (sync_human)
-            d.mocap_pos[self._hand_mocap] = hand
+            mocap = d.mocap_pos
+            mocap[self._hand_mocap] = hand
+            hand_arr = mocap[self._hand_mocap]  # a view: the separations' kernel reads it
             self._hand_list = hand
             self._arm_stale = True
+        else:
+            hand_arr = self._hand_arr
+            hand_arr[:] = hand
         t = float(d.time)
         tp, tv = self.sensing.tcp_floats()
         # a copy, as of now (take: a quarter of a fancy index's time, the same numbers)
@@ -269,8 +276,9 @@ class Cell:
         # a speed-scaling shield scales the TCP's velocity at nominal speed, not the slowed one
         v_shield = self.controller.nominal_velocity() if self._scales else tv
         out = self.sensing.decide(self.monitor, (tp, v_shield), seen, seen_v, valid)
-        self._set_lamp(self._lamp_state(out.stopped, out.decision))
-        self.controller.tick(out.speed_mps)
+        speed, stopped, event, decision = out
+        self._set_lamp(self._lamp_state(stopped, decision))
+        self.controller.tick(speed)
         mujoco.mj_step(m, d, nstep=sim.substeps)
         # kinematics and velocities of the new state, for the next tick's sensing and IK
         mujoco.mj_kinematics(m, d)
@@ -280,10 +288,9 @@ class Cell:
         # the hand's and the arm's five spheres against the robot's twelve, compiled; a hand
         # that is not finite has a separation of NaN or inf, and no arm is placed
         seps = self._separations
-        self._hand_arr[:] = hand
         person_separation(
             body_xpos,
-            self._hand_arr,
+            hand_arr,
             self._shoulder,
             self._pole,
             UPPER_ARM_M,
@@ -293,21 +300,26 @@ class Cell:
             seps,
         )
         separation, arm_sep = seps.tolist()
-        return Tick(
-            time_s=t,
-            speed_mps=out.speed_mps,
-            stopped=out.stopped,
-            event=out.event,
-            decision=out.decision,
-            lamp=self.lamp,
-            tcp_m=np.array(tp),
-            tcp_velocity_mps=np.array(tv),
-            hand_m=np.array(hand),
-            surface_distance_m=math.sqrt(dx * dx + dy * dy + dz * dz) - self._radius_sum,
-            separation_m=separation,
-            tcp_speed_mps=math.sqrt(tv[0] * tv[0] + tv[1] * tv[1] + tv[2] * tv[2]),
-            robot_spheres_m=body_xpos,
-            arm_separation_m=arm_sep,
+        # the fields in Tick's order, built with tuple.__new__: a NamedTuple's own constructor
+        # is Python code that takes four times as long with these fourteen keywords
+        return _new_tuple(
+            Tick,
+            (
+                t,  # time_s
+                speed,  # speed_mps
+                stopped,  # stopped
+                event,  # event
+                decision,  # decision
+                self.lamp,  # lamp
+                np.array(tp),  # tcp_m
+                np.array(tv),  # tcp_velocity_mps
+                np.array(hand),  # hand_m
+                math.sqrt(dx * dx + dy * dy + dz * dz) - self._radius_sum,  # surface_distance_m
+                separation,  # separation_m
+                math.sqrt(tv[0] * tv[0] + tv[1] * tv[1] + tv[2] * tv[2]),  # tcp_speed_mps
+                body_xpos,  # robot_spheres_m
+                arm_sep,  # arm_separation_m
+            ),
         )
 
     def _lamp_state(self, stopped: bool, decision: ShieldDecision) -> str:

@@ -115,7 +115,6 @@ class Gen3Controller:
         self.feedforward = kv / kp
         # mj_jacSite writes the two halves of one (6, nv) array, which the compiled tick reads
         self._jac_full = np.zeros((6, model.nv))
-        self._jacp, self._jacr = self._jac_full[:3], self._jac_full[3:]
         self._inv_speed_limits = 1.0 / JOINT_SPEED_LIMITS
         lo_dof = int(self.dadr[0])
         if not np.array_equal(self.dadr, np.arange(lo_dof, lo_dof + 7)):
@@ -129,21 +128,36 @@ class Gen3Controller:
         act = self.act.tolist()
         if act != list(range(act[0], act[0] + 7)):
             raise ValueError(f"the arm's actuators must be contiguous, got {act}")
-        # the kernel writes the servo commands straight into this slice of data.ctrl (a view
-        # taken each tick: a copy of the controller, as deepcopy makes, has data of its own)
+        # the kernel writes the servo commands straight into this slice of data.ctrl
         self._act = slice(act[0], act[0] + 7)
+        # the path's acceleration and the kernel's gains, once: the config is frozen
+        self._accel = cfg.max_accel_mps2
+        self._gains = (cfg.position_gain, 0.5 * cfg.orientation_gain, cfg.damping_m**2)
+        self._link()
         self.reset()
+
+    def _link(self) -> None:
+        """The views the tick reads and writes: the Jacobian's halves of ``_jac_full``, and the
+        TCP's position and frame and the arm's commands in ``data`` (MuJoCo's arrays stay where
+        they are for the life of the data, so a view taken once serves every tick)."""
+        d = self.data
+        self._jacp, self._jacr = self._jac_full[:3], self._jac_full[3:]
+        self._tcp_pos, self._tcp_mat = d.site_xpos[self.site], d.site_xmat[self.site]
+        self._ctrl = d.ctrl[self._act]
+
+    _VIEWS = ("_jacp", "_jacr", "_tcp_pos", "_tcp_mat", "_ctrl")
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        del state["_jacp"], state["_jacr"]  # views of _jac_full: a copy must not lose that
+        for name in self._VIEWS:  # views (of _jac_full, of data): a copy must not lose that
+            del state[name]
         return state
 
     def __setstate__(self, state: dict) -> None:
-        """A copy (``copy.deepcopy`` of the env, a pickle) writes its Jacobian halves into its
-        own ``_jac_full`` again: NumPy copies a view as an array of its own."""
+        """A copy (``copy.deepcopy`` of the env, a pickle) takes its views of its own
+        ``_jac_full`` and its own data again: NumPy copies a view as an array of its own."""
         self.__dict__.update(state)
-        self._jacp, self._jacr = self._jac_full[:3], self._jac_full[3:]
+        self._link()
 
     def reset(self, orientation: NDArray | None = None) -> None:
         """Hold the current pose: the commanded joints are the measured ones, no segment."""
@@ -223,12 +237,12 @@ class Gen3Controller:
         This runs every tick: the path speed on plain floats, then MuJoCo's Jacobian and the
         compiled :func:`~ttc_gym.sim.kernels.dls_track` (the twist, the solve, the limits and
         the servo commands) on preallocated arrays."""
-        cfg, dt = self.cfg, self.dt_s
+        dt = self.dt_s
         # path speed: toward the limit at bounded acceleration, and slow enough to stop in time
-        a = cfg.max_accel_mps2
+        a = self._accel
         remaining = self.length - self.s
         target = min(
-            speed_limit_mps, cfg.nominal_speed_mps, math.sqrt(2.0 * a * max(remaining, 0.0))
+            speed_limit_mps, self.cfg.nominal_speed_mps, math.sqrt(2.0 * a * max(remaining, 0.0))
         )
         step = a * dt
         speed = self.path_speed
@@ -238,24 +252,24 @@ class Gen3Controller:
             speed = 0.0
         self.path_speed = speed
 
-        d = self.data
-        mujoco.mj_jacSite(self.model, d, self._jacp, self._jacr, self.site)
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self.site)
+        kp, ko, damping2 = self._gains
         dls_track(
             self._jac_full,
             self._dof0,
-            d.site_xpos[self.site],
-            d.site_xmat[self.site],
+            self._tcp_pos,
+            self._tcp_mat,
             self._orientation_flat,
             self._line,
             self.s,
             speed,
-            cfg.position_gain,
-            0.5 * cfg.orientation_gain,
-            cfg.damping_m**2,
+            kp,
+            ko,
+            damping2,
             self._joints,
             self._q,
             self._qdot,
-            d.ctrl[self._act],
+            self._ctrl,
             dt,
         )
 
