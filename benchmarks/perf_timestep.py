@@ -112,7 +112,7 @@ def contacts(substeps: int, rest_s: float = 60.0) -> dict[str, float]:
     for _ in range(100):
         cell.tick(FAR, STILL)
         deepest = min(deepest, _deepest(m, d))
-    landed = d.xpos[m.body("token_robot_0").id]
+    landed = cell.token_position("token_robot_0")
     # the feeders' tokens, untouched, with the arm at rest and the hand away
     still = Cell("none", sim=SimConfig(substeps=substeps))
     names = [n for n in (m.body(i).name for i in range(m.nbody)) if n.startswith("token_")]

@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -28,6 +29,42 @@ def test_same_calls_give_bit_identical_states():
         approach(cell, 150, [0.9, 0.3, 0.15], np.array([-0.2, 0.0, 0.0]))
         runs.append(cell.data.qpos.copy())
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def _forward(cell):
+    """The current state's kinematics and velocities, computed on a copy of the data."""
+    ref = mujoco.MjData(cell.model)
+    mujoco.mj_copyData(ref, cell.model, cell.data)
+    mujoco.mj_forward(cell.model, ref)
+    return ref
+
+
+def test_a_tick_leaves_the_kinematics_a_step_old_and_every_reader_brings_them_to_now():
+    cell = Cell("ttc", sim=SimConfig(sphere_set="whole_body"))
+    cell.move_to([0.40, 0.30, 0.15])
+    approach(cell, 40, FAR, STILL)  # the arm is on its way: every tick moves it
+    d = cell.data
+    ref = _forward(cell)
+    # as mj_step leaves them: of the state the tick started from, not of qpos now
+    assert not np.array_equal(d.site_xpos, ref.site_xpos)
+    cell.sync_kinematics()
+    for name in ("xpos", "xquat", "site_xpos", "site_xmat", "cvel", "subtree_com"):
+        np.testing.assert_array_equal(getattr(d, name), getattr(ref, name), err_msg=name)
+    # the readers between ticks sync by themselves, to the same numbers
+    tick = cell.tick(FAR, STILL)
+    ref = _forward(cell)
+    p, v = cell.tcp()
+    tcp = cell.model.site("tcp").id
+    np.testing.assert_array_equal(p, ref.site_xpos[tcp])
+    np.testing.assert_array_equal(cell.robot_spheres(), ref.site_xpos[cell._body_sites])
+    token = cell.token_position("token_robot_3")
+    np.testing.assert_array_equal(token, ref.xpos[cell.model.body("token_robot_3").id])
+    # and the next tick senses the very state they read: its mj_step1 computes the same
+    nxt = cell.tick(FAR, STILL)
+    np.testing.assert_array_equal(nxt.tcp_m, p)
+    np.testing.assert_array_equal(nxt.tcp_velocity_mps, v)
+    np.testing.assert_array_equal(nxt.robot_spheres_m, ref.site_xpos[cell._body_sites])
+    assert not np.array_equal(tick.tcp_m, nxt.tcp_m)
 
 
 def test_an_approaching_hand_stops_the_robot_and_the_lamp_goes_amber_then_red():
@@ -113,6 +150,7 @@ def test_grasp_carries_a_token_and_release_drops_it_into_a_compartment():
     cell.settle_at(target + np.array([0, 0, 0.02]))
     assert cell.release() == "token_robot_0" and cell.holding == ""
     approach(cell, 100, FAR, STILL)
+    cell.sync_kinematics()
     rest = d.xpos[m.body("token_robot_0").id]
     assert np.linalg.norm(rest[:2] - target[:2]) < cell.cell_cfg.pitch_m / 2  # in the compartment
     assert rest[2] < 0.03  # on the tray's floor
@@ -123,6 +161,7 @@ def test_human_tokens_can_be_carried_by_the_hand():
     cell.attach("token_human_0")
     hand = np.array([0.6, 0.1, 0.12])
     approach(cell, 30, hand, STILL)
+    cell.sync_kinematics()
     np.testing.assert_allclose(cell.data.xpos[cell.model.body("token_human_0").id], hand, atol=2e-3)
     cell.detach("token_human_0")
 

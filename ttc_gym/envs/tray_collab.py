@@ -167,7 +167,9 @@ class TrayCollabEnv(gym.Env):
     gives the 5 ms and 5 the 2 ms of the results recorded before). A bad value raises
     ``ValueError`` naming it. The attribute ``on_tick`` (default None) takes a callable run with
     the env after every 100 Hz tick, for videos and logs (``ttc-gym render --out episode.mp4``
-    records its frames so).
+    records its frames so); ``self.data``'s kinematics are of the current state then, and after
+    every ``step`` (a tick leaves them one step old, as ``mj_step`` does; code reading ``data``
+    at other times calls ``cell.sync_kinematics()``).
 
     ## Version History
     * v0: initial version.
@@ -314,6 +316,7 @@ class TrayCollabEnv(gym.Env):
             self.plan.busy and not t.stopped, hs.active, hs.waiting, hs.event, self.dt_s, step
         )
         if self.on_tick is not None:
+            self.cell.sync_kinematics()  # the callback may read self.data
             self.on_tick(self)
         return t
 
@@ -405,6 +408,7 @@ class TrayCollabEnv(gym.Env):
 
     # ------------------------------------------------------------------ observation
     def _obs(self) -> NDArray[np.float32]:
+        self.cell.sync_kinematics()  # what the observation and a user read of data is current
         return self.observer.observe(
             self.cell,
             self.tray,
@@ -422,6 +426,8 @@ class TrayCollabEnv(gym.Env):
         if self.render_mode == "human":
             if self._viewer is None:
                 self._viewer = open_viewer(self.model, self.data)
+            self.cell.sync_human()
+            self.cell.sync_kinematics()
             self._viewer.sync()
         return None
 

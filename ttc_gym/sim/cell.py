@@ -4,13 +4,21 @@ One :meth:`Cell.tick` is one 100 Hz control period of Algorithm 1 on the simulat
 
 1. the human's hand is placed where its motion model says (a mocap body; the arm behind it,
    which touches nothing, is placed when a picture is taken);
-2. sensing reads the kinematics and velocities of the current state (the previous tick ended
-   by computing them, so there is no one-substep lag) and builds the sphere sets;
+2. ``mj_step1``, the first half of MuJoCo's step, computes the kinematics and velocities of
+   the current state, and sensing reads them (so there is no one-substep lag) and builds the
+   sphere sets;
 3. the :class:`~ttc_gym.safety.SafetyMonitor` consults the shield and publishes the speed
    (nominal, or 0 once a stop latched); the lamp takes its colour;
 4. the controller advances the TCP's straight segment at that speed and writes the servos;
-5. ``mj_step`` runs the physics substeps in one call, and ``mj_kinematics``, ``mj_comPos`` and
-   ``mj_comVel`` bring the kinematics to the new state for the next tick.
+5. ``mj_step2`` finishes the step from there (forces, constraints, integration), and further
+   substeps, if any, are whole ``mj_step`` calls.
+
+The step leaves the data's kinematics as ``mj_step`` does, of the state it started from: the
+cell's readers between ticks (:meth:`Cell.tcp`, :meth:`Cell.robot_spheres`, the tokens'
+grasp, a picture) bring them to the current state first, once
+(:class:`~ttc_gym.sim.tick.KinematicsSync`), and code that reads ``cell.data`` itself calls
+:meth:`Cell.sync_kinematics`. The next tick's ``mj_step1`` computes them anyway, so nothing is
+computed twice in a tick nobody reads.
 
 The shield sits inside the tick: whatever a caller (a planner, an RL agent) asks of the robot
 goes through :meth:`move_to` and is carried out only at the speed the monitor publishes.
@@ -42,7 +50,7 @@ from ttc_gym.sim.sensing import (
     make_sensing,
     robot_sphere_sites,
 )
-from ttc_gym.sim.tick import HAND_REST, LAMP_COLOURS, SimConfig, Tick
+from ttc_gym.sim.tick import HAND_REST, LAMP_COLOURS, KinematicsSync, SimConfig, Tick
 from ttc_gym.sim.tokens import Tokens
 
 _new_tuple = tuple.__new__
@@ -99,15 +107,20 @@ class Cell:
                 "the whole body's velocities at nominal speed are not modelled yet"
             )
         self.data = mujoco.MjData(self.model)
+        self._sync = KinematicsSync(self.model, self.data)
         self.monitor = SafetyMonitor(shield, controller.nominal_speed_mps)
         self.controller = Gen3Controller(self.model, self.data, controller, sim.dt_s)
         self.human = HumanBody(self.model, self.data)
-        self.sensing = make_sensing(sim.sphere_set, self.model, self.data, self.human, sim.dt_s)
+        self.sensing = make_sensing(
+            sim.sphere_set, self.model, self.data, self.human, sim.dt_s, self._sync
+        )
         m = self.model
         self._lamp = m.geom("lamp").id
         self._hand_mocap = self.human.mocap["hand"]
         self._qadr = self.controller.qadr
-        self.tokens = Tokens(self.model, self.data, self.controller, sim.grasp_tolerance_m)
+        self.tokens = Tokens(
+            self.model, self.data, self.controller, sim.grasp_tolerance_m, self._sync
+        )
         self._enforcing, self._warning_factor = shield.enforcing, sim.warning_factor
         self._renderer: mujoco.Renderer | None = None
         self._radius_sum = float(self.sensing.robot_radii[0] + self.sensing.human_radii[0])
@@ -151,18 +164,27 @@ class Cell:
         self.human.place(hand)
         self._hand_list, self._arm_stale = hand.tolist(), False
         mujoco.mj_forward(m, d)
+        self._sync.stale = False
         self.controller.reset()
         self.monitor.reset()
         self.sensing.reset()
         self._set_lamp("clear")
 
     def robot_spheres(self) -> NDArray[np.float64]:
-        """Centres of all the robot's spheres as of the last kinematics, (12, 3), m."""
+        """Centres of all the robot's spheres now, (12, 3), m."""
+        self._sync()
         return self.data.site_xpos[self._body_sites]
 
     def tcp(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The effector sphere's centre (m) and velocity (m/s) as of the last kinematics."""
+        """The effector sphere's centre (m) and velocity (m/s) now."""
         return self.sensing.tcp()
+
+    def sync_kinematics(self) -> None:
+        """Bring ``data``'s kinematics and velocities (``xpos``, ``site_xpos``, ``cvel``, ...)
+        to the current state, for code that reads them itself between ticks: a tick leaves
+        them as ``mj_step`` does, of the state it started from (module docstring). Costs
+        nothing when they are current."""
+        self._sync()
 
     def settle_at(
         self, tcp_m: ArrayLike, max_s: float = 10.0, tol_m: float = 5e-4
@@ -269,6 +291,9 @@ class Cell:
         else:
             hand_arr = self._hand_arr
             hand_arr[:] = hand
+        # the kinematics and velocities of the current state (the mocap hand's included), the
+        # first half of the physics step; mj_step2 goes on from them
+        mujoco.mj_step1(m, d)
         t = float(d.time)
         tp, tv = self.sensing.tcp_floats()
         # a copy, as of now (take: a quarter of a fancy index's time, the same numbers)
@@ -279,11 +304,11 @@ class Cell:
         speed, stopped, event, decision = out
         self._set_lamp(self._lamp_state(stopped, decision))
         self.controller.tick(speed)
-        mujoco.mj_step(m, d, nstep=sim.substeps)
-        # kinematics and velocities of the new state, for the next tick's sensing and IK
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_comVel(m, d)
+        mujoco.mj_step2(m, d)
+        if sim.substeps > 1:
+            mujoco.mj_step(m, d, nstep=sim.substeps - 1)
+        # the data's kinematics are of the tick's start now, as after mj_step
+        self._sync.stale = True
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
         # the hand's and the arm's five spheres against the robot's twelve, compiled; a hand
         # that is not finite has a separation of NaN or inf, and no arm is placed
@@ -352,6 +377,7 @@ class Cell:
             self.close()
             self._renderer = mujoco.Renderer(self.model, height=height, width=width)
         self.sync_human()
+        self._sync()
         self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
 
@@ -361,6 +387,7 @@ class Cell:
         if self._arm_stale:
             self.human.place(self._hand_list)
             self._arm_stale = False
+            self._sync.stale = True  # the arm's bodies moved: their kinematics are old
 
     def close(self) -> None:
         """Free the renderer's OpenGL context, if one was made."""

@@ -231,8 +231,7 @@ class Gen3Controller:
     def tick(self, speed_limit_mps: float) -> None:
         """One control period: advance the path at up to ``speed_limit_mps`` (the speed Algorithm
         1 published) and write the actuators' commands. Uses the kinematics in ``data``, which
-        the cell brings to the current state at the end of every tick (``mj_kinematics``,
-        ``mj_comPos``, ``mj_comVel`` after the physics substeps).
+        the cell's tick computes for the current state just before (``mj_step1``).
 
         This runs every tick: the path speed on plain floats, then MuJoCo's Jacobian and the
         compiled :func:`~ttc_gym.sim.kernels.dls_track` (the twist, the solve, the limits and

@@ -17,6 +17,7 @@ Two sets are offered (``SPHERE_SETS``): ``"effector"`` (the chapter's one pair) 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -79,12 +80,21 @@ class Sensing:
         model, data: the cell (with the sites of :func:`add_robot_spheres`).
         n_robot: how many of :data:`ROBOT_SPHERES` (the effector first) the set watches.
         n_human: how many of :data:`HUMAN_SPHERE_NAMES` (the hand first).
+        sync: called before :meth:`tcp` and :meth:`robot` read the data, to bring its
+            kinematics to the current state (the cell's
+            :class:`~ttc_gym.sim.tick.KinematicsSync`); None: the caller keeps them current.
+            The tick's own reads (:meth:`tcp_floats`, :meth:`decide`) come right after its
+            ``mj_step1`` and skip it.
     """
 
     name = ""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, n_robot: int, n_human: int):
+    def __init__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, n_robot: int, n_human: int,
+        sync: Callable[[], None] | None = None,
+    ):  # fmt: skip
         self.model, self.data = model, data
+        self.sync = sync or _current
         self.site_ids = robot_sphere_sites(model)[:n_robot]
         self.body_ids = model.site_bodyid[self.site_ids]
         self.root_ids = model.body_rootid[self.body_ids]
@@ -110,6 +120,7 @@ class Sensing:
 
     def tcp(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The effector sphere's centre (m) and velocity (m/s), arrays."""
+        self.sync()
         p, v = self.tcp_floats()
         return np.array(p), np.array(v)
 
@@ -125,6 +136,7 @@ class Sensing:
 
     def robot(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """All robot spheres of the set: centres (n, 3) m and velocities (n, 3) m/s."""
+        self.sync()
         d = self.data
         p = d.site_xpos[self.site_ids]
         r = p - d.subtree_com[self.root_ids]
@@ -154,8 +166,8 @@ class EffectorSensing(Sensing):
 
     name = "effector"
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData):
-        super().__init__(model, data, n_robot=1, n_human=1)
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, sync=None):
+        super().__init__(model, data, n_robot=1, n_human=1, sync=sync)
 
     def decide(self, monitor, tcp, hand, hand_v, ok=True):
         return monitor.step(tcp[0], tcp[1], hand, hand_v)
@@ -168,8 +180,10 @@ class WholeBodySensing(Sensing):
 
     name = "whole_body"
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, body: HumanBody, dt_s: float):
-        super().__init__(model, data, n_robot=len(ROBOT_SPHERES), n_human=5)
+    def __init__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, body: HumanBody, dt_s: float, sync=None
+    ):
+        super().__init__(model, data, n_robot=len(ROBOT_SPHERES), n_human=5, sync=sync)
         self.body, self.dt_s = body, dt_s
         n = len(self.human_radii)
         self._human_set = SphereSet(
@@ -234,13 +248,19 @@ _YZX, _ZXY = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 def make_sensing(
-    sphere_set: str, model: mujoco.MjModel, data: mujoco.MjData, body: HumanBody, dt_s: float
-) -> Sensing:
-    """The sensing strategy for a sphere set of :data:`SPHERE_SETS`."""
+    sphere_set: str, model: mujoco.MjModel, data: mujoco.MjData, body: HumanBody, dt_s: float,
+    sync: Callable[[], None] | None = None,
+) -> Sensing:  # fmt: skip
+    """The sensing strategy for a sphere set of :data:`SPHERE_SETS` (``sync``: see
+    :class:`Sensing`)."""
     _checks.choice("sphere_set", sphere_set, SPHERE_SETS)
     if sphere_set == "effector":
-        return EffectorSensing(model, data)
-    return WholeBodySensing(model, data, body, dt_s)
+        return EffectorSensing(model, data, sync)
+    return WholeBodySensing(model, data, body, dt_s, sync)
+
+
+def _current() -> None:
+    """The default ``sync``: the caller keeps the data's kinematics current."""
 
 
 def robot_sphere_sites(model: mujoco.MjModel) -> NDArray[np.intp]:

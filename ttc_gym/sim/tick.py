@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -13,7 +14,7 @@ from ttc_gym.safety import ShieldDecision, _checks
 from ttc_gym.safety.monitor import MonitorEvent
 from ttc_gym.sim.sensing import SPHERE_SETS
 
-__all__ = ["HAND_REST", "LAMP_COLOURS", "MAX_SUBSTEPS", "SimConfig", "Tick"]
+__all__ = ["HAND_REST", "LAMP_COLOURS", "MAX_SUBSTEPS", "KinematicsSync", "SimConfig", "Tick"]
 
 LAMP_COLOURS = {
     "clear": (0.1, 0.8, 0.2, 1.0),
@@ -27,6 +28,35 @@ MAX_SUBSTEPS = 100
 
 HAND_REST = (0.85, 0.22, 0.12)
 """Where the human's hand rests after a reset (near the human's side of the table), m."""
+
+
+class KinematicsSync:
+    """Brings a cell's data's kinematics and velocities (``xpos``, ``site_xpos``, ``cvel``,
+    ``subtree_com``, ...) to its current state, once, when something reads them between ticks.
+
+    A tick computes them for the state it starts from (``mj_step1``, the first half of MuJoCo's
+    step) and leaves them so after the physics (``mj_step2``), as ``mj_step`` does: they are then
+    one step old. Whatever reads them between ticks (the cell's :meth:`~ttc_gym.sim.cell.Cell.tcp`,
+    the tokens' grasp, a picture, a user through
+    :meth:`~ttc_gym.sim.cell.Cell.sync_kinematics`) calls this first; the tick's next
+    ``mj_step1`` computes them anyway, so an env that nobody reads between ticks never pays for
+    them twice.
+    """
+
+    __slots__ = ("data", "model", "stale")
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData):
+        self.model, self.data = model, data
+        self.stale = False
+        """Whether the arrays are of an earlier state than ``qpos`` and ``qvel``."""
+
+    def __call__(self) -> None:
+        if self.stale:
+            m, d = self.model, self.data
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_comVel(m, d)
+            self.stale = False
 
 
 @dataclass(frozen=True)

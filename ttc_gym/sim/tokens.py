@@ -3,6 +3,7 @@ simplification of a friction grasp), the human's hand carrying or placing tokens
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -27,13 +28,17 @@ class Tokens:
         model, data: the cell.
         controller: the arm's controller (it commands the gripper).
         grasp_tolerance_m: a grasp succeeds when a token's centre is this close to the TCP, m.
+        sync: called before the data's kinematics are read, to bring them to the current state
+            (the cell's :class:`~ttc_gym.sim.tick.KinematicsSync`); None: the caller keeps
+            them current.
     """
 
     def __init__(
         self, model: mujoco.MjModel, data: mujoco.MjData, controller: Gen3Controller,
-        grasp_tolerance_m: float,
+        grasp_tolerance_m: float, sync: Callable[[], None] | None = None,
     ):  # fmt: skip
         self.model, self.data, self.controller = model, data, controller
+        self._sync = sync or _current
         self.grasp_tolerance_m = grasp_tolerance_m
         self._tcp_site = model.site("tcp").id
         self.reset()
@@ -63,6 +68,7 @@ class Tokens:
             raise ValueError(f"token must name a token body of the cell, got {token!r}") from None
         if m.eq_obj1id[eq] != m.body("gripper_base").id:
             raise ValueError(f"token {token!r} is not one of the robot's tokens")
+        self._sync()
         if np.linalg.norm(d.xpos[body] - d.site_xpos[self._tcp_site]) > self.grasp_tolerance_m:
             return False
         self._weld(eq, m.eq_obj1id[eq], body)
@@ -81,6 +87,7 @@ class Tokens:
 
     def token_position(self, token: str) -> NDArray[np.float64]:
         """Where a token's centre is now, m (a view of the simulation's state)."""
+        self._sync()
         return self.data.xpos[self.model.body(token).id]
 
     def place_token(self, token: str, position_m: ArrayLike) -> None:
@@ -100,6 +107,7 @@ class Tokens:
         body = m.body(token).id
         carrier = m.eq_obj1id[eq]
         qadr = m.jnt_qposadr[m.body_jntadr[body]]
+        self._sync()
         d.qpos[qadr : qadr + 3] = d.xpos[carrier] + np.asarray(carrier_offset_m, dtype=float)
         d.qvel[m.jnt_dofadr[m.body_jntadr[body]] : m.jnt_dofadr[m.body_jntadr[body]] + 6] = 0.0
         mujoco.mj_kinematics(m, d)
@@ -123,3 +131,7 @@ class Tokens:
         m.eq_data[eq, 6:10] = relquat
         m.eq_data[eq, 10] = 1.0  # torquescale
         d.eq_active[eq] = 1
+
+
+def _current() -> None:
+    """The default ``sync``: the caller keeps the data's kinematics current."""
