@@ -3,19 +3,20 @@
      in shared/reference/gen3.md. Shapes are primitives sized like the real links (no meshes).
      Frames: each body's pose in its parent's frame; every arm joint is a hinge about local z.
      Joints 1, 3, 5, 7 are continuous (no range). Links carry gravcomp="1": the arm is gravity
-     compensated, as the real Gen3's low-level controller does. -->
+     compensated, as the real Gen3's low-level controller does. The joints have no frictionloss,
+     as in MuJoCo Menagerie's Gen3: joint friction is a constraint row per joint, and those seven
+     rows alone made the constraint solver run on every step (about a quarter of a step's cost)
+     for a torque of 0.05-0.1 N m against servos of 500-2000 N m/rad. -->
 <mujoco model="gen3">
   <default>
     <default class="gen3">
       <joint axis="0 0 1" damping="0.1" armature="0.1"/>
       <geom type="capsule" rgba="0.75 0.75 0.78 1" contype="1" conaffinity="1" group="2"/>
       <default class="large">
-        <joint frictionloss="0.1"/>
         <general gaintype="fixed" biastype="affine" gainprm="2000" biasprm="0 -2000 -100"
                  forcerange="-105 105" forcelimited="true"/>
       </default>
       <default class="small">
-        <joint frictionloss="0.05"/>
         <general gaintype="fixed" biastype="affine" gainprm="500" biasprm="0 -500 -50"
                  forcerange="-52 52" forcelimited="true"/>
       </default>
