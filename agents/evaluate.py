@@ -274,6 +274,7 @@ def evaluate(
         "interaction": interaction,
         "population": (env_kwargs or {}).get("population", "train"),
         "substeps": (env_kwargs or {}).get("substeps", SimConfig.substeps),
+        "joint_friction": bool((env_kwargs or {}).get("joint_friction", False)),
         "episodes": episodes,
         "seed": seed,
         "metrics": {k: mean_ci95([r[k] for r in rows]) for k in METRICS},
@@ -325,6 +326,12 @@ def main(argv: list[str] | None = None) -> dict:
         help=f"physics substeps per 10 ms tick, 1..{MAX_SUBSTEPS} (default: the env's, "
         f"{SimConfig.substeps}; 2: the 5 ms and 5: the 2 ms of the results recorded before)",
     )
+    parser.add_argument(
+        "--joint-friction",
+        action="store_true",
+        help="the Gen3's joint friction of the results recorded before it was dropped (with "
+        "--substeps 2 or 5: their physics to the bit)",
+    )
     parser.add_argument("--out", type=Path, help="folder for evaluation.json (default: print only)")
     args = parser.parse_args(argv)
     check_int_range("--substeps", args.substeps, 1, MAX_SUBSTEPS)
@@ -339,6 +346,8 @@ def main(argv: list[str] | None = None) -> dict:
         env_kwargs = {"max_episode_s": args.max_episode_s, "population": args.population}
         if args.substeps is not None:
             env_kwargs["substeps"] = args.substeps
+        if args.joint_friction:
+            env_kwargs["joint_friction"] = True
         env = make_env(args.shield, args.interaction, env_kwargs)
         try:
             obs, _ = env.reset(seed=args.seed)

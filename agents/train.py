@@ -126,12 +126,15 @@ def train(
     substeps: int | None = None,
     sampler: str = "free",
     frame_stack: int | None = None,
+    joint_friction: bool = False,
 ) -> Path:
     """Train and save; returns the path of ``model.zip`` (``verbose=0``: no line per
     evaluation; ``substeps``: the env's physics substeps per tick, None for its default; the
     shipped models were trained with 5, the 2 ms physics that was the default then;
     ``sampler``: one of :data:`SAMPLERS`; ``frame_stack``: observations the policy sees at
-    once, :func:`make_env`, None for the hyperparameters' ``frame_stack`` or 1)."""
+    once, :func:`make_env`, None for the hyperparameters' ``frame_stack`` or 1;
+    ``joint_friction``: the Gen3's joint friction the shipped models were trained with,
+    :attr:`~ttc_gym.sim.tick.SimConfig.joint_friction`)."""
     from sb3_contrib import MaskablePPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
     from stable_baselines3.common.callbacks import CheckpointCallback
@@ -153,6 +156,8 @@ def train(
     env_kwargs = {**hp.pop("env_kwargs", {}), "shield": shield, "interaction": interaction}
     if substeps is not None:
         env_kwargs["substeps"] = substeps
+    if joint_friction:
+        env_kwargs["joint_friction"] = True
     policy = hp.pop("policy", "MlpPolicy")
     out.mkdir(parents=True, exist_ok=True)
     config = {
@@ -235,6 +240,11 @@ def main(argv: list[str] | None = None) -> Path:
         "shipped models: 5)",
     )
     parser.add_argument(
+        "--joint-friction",
+        action="store_true",
+        help="the Gen3's joint friction of the shipped models' training (dropped since)",
+    )
+    parser.add_argument(
         "--sampler",
         choices=SAMPLERS,
         default="free",
@@ -272,6 +282,7 @@ def main(argv: list[str] | None = None) -> Path:
             substeps=args.substeps,
             sampler=args.sampler,
             frame_stack=args.frame_stack,
+            joint_friction=args.joint_friction,
         )
     except (ValueError, OSError) as exc:  # bad settings, or --out cannot be written
         fail(str(exc))

@@ -66,14 +66,17 @@ FIELDS = (
 def run(
     episodes: int, interactions=("high",), workers: int = 2, max_episode_s: float = 180.0,
     humans=("coworker",), shields=SHIELDS, planner: str = "random", population: str = "train",
-    substeps: int | None = None,
+    substeps: int | None = None, joint_friction: bool = False,
 ) -> dict[str, dict[str, list[dict]]]:  # fmt: skip
     """Episodes of seeds 0 .. episodes - 1 under each shield (the suite's runner), per setting
     ``"human/interaction"`` and shield; ``substeps``: the env's physics substeps (None: its
-    default)."""
-    params = None
+    default); ``joint_friction``: the Gen3's joint friction of the results recorded before."""
+    physics = []
     if substeps is not None and substeps != DEFAULT_SUBSTEPS:
-        params = lambda shield: [(("env.substeps", substeps),)]  # noqa: E731
+        physics.append(("env.substeps", substeps))
+    if joint_friction:
+        physics.append(("env.joint_friction", True))
+    params = (lambda shield: [tuple(physics)]) if physics else None
     units = matrix(
         shields, humans, interactions, [planner], range(episodes), max_episode_s, population,
         params,
@@ -200,7 +203,8 @@ COMPARED = (
 
 def _substeps(doc: dict) -> str:
     k = doc["config"].get("substeps")
-    return "substeps not recorded" if k is None else f"{k} substeps per tick"
+    physics = "substeps not recorded" if k is None else f"{k} substeps per tick"
+    return physics + (", joint friction" if doc["config"].get("joint_friction") else "")
 
 
 def compare(before: dict, after: dict) -> str:
@@ -308,6 +312,11 @@ def main(argv: list[str] | None = None) -> dict:
         default=DEFAULT_SUBSTEPS,
         help=f"physics substeps per 10 ms tick, 1..{MAX_SUBSTEPS} (default {DEFAULT_SUBSTEPS})",
     )
+    parser.add_argument(
+        "--joint-friction",
+        action="store_true",
+        help="the Gen3's joint friction of the results recorded before it was dropped",
+    )
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     parser.add_argument(
         "--max-episode-s", type=float, default=180.0, help="episode time limit, s (default 180)"
@@ -345,7 +354,7 @@ def main(argv: list[str] | None = None) -> dict:
         fail(f"--humans: {exc}")
     per = run(
         args.episodes, levels, args.workers, args.max_episode_s, humans, shields,
-        args.planner, args.population, args.substeps,
+        args.planner, args.population, args.substeps, args.joint_friction,
     )  # fmt: skip
     summ = {setting: summary(table) for setting, table in per.items()}
     doc = {
@@ -358,6 +367,7 @@ def main(argv: list[str] | None = None) -> dict:
             "planner": args.planner,
             "population": args.population,
             "substeps": args.substeps,
+            "joint_friction": args.joint_friction,
             "wall_s": time.perf_counter() - t0,
         },
         "settings": summ,

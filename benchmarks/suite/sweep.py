@@ -36,9 +36,10 @@ ENV_PARAMETERS: tuple[str, ...] = (
     "wait_s",
     "moving_threshold_mps",
     "substeps",
+    "joint_friction",
 )
 """The ``TrayCollab-v0`` arguments a sweep can vary (the cell's numbers that an integrator sets,
-and the physics substeps per tick;
+and the physics: substeps per tick, the Gen3's joint friction of the results recorded before;
 the task's layout and the human are chosen with the bench's own options)."""
 
 

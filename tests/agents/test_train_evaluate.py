@@ -70,6 +70,8 @@ def test_the_shipped_planners_load_are_small_and_act(name, shield):
     assert f"python -m ttc_gym.agents.train --shield {shield}" in cfg["command"]  # to retrain it
     # trained with the 2 ms physics, the default then: the command retrains it in the same
     assert cfg["env_kwargs"]["substeps"] == 5 and "--substeps 5" in cfg["command"]
+    # and with the Gen3's joint friction of then, dropped since
+    assert cfg["env_kwargs"]["joint_friction"] is True and "--joint-friction" in cfg["command"]
     # trained in SB3's lockstep loop, the only one then: the command trains it again so
     assert cfg["sampler"] == "lockstep" and cfg["command"].endswith("--sampler lockstep")
     planner = evaluate.ModelPlanner(path)

@@ -130,6 +130,8 @@ def test_sleeping_islands_keep_the_task_and_the_checker_happy():
     assert info["targets_filled_robot"] >= 1 and info["contacts_moving"] == 0
     with pytest.raises(ValueError, match="sleep must be True or False, got 'on'"):
         gym.make("TrayCollab-v0", sleep="on")
+    with pytest.raises(ValueError, match="joint_friction must be True or False, got 1"):
+        gym.make("TrayCollab-v0", joint_friction=1)
 
 
 @pytest.mark.parametrize("substeps", [1, 5])

@@ -242,6 +242,16 @@ def test_with_sleeping_islands_the_physics_is_deterministic():
         SimConfig(sleep="yes")
 
 
+def test_joint_friction_gives_the_arm_the_friction_of_the_results_recorded_before():
+    plain, rough = Cell("none"), Cell("none", sim=SimConfig(joint_friction=True))
+    dofs = [plain.model.joint(f"joint_{i}").dofadr[0] for i in range(1, 8)]
+    assert not plain.model.dof_frictionloss.any()  # the default: none anywhere, as in Menagerie
+    np.testing.assert_array_equal(
+        rough.model.dof_frictionloss[dofs], (0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05)
+    )
+    assert np.count_nonzero(rough.model.dof_frictionloss) == 7  # on the arm's joints only
+
+
 def test_a_scaling_shield_slows_the_robot_smoothly_on_its_line_instead_of_stopping_it():
     # the robot heads at a still hand; at tt_stop = 3 s the stop-only TTC stops it, the
     # scaling TTC slows it (TTC(k) = gap / (0.2 k) > 3 s) and lets it arrive

@@ -50,7 +50,7 @@ def build(
     shield, shield_params, human, human_params, interaction, tray_rows, tray_cols,
     nominal_speed_mps, stopping_time_s, sphere_set, sensor_noise_std_m, sensor_latency_s,
     reward_weights, max_episode_s, wait_s, moving_threshold_mps, sleep=True, population="train",
-    substeps=SimConfig.substeps,
+    substeps=SimConfig.substeps, joint_friction=False,
 ) -> EnvParts:  # fmt: skip
     """Check every argument of :class:`~ttc_gym.envs.tray_collab.TrayCollabEnv` (but the
     rendering ones) and build its parts; ``ValueError`` naming the first bad one."""
@@ -72,7 +72,9 @@ def build(
     ):
         _checks.non_negative(name, value)
     check_max_episode_s(max_episode_s)
-    sim = SimConfig(sphere_set=sphere_set, sleep=sleep, substeps=substeps)
+    sim = SimConfig(
+        sphere_set=sphere_set, sleep=sleep, substeps=substeps, joint_friction=joint_friction
+    )
     return EnvParts(
         shield=_shield(shield, shield_params),
         human=make_human(human, human_params, STEAL_PROBABILITY[interaction], population),

@@ -37,15 +37,17 @@ __all__ = ["TrayCollabEnv"]
 
 _new_tuple = tuple.__new__
 
-_READY_Q: dict[tuple[CellConfig, int, bool], NDArray[np.float64]] = {}
+_READY_Q: dict[tuple[CellConfig, int, bool, bool], NDArray[np.float64]] = {}
 
 
 def _ready_pose(cell_cfg: CellConfig, sim: SimConfig) -> NDArray[np.float64]:
     """Joint angles with the TCP at READY, gripper down, as the cell's own physics settles
-    there (solved once per tray and physics: the substeps and sleeping islands)."""
-    key = (cell_cfg, sim.substeps, sim.sleep)
+    there (solved once per tray and physics: the substeps, sleeping islands, joint friction)."""
+    key = (cell_cfg, sim.substeps, sim.sleep, sim.joint_friction)
     if key not in _READY_Q:
-        physics = SimConfig(substeps=sim.substeps, sleep=sim.sleep)
+        physics = SimConfig(
+            substeps=sim.substeps, sleep=sim.sleep, joint_friction=sim.joint_friction
+        )
         _READY_Q[key] = Cell("none", cell=cell_cfg, sim=physics).settle_at(READY)
     return _READY_Q[key]
 
@@ -164,7 +166,9 @@ class TrayCollabEnv(gym.Env):
     ``height``, ``camera``, ``sleep`` (MuJoCo's sleeping islands for resting bodies:
     :attr:`~ttc_gym.sim.tick.SimConfig.sleep`, on by default), ``substeps`` (physics steps per
     0.01 s tick, default 1: a 10 ms timestep, :attr:`~ttc_gym.sim.tick.SimConfig.substeps`; 2
-    gives the 5 ms and 5 the 2 ms of the results recorded before). A bad value raises
+    gives the 5 ms and 5 the 2 ms of the results recorded before), ``joint_friction`` (the
+    Gen3's joint friction of every result recorded before it was dropped,
+    :attr:`~ttc_gym.sim.tick.SimConfig.joint_friction`; default False). A bad value raises
     ``ValueError`` naming it. The attribute ``on_tick`` (default None) takes a callable run with
     the env after every 100 Hz tick, for videos and logs (``ttc-gym render --out episode.mp4``
     records its frames so); ``self.data``'s kinematics are of the current state then, and after
@@ -202,13 +206,14 @@ class TrayCollabEnv(gym.Env):
         sleep: bool = True,
         population: str = "train",
         substeps: int = SimConfig.substeps,
+        joint_friction: bool = False,
     ):
         config.check_rendering(render_mode, width, height, camera)
         parts = config.build(
             shield, shield_params, human, human_params, interaction, tray_rows, tray_cols,
             nominal_speed_mps, stopping_time_s, sphere_set, sensor_noise_std_m,
             sensor_latency_s, reward_weights, max_episode_s, wait_s, moving_threshold_mps, sleep,
-            population, substeps,
+            population, substeps, joint_friction,
         )  # fmt: skip
         self.population = population
         self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera

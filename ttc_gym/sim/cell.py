@@ -43,7 +43,7 @@ from ttc_gym.sim.controller import (
 )
 from ttc_gym.sim.human_body import FOREARM_M, POLE, UPPER_ARM_M, HumanBody
 from ttc_gym.sim.kernels import person_separation
-from ttc_gym.sim.scene import HOME, CellConfig, build_model
+from ttc_gym.sim.scene import ARM_JOINTS, HOME, CellConfig, build_model
 from ttc_gym.sim.sensing import (
     HUMAN_SPHERE_RADII,
     ROBOT_SPHERE_RADII,
@@ -54,6 +54,13 @@ from ttc_gym.sim.tick import HAND_REST, LAMP_COLOURS, KinematicsSync, SimConfig,
 from ttc_gym.sim.tokens import Tokens
 
 _new_tuple = tuple.__new__
+
+JOINT_FRICTION_NM = (0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05)
+"""The arm's joint friction with :attr:`SimConfig.joint_friction`, N m (joints 1-7)."""
+
+
+def _arm_dofs(model: mujoco.MjModel) -> list[int]:
+    return [int(model.joint(j).dofadr[0]) for j in ARM_JOINTS]
 
 
 def _floats3(name: str, x) -> list[float]:
@@ -98,6 +105,8 @@ class Cell:
         self.model.opt.timestep = sim.timestep_s
         if sim.sleep:
             self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        if sim.joint_friction:
+            self.model.dof_frictionloss[_arm_dofs(self.model)] = JOINT_FRICTION_NM
         shield = make_shield(shield) if isinstance(shield, str) else shield
         self._scales = bool(getattr(shield, "scales", False))
         if self._scales and sim.sphere_set != "effector":

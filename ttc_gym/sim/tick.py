@@ -92,6 +92,13 @@ class SimConfig:
     the feeders and the tray) stop being simulated until something touches, welds or moves
     them. About 2x the env's speed; on by default (the contacts evaluation gave the same counts
     in all 800 episodes with and without it; False: every body simulated every step)."""
+    joint_friction: bool = False
+    """The Gen3's joint friction (``frictionloss`` 0.1 N m on joints 1-4, 0.05 N m on 5-7) of
+    every result recorded before it was dropped: with ``substeps`` 2 (or 5) it gives those
+    results' physics to the bit. Off by default, as in MuJoCo Menagerie's Gen3: the seven
+    friction rows made the constraint solver run on every step (a raw step costs 1.3-1.4x more
+    with them) for torques 10^4 times below the servos', and the contacts evaluation gives the
+    same contacts, stops, fill times and time moving without them, within their intervals."""
 
     def __post_init__(self) -> None:
         _checks.positive("control_hz", self.control_hz)
@@ -110,6 +117,7 @@ class SimConfig:
             raise ValueError(f"warning_factor must be >= 1, got {self.warning_factor!r}")
         _checks.positive("grasp_tolerance_m", self.grasp_tolerance_m)
         _checks.boolean("sleep", self.sleep)
+        _checks.boolean("joint_friction", self.joint_friction)
 
     @property
     def dt_s(self) -> float:

@@ -43,6 +43,8 @@ import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 
 FILE = Path(__file__).with_name("tray_collab_v0.json.gz")
 
+_BEFORE = {"joint_friction": True}
+
 # (shield, human, sphere_set, interaction, planner, seed, extra env kwargs)
 EPISODES = (
     ("ttc", "coworker:blind", "effector", "high", "nearest", 0, {}),
@@ -71,9 +73,19 @@ EPISODES = (
     ("ttc", "coworker", "effector", "high", "nearest", 14, {}),
     ("fuzzy_iso", "coworker", "whole_body", "medium", "human_aware", 15, {}),
     ("none", "coworker", "effector", "high", "random", 16, {"population": "test"}),
-    # the 2 ms and the 5 ms physics of the results recorded before 10 ms became the default
-    ("ttc", "coworker", "whole_body", "high", "nearest", 17, {"substeps": 5}),
-    ("iso", "coworker", "effector", "high", "nearest", 18, {"substeps": 2}),
+    # the 2 ms and the 5 ms physics of the results recorded before 10 ms became the default,
+    # with the Gen3's joint friction of then (these two are the file's records of before
+    # joint friction was dropped, to the bit)
+    (
+        "ttc",
+        "coworker",
+        "whole_body",
+        "high",
+        "nearest",
+        17,
+        {"substeps": 5, "joint_friction": True},
+    ),
+    ("iso", "coworker", "effector", "high", "nearest", 18, {"substeps": 2, "joint_friction": True}),
 )
 MAX_EPISODE_S = 20.0
 ROUNDING = ("mujoco", "numpy", "numba")
