@@ -241,6 +241,13 @@ def test_a_shield_never_clears_on_anything_it_could_not_compute(p_r, v_r, p_h, v
     st.sampled_from(["directed", "directed_clamped", "magnitude"]),
     st.tuples(*(st.tuples(c, c, c) for c in (mixed, mixed) * 2)),
 )
+# found by hypothesis in a clean clone: the relative position overflows (the largest double less
+# a tiny negative one rounds to inf); the pair path gave an invalid decision no threshold, the
+# batch path TTC's constant tt_stop (both give NaN now, and "none" -inf)
+@example("ttc", "directed", ((1.7976931348623157e308, 0.0, 0.0), (0.0, 0.0, 0.0),
+                             (-9.9792015476736e291, 0.0, 0.0), (0.0, 0.0, 0.0)))  # fmt: skip
+@example("none", "directed", ((1.7976931348623157e308, 0.0, 0.0), (0.0, 0.0, 0.0),
+                              (-9.9792015476736e291, 0.0, 0.0), (0.0, 0.0, 0.0)))  # fmt: skip
 def test_the_two_paths_compute_the_same_numbers_to_the_bit(name, mode, s):
     """TTC, ISO (each speed reading) and "none" compute the very numbers on the single-pair and
     the batch path (the same operations in the same order, each dot product (x + y) + z), over

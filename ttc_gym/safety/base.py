@@ -241,6 +241,10 @@ class Shield(ABC):
             value, threshold = self._batch(p, v, v_r, v_h, radius)
         value = np.broadcast_to(value, shape)
         threshold = np.broadcast_to(threshold, shape)
+        if not valid.all():
+            # a reading that is not finite, or whose difference overflows, has no threshold,
+            # as on the single-pair path (TTC's own would otherwise be its constant tt_stop)
+            threshold = np.where(valid, threshold, np.nan)
         with np.errstate(invalid="ignore"):  # inf - inf is NaN, which is flagged just below
             margin = value - threshold
         valid = valid & ~np.isnan(margin)  # the criterion could not be computed: stop

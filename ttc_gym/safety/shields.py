@@ -329,7 +329,8 @@ class NoShield(Shield):
     def decide_batch(self, p_r, v_r, p_h, v_h, r_r=None, r_h=None) -> BatchDecision:
         d = super().decide_batch(p_r, v_r, p_h, v_h, r_r, r_h)
         never = np.zeros_like(d.stop)
-        return BatchDecision(never, d.value, d.threshold, np.full_like(d.value, np.inf), d.valid)
+        inf = np.full_like(d.value, np.inf)
+        return BatchDecision(never, d.value, -inf, inf, d.valid)  # -inf, as decide says
 
     def _pair(self, p_r, v_r, p_h, v_h, radius_sum):
         dx, dy, dz = p_r[0] - p_h[0], p_r[1] - p_h[1], p_r[2] - p_h[2]
