@@ -43,7 +43,7 @@ from ttc_gym.sim.controller import (
 )
 from ttc_gym.sim.human_body import FOREARM_M, POLE, UPPER_ARM_M, HumanBody
 from ttc_gym.sim.kernels import person_separation
-from ttc_gym.sim.scene import ARM_JOINTS, HOME, CellConfig, build_model
+from ttc_gym.sim.scene import HOME, CellConfig, build_model
 from ttc_gym.sim.sensing import (
     HUMAN_SPHERE_RADII,
     ROBOT_SPHERE_RADII,
@@ -57,10 +57,6 @@ _new_tuple = tuple.__new__
 
 JOINT_FRICTION_NM = (0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05)
 """The arm's joint friction with :attr:`SimConfig.joint_friction`, N m (joints 1-7)."""
-
-
-def _arm_dofs(model: mujoco.MjModel) -> list[int]:
-    return [int(model.joint(j).dofadr[0]) for j in ARM_JOINTS]
 
 
 def _floats3(name: str, x) -> list[float]:
@@ -105,8 +101,6 @@ class Cell:
         self.model.opt.timestep = sim.timestep_s
         if sim.sleep:
             self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-        if sim.joint_friction:
-            self.model.dof_frictionloss[_arm_dofs(self.model)] = JOINT_FRICTION_NM
         shield = make_shield(shield) if isinstance(shield, str) else shield
         self._scales = bool(getattr(shield, "scales", False))
         if self._scales and sim.sphere_set != "effector":
@@ -119,6 +113,8 @@ class Cell:
         self._sync = KinematicsSync(self.model, self.data)
         self.monitor = SafetyMonitor(shield, controller.nominal_speed_mps)
         self.controller = Gen3Controller(self.model, self.data, controller, sim.dt_s)
+        if sim.joint_friction:  # a model value the steps read, not the data's size
+            self.model.dof_frictionloss[self.controller.dadr] = JOINT_FRICTION_NM
         self.human = HumanBody(self.model, self.data)
         self.sensing = make_sensing(
             sim.sphere_set, self.model, self.data, self.human, sim.dt_s, self._sync
@@ -303,6 +299,7 @@ class Cell:
         # the kinematics and velocities of the current state (the mocap hand's included), the
         # first half of the physics step; mj_step2 goes on from them
         mujoco.mj_step1(m, d)
+        self._sync.stale = False  # a read within the tick (a bad hand's sets) computes nothing
         t = float(d.time)
         tp, tv = self.sensing.tcp_floats()
         # a copy, as of now (take: a quarter of a fancy index's time, the same numbers)

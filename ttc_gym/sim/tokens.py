@@ -29,16 +29,15 @@ class Tokens:
         controller: the arm's controller (it commands the gripper).
         grasp_tolerance_m: a grasp succeeds when a token's centre is this close to the TCP, m.
         sync: called before the data's kinematics are read, to bring them to the current state
-            (the cell's :class:`~ttc_gym.sim.tick.KinematicsSync`); None: the caller keeps
-            them current.
+            (the cell's :class:`~ttc_gym.sim.tick.KinematicsSync`).
     """
 
     def __init__(
         self, model: mujoco.MjModel, data: mujoco.MjData, controller: Gen3Controller,
-        grasp_tolerance_m: float, sync: Callable[[], None] | None = None,
+        grasp_tolerance_m: float, sync: Callable[[], None],
     ):  # fmt: skip
         self.model, self.data, self.controller = model, data, controller
-        self._sync = sync or _current
+        self._sync = sync
         self.grasp_tolerance_m = grasp_tolerance_m
         self._tcp_site = model.site("tcp").id
         self.reset()
@@ -131,7 +130,3 @@ class Tokens:
         m.eq_data[eq, 6:10] = relquat
         m.eq_data[eq, 10] = 1.0  # torquescale
         d.eq_active[eq] = 1
-
-
-def _current() -> None:
-    """The default ``sync``: the caller keeps the data's kinematics current."""
