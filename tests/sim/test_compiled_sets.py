@@ -8,11 +8,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ttc_gym.safety import SafetyMonitor, SphereSet, make_shield
+from tests.safety.test_fuzzy import _systems
+from ttc_gym.safety import DEFAULT_FUZZY_ISO, SafetyMonitor, SphereSet, make_shield
+from ttc_gym.safety.fuzzy import fuzzy_iso_system
+from ttc_gym.safety.mamdani import FuzzyRule, FuzzyVariable, MamdaniSystem, Trapezoid
 from ttc_gym.safety.scaled import SCALED_SHIELD_NAMES
 from ttc_gym.sim import compiled_sets
 from ttc_gym.sim.cell import Cell, SimConfig
-from ttc_gym.sim.compiled_sets import CompiledSets
+from ttc_gym.sim.compiled_sets import CompiledSets, mamdani_one, work_size
 from ttc_gym.sim.sensing import HUMAN_SPHERE_RADII, ROBOT_SPHERE_RADII
 
 R_R, R_H = ROBOT_SPHERE_RADII, HUMAN_SPHERE_RADII
@@ -191,3 +194,118 @@ def test_the_monitor_advances_on_a_decision_as_step_sets_does():
     for _ in range(3):
         assert a.step_sets(*sets) == b.advance(shield.decide_sets_one(*sets))
     assert a.n_stops == b.n_stops
+
+
+def _compiled(system, x):
+    flat = system.flat()
+    work = np.full(work_size(flat), np.nan)  # what was there before does not matter
+    return mamdani_one(np.array(x, dtype=np.float64), *flat, work)
+
+
+def _edges(system):
+    """Every input term's corners, and a hair either side: where a membership's branch turns."""
+    points = set()
+    for var in system.inputs:
+        for mf in var.terms.values():
+            for corner in (mf.a, mf.b, mf.c, mf.d):
+                if math.isfinite(corner):
+                    points.update((corner, math.nextafter(corner, -math.inf),
+                                   math.nextafter(corner, math.inf)))  # fmt: skip
+    return sorted(points)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    _systems(),
+    st.lists(st.tuples(st.floats(-1.2, 1.2), st.floats(-1.2, 1.2)), min_size=1, max_size=8),
+    st.randoms(use_true_random=False),
+)
+def test_the_compiled_engine_is_the_single_path_to_the_bit_for_any_system(system, points, rnd):
+    """Random systems (one or two inputs, up to 8 output terms, rules that leave an input out):
+    the compiled engine against ``_evaluate_finite``, on random inputs and on the inputs'
+    corners (ties of 1.0 between output terms are common there: the order of ties matters to
+    the last bit); beyond 6 output terms the system has no flat tables (its own engine decides)."""
+    if len(system.output.terms) > 6:
+        assert system.flat() is None
+        return
+    edges = _edges(system)
+    points = points + [(rnd.choice(edges), rnd.choice(edges)) for _ in range(8)]
+    for x in points:
+        x = x[: len(system.inputs)]
+        assert _compiled(system, x) == system._evaluate_finite(x), x
+
+
+def test_the_compiled_engine_on_the_shipped_system_and_hand_built_ties():
+    """The shipped Fuzzy ISO system on a dense grid of its inputs' range, and a system whose
+    three output terms always fire together at the same strength (a tie on every input), where
+    the order in which the single path adds the bands decides the last bits."""
+    d_dot = np.concatenate((np.linspace(-0.05, 0.05, 301), np.linspace(-2.0, 2.0, 101)))
+    v_dot = np.concatenate((np.linspace(-0.3, 0.3, 61), np.linspace(-3.0, 3.0, 31)))
+    for a in d_dot.tolist():
+        for b in v_dot.tolist():
+            assert _compiled(DEFAULT_FUZZY_ISO, (a, b)) == DEFAULT_FUZZY_ISO._evaluate_finite(
+                (a, b)
+            ), (a, b)
+    x = FuzzyVariable("x", {"near": Trapezoid(-1.0, 0.0, 0.0, 1.0)})
+    out = FuzzyVariable(
+        "y",
+        {
+            "a": Trapezoid(0.0, 0.3, 0.3, 0.7),
+            "b": Trapezoid(0.1, 0.5, 0.5, 0.9),
+            "c": Trapezoid(0.4, 0.8, 0.8, 1.0),
+        },
+    )
+    tied = MamdaniSystem(
+        (x,), out, (FuzzyRule(("near",), "a"), FuzzyRule(("near",), "b"),
+                    FuzzyRule(("near",), "c")), resolution=57,
+    )  # fmt: skip
+    values = [_compiled(tied, (v,)) for v in np.linspace(-0.999, 0.999, 201).tolist()]
+    assert values == [tied._evaluate_finite((v,)) for v in np.linspace(-0.999, 0.999, 201)]
+
+
+@pytest.mark.parametrize(
+    "fuzzy",
+    [
+        fuzzy_iso_system(),  # the reconstruction's knobs before the fit
+        fuzzy_iso_system(
+            d_dot_scale_mps=0.5,
+            v_dot_scale_m2ps2=0.01,
+            alpha_low=0.05,
+            alpha_medium=0.5,
+            alpha_high=1.0,
+            spread=0.3,
+            resolution=41,
+        ),
+    ],
+)
+def test_a_shield_with_its_own_fuzzy_system_is_twinned_to_the_bit(fuzzy):
+    shield, twin = make_shield("fuzzy_iso", fuzzy=fuzzy), CompiledSets(R_R, R_H)
+    rng = np.random.default_rng(13)
+    for _ in range(200):
+        p_r, v_r, p_h, v_h = _scene(rng)
+        want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
+        assert tuple(twin.decide(shield, p_r, v_r, p_h, v_h)) == tuple(want)
+    shield.fuzzy = DEFAULT_FUZZY_ISO  # another system on the same twin: its tables follow
+    for _ in range(50):
+        p_r, v_r, p_h, v_h = _scene(rng)
+        want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
+        assert tuple(twin.decide(shield, p_r, v_r, p_h, v_h)) == tuple(want)
+
+
+def test_a_fuzzy_system_of_more_than_six_output_terms_uses_the_shields_own_engine():
+    """Its level tables are built on first use, so it has no flat form: the twin's grid with
+    the shield's own branch and bound decides, to the bit as well."""
+    x = FuzzyVariable("x", {"any": Trapezoid(-math.inf, -math.inf, math.inf, math.inf)})
+    out = FuzzyVariable(
+        "alpha", {f"o{j}": Trapezoid(0.1 * j, 0.1 * j + 0.05, 0.1 * j + 0.05, 0.1 * j + 0.1)
+                  for j in range(8)},
+    )  # fmt: skip
+    rules = tuple(FuzzyRule(("any", None), f"o{j}") for j in (2, 5, 7))
+    fuzzy = MamdaniSystem((x, FuzzyVariable("v", {"any": x.terms["any"]})), out, rules)
+    assert fuzzy.flat() is None
+    shield, twin = make_shield("fuzzy_iso", fuzzy=fuzzy), CompiledSets(R_R, R_H)
+    rng = np.random.default_rng(17)
+    for _ in range(50):
+        p_r, v_r, p_h, v_h = _scene(rng)
+        want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
+        assert tuple(twin.decide(shield, p_r, v_r, p_h, v_h)) == tuple(want)

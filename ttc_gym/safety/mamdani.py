@@ -17,13 +17,21 @@ import math
 from bisect import bisect_right
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
 
-__all__ = ["MIN_STRENGTH", "FuzzyRule", "FuzzyVariable", "MamdaniSystem", "Trapezoid"]
+__all__ = [
+    "MIN_STRENGTH",
+    "FlatMamdani",
+    "FuzzyRule",
+    "FuzzyVariable",
+    "MamdaniSystem",
+    "Trapezoid",
+]
 
 MIN_STRENGTH = 1e-300
 """A rule that fires weaker than this does not fire, on both paths: its clipped set times the
@@ -111,6 +119,29 @@ class FuzzyRule:
 
     when: tuple[str | None, ...]
     then: str
+
+
+class FlatMamdani(NamedTuple):
+    """The single path of a :class:`MamdaniSystem` (:meth:`MamdaniSystem.evaluate_one`) as
+    plain arrays, for a compiled twin of it (the whole-body cell's, in
+    :mod:`ttc_gym.sim.compiled_sets`) that must give the same output to the bit: the very
+    constants the single path computes with, nothing recomputed. :meth:`MamdaniSystem.flat`
+    builds it."""
+
+    terms: NDArray[np.float64]
+    """(n_inputs, most terms, 6): each input term's a, b, c, d, 1 / (b - a) and 1 / (d - c)
+    (0 where that edge is vertical or absent: ``a == b``, ``c == d``); an input with fewer
+    terms is padded with zeros, which no rule names."""
+    rules: NDArray[np.int64]
+    """(n_rules, n_inputs + 1): each rule's antecedent term per input (-1: any value), and
+    its consequent's output term last."""
+    levels: NDArray[np.float64]
+    """(2 ** n_out, 5, samples + 1): for each set of output terms (a bit mask), the level
+    table's five rows (:class:`_LevelTables`); the sorted levels (row 0) padded with +inf, so
+    that a bisection of the whole row finds what one of the table's own levels finds, the
+    other rows with zeros; mask 0 is unused."""
+    no_fire_value: float
+    min_strength: float
 
 
 @dataclass(frozen=True)
@@ -220,6 +251,38 @@ class MamdaniSystem:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._build_tables()
+
+    def flat(self) -> FlatMamdani | None:
+        """This system's single path as arrays (:class:`FlatMamdani`), or None when its output
+        has more than :attr:`_LevelTables.EAGER_TERMS` terms (its level tables are built on
+        first use, not all up front: a twin has no tables to copy)."""
+        _, levels = self._tables[5]
+        n_out = len(self.output.terms)
+        if n_out > _LevelTables.EAGER_TERMS:
+            return None
+        most = max(len(v.terms) for v in self.inputs)
+        terms = np.zeros((len(self.inputs), most, 6))
+        for i, var in enumerate(self.inputs):
+            for j, mf in enumerate(var.terms.values()):
+                rise = 1 / (mf.b - mf.a) if mf.a != mf.b else 0.0  # as _membership_source
+                fall = 1 / (mf.d - mf.c) if mf.c != mf.d else 0.0
+                terms[i, j] = mf.a, mf.b, mf.c, mf.d, rise, fall
+        index = [{t: j for j, t in enumerate(var.terms)} for var in self.inputs]
+        out_index = {t: j for j, t in enumerate(self.output.terms)}
+        rules = np.array(
+            [
+                [-1 if t is None else index[i][t] for i, t in enumerate(r.when)]
+                + [out_index[r.then]]
+                for r in self.rules
+            ],
+            dtype=np.int64,
+        )
+        table = np.zeros((1 << n_out, 5, int(self.resolution) + 1))
+        table[:, 0] = math.inf
+        for mask in range(1, 1 << n_out):
+            for r, row in enumerate(levels.tables.get(mask) or levels.build(mask)):
+                table[mask, r, : len(row)] = row
+        return FlatMamdani(terms, rules, table, float(self.no_fire_value), MIN_STRENGTH)
 
     def evaluate(self, *x: ArrayLike) -> NDArray[np.float64] | float:
         """The crisp output for inputs broadcasting together; a float for scalar inputs."""

@@ -11,10 +11,13 @@ same to the bit.
 ``tests/sim/test_compiled_sets.py`` holds the two together on random and edge-case scenes for
 every built-in shield and speed reading, and a whole-body cell tick for tick. It twins
 :class:`~ttc_gym.safety.TTCShield`, :class:`~ttc_gym.safety.ISOShield` and
-:class:`~ttc_gym.safety.FuzzyISOShield` (whose alpha is still evaluated by the shield's own
-single-pair engine, on the pairs its branch and bound visits,
-:meth:`~ttc_gym.safety.FuzzyISOShield.tighten`); any other shield, and any grid with a value
-that is not finite, goes to the shield's own ``decide_sets_one``.
+:class:`~ttc_gym.safety.FuzzyISOShield`. Fuzzy ISO's alpha, on the pairs its branch and bound
+visits (:meth:`~ttc_gym.safety.FuzzyISOShield.tighten`), comes from :func:`mamdani_one`, a
+twin of the fuzzy system's single path on its arrays
+(:meth:`~ttc_gym.safety.mamdani.MamdaniSystem.flat`), held to it bit for bit on random systems
+as well; a system of more than six output terms, which has no such arrays, is evaluated by the
+shield's own engine. Any other shield, and any grid with a value that is not finite, goes to
+the shield's own ``decide_sets_one``.
 """
 
 from __future__ import annotations
@@ -27,9 +30,18 @@ from numpy.typing import NDArray
 from ttc_gym.safety import FuzzyISOShield, ISOShield, Shield, ShieldDecision, TTCShield
 from ttc_gym.safety.base import verdict
 from ttc_gym.safety.iso import SPEED_MODES
+from ttc_gym.safety.mamdani import FlatMamdani, MamdaniSystem
 from ttc_gym.utils.jit import njit as _jit
 
-__all__ = ["CompiledSets", "first_min", "iso_grid", "ttc_grid"]
+__all__ = [
+    "CompiledSets",
+    "first_min",
+    "fuzzy_iso_grid",
+    "iso_grid",
+    "mamdani_one",
+    "ttc_grid",
+    "work_size",
+]
 
 
 @_jit
@@ -96,13 +108,7 @@ def iso_grid(
     constant: float,
     low: float,
     high: float,
-    value: np.ndarray,
-    threshold: np.ndarray,
-    part: np.ndarray,
-    bound: np.ndarray,
-    centre: np.ndarray,
-    pv: np.ndarray,
-    vv: np.ndarray,
+    grid: np.ndarray,
     visit: np.ndarray,
 ) -> int:
     """The ISO shield's grid (:meth:`ISOShield._batch <ttc_gym.safety.ISOShield>`), flat over
@@ -115,11 +121,12 @@ def iso_grid(
         t_r, t_s: reaction and stopping time, s; ``v_s``: the stopping speed (m/s), NaN for
             the robot's directed speed; ``constant``: C + Z_d + Z_r + ..., m.
         low, high: the fuzzy system's output range (both 1 for plain ISO).
-        value, threshold, part: written: the distance (m), the protective distance S with
-            alpha = 1 (ISO), or the larger S of alpha = low and high (Fuzzy ISO's bound), never
-            below contact, and S's speed part (m).
-        bound, centre, pv, vv: written: value - threshold, the centre distance (m), p . v
-            and v_r . v_h (Fuzzy ISO's inputs).
+        grid: (7, pairs), written row by row (one array: each array a compiled call takes
+            costs about 0.1 us to pass): ``value``, ``threshold`` and ``part``, the distance
+            (m), the protective distance S with alpha = 1 (ISO), or the larger S of alpha =
+            low and high (Fuzzy ISO's bound), never below contact, and S's speed part (m);
+            ``bound``, ``centre``, ``pv`` and ``vv``, value - threshold, the centre distance
+            (m), p . v and v_r . v_h (Fuzzy ISO's inputs).
         visit: written unless empty (Fuzzy ISO's): the pairs by increasing ``bound``, ties
             in flat order (a stable sort, as ``np.argsort(bound, kind="stable")``).
 
@@ -157,13 +164,13 @@ def iso_grid(
             # could overflow (the shield's own path checks one sum, and decides those)
             if not (abs(margin) <= 1e300 and math.isfinite(vx + vy + vz + vhx + vhy + vhz)):
                 return -1
-            value[k], threshold[k], part[k], bound[k], centre[k] = d, s, s_part, margin, c
-            pv[k] = _dot3(px, py, pz, vx, vy, vz)
-            vv[k] = _dot3(vrx, vry, vrz, vhx, vhy, vhz)
+            grid[0, k], grid[1, k], grid[2, k], grid[3, k], grid[4, k] = d, s, s_part, margin, c
+            grid[5, k] = _dot3(px, py, pz, vx, vy, vz)
+            grid[6, k] = _dot3(vrx, vry, vrz, vhx, vhy, vhz)
             if best_k < 0 or margin < best:
                 best_k, best = k, margin
     if visit.shape[0]:
-        visit[:] = np.argsort(bound, kind="mergesort")
+        visit[:] = np.argsort(grid[3], kind="mergesort")
     return best_k
 
 
@@ -176,6 +183,186 @@ def first_min(value: np.ndarray, threshold: np.ndarray) -> int:
         if margin < best:
             best_k, best = k, margin
     return best_k
+
+
+@_jit
+def _bisect_right(levels: np.ndarray, mask: int, t: float) -> int:
+    """``bisect.bisect_right(values, t)`` on ``mask``'s sorted levels (padded with +inf)."""
+    lo, hi = 0, levels.shape[2]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if t < levels[mask, 0, mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@_jit
+def mamdani_one(
+    x: np.ndarray,
+    terms: np.ndarray,
+    rules: np.ndarray,
+    levels: np.ndarray,
+    no_fire_value: float,
+    min_strength: float,
+    work: np.ndarray,
+) -> float:
+    """The single path of a :class:`~ttc_gym.safety.mamdani.MamdaniSystem` for finite inputs
+    ``x`` (``MamdaniSystem._evaluate_finite``), on its arrays
+    (:class:`~ttc_gym.safety.mamdani.FlatMamdani`): the same memberships, minima and maxima,
+    the fired terms in the same order (strongest first, ties by the later term first, as
+    ``list.sort(reverse=True)`` orders (strength, term)) and the level tables' sums in the same
+    order, so the same number to the bit. ``work``: scratch room for n_inputs x most terms +
+    2 x n_out numbers (:func:`work_size`; none is allocated in the call)."""
+    n_in, n_out, most = x.shape[0], 0, terms.shape[1]
+    while (1 << n_out) < levels.shape[0]:
+        n_out += 1
+    mu = work[: n_in * most].reshape((n_in, most))
+    strength = work[n_in * most : n_in * most + n_out]
+    term = work[n_in * most + n_out : n_in * most + 2 * n_out]  # term indices, as floats
+    for i in range(n_in):
+        xi = x[i]
+        for j in range(most):
+            a, b, c, d = terms[i, j, 0], terms[i, j, 1], terms[i, j, 2], terms[i, j, 3]
+            if xi < b:
+                m = 0.0 if (a == b or xi <= a) else (xi - a) * terms[i, j, 4]
+            elif xi > c:
+                m = 0.0 if (c == d or xi >= d) else (d - xi) * terms[i, j, 5]
+            else:
+                m = 1.0
+            mu[i, j] = m
+    n = 0
+    for j in range(n_out):
+        o = 0.0
+        for k in range(rules.shape[0]):
+            if rules[k, n_in] != j:
+                continue
+            r, first = 1.0, True
+            for i in range(n_in):
+                t = rules[k, i]
+                if t >= 0:
+                    m = mu[i, t]
+                    if first or m < r:
+                        r, first = m, False
+            if r > o:
+                o = r
+        if o >= min_strength:
+            # insert, strongest first; a tie goes before the earlier (smaller) terms
+            q = n
+            while q > 0 and strength[q - 1] <= o:
+                strength[q], term[q] = strength[q - 1], term[q - 1]
+                q -= 1
+            strength[q], term[q] = o, j
+            n += 1
+    if n == 0:
+        return no_fire_value
+    t = strength[0]
+    mask = 1 << int(term[0])
+    i = _bisect_right(levels, mask, t)
+    den = levels[mask, 1, i] + t * levels[mask, 3, i]
+    num = levels[mask, 2, i] + t * levels[mask, 4, i]
+    for f in range(1, n):
+        t = strength[f]
+        i = _bisect_right(levels, mask, t)  # the band of the terms so far ends at this level
+        den -= levels[mask, 1, i] + t * levels[mask, 3, i]
+        num -= levels[mask, 2, i] + t * levels[mask, 4, i]
+        mask |= 1 << int(term[f])
+        i = _bisect_right(levels, mask, t)
+        den += levels[mask, 1, i] + t * levels[mask, 3, i]
+        num += levels[mask, 2, i] + t * levels[mask, 4, i]
+    return num / den if den > 0.0 else no_fire_value
+
+
+def work_size(flat: FlatMamdani) -> int:
+    """How much scratch room :func:`mamdani_one` needs for this system."""
+    n_in, most = flat.terms.shape[:2]
+    return n_in * most + 2 * (flat.levels.shape[0].bit_length() - 1)
+
+
+_SELECT = 4
+"""How many pairs :func:`fuzzy_iso_grid` picks in turn by a scan before it sorts them all."""
+
+
+@_jit
+def fuzzy_iso_grid(
+    p_r: np.ndarray,
+    v_r: np.ndarray,
+    r_r: np.ndarray,
+    p_h: np.ndarray,
+    v_h: np.ndarray,
+    r_h: np.ndarray,
+    mode: int,
+    surface: bool,
+    t_r: float,
+    t_s: float,
+    v_s: float,
+    constant: float,
+    low: float,
+    high: float,
+    grid: np.ndarray,
+    floor: np.ndarray,
+    order: np.ndarray,
+    work: np.ndarray,
+    terms: np.ndarray,
+    rules: np.ndarray,
+    levels: np.ndarray,
+    no_fire_value: float,
+    min_strength: float,
+) -> int:
+    """The Fuzzy ISO shield's whole decision in one call: :func:`iso_grid` with the bounds of
+    alpha in [low, high], then the branch and bound of
+    :meth:`FuzzyISOShield.tighten <ttc_gym.safety.FuzzyISOShield.tighten>` with the system's
+    single path compiled (:func:`mamdani_one`), then the first pair with the smallest margin.
+    ``floor``: contact per pair (zeros, or the radius sums for centre distances); ``order``:
+    room for the pairs' order (int64, one per pair); ``work``: scratch room for 2 inputs and
+    :func:`mamdani_one`'s; the rest as :func:`iso_grid` and
+    :class:`~ttc_gym.safety.mamdani.FlatMamdani`.
+
+    The pairs are visited in the order of a stable sort of the bounds, as the shield's own
+    path visits them; as it usually stops after one or two, the first :data:`_SELECT` are
+    picked by a scan for the next (bound, index), and only a longer visit sorts.
+    Returns -1 when anything is not finite (the shield's own path decides then)."""
+    first = iso_grid(
+        p_r, v_r, r_r, p_h, v_h, r_h, mode, surface, t_r, t_s, v_s, constant, low, high,
+        grid, order[:0],
+    )  # fmt: skip
+    if first < 0:
+        return -1
+    value, threshold, part, bound = grid[0], grid[1], grid[2], grid[3]
+    centre, pv, vv = grid[4], grid[5], grid[6]
+    n = bound.shape[0]
+    x, scratch = work[:2], work[2:]
+    best, k = math.inf, first  # the first in the order: the first smallest bound
+    for q in range(n):
+        if q == _SELECT:
+            order[:] = np.argsort(bound, kind="mergesort")
+        if q >= _SELECT:
+            k = order[q]
+        elif q > 0:  # the next (bound, index) after the last one visited
+            last_b, last_k, k = bound[k], k, -1
+            for j in range(n):
+                b = bound[j]
+                if (b > last_b or (b == last_b and j > last_k)) and (k < 0 or b < bound[k]):
+                    k = j
+        if bound[k] > best:
+            break
+        centre_k, v_dot = centre[k], vv[k]
+        d_dot = pv[k] / centre_k if centre_k > 0.0 else 0.0
+        if math.isfinite(d_dot + v_dot):
+            x[0], x[1] = d_dot, v_dot
+            alpha = mamdani_one(x, terms, rules, levels, no_fire_value, min_strength, scratch)
+        else:
+            alpha = math.nan
+        s, floor_k = alpha * part[k] + constant, floor[k]
+        s = s if s > floor_k else (floor_k if s <= floor_k else math.nan)
+        threshold[k] = s
+        margin = value[k] - s
+        if margin < best:
+            best = margin
+        elif math.isnan(margin):
+            return -1
+    return first_min(value, threshold)
 
 
 _TWINNED = (TTCShield, ISOShield, FuzzyISOShield)
@@ -198,8 +385,12 @@ class CompiledSets:
         self.r_h = np.ascontiguousarray(human_radii, dtype=np.float64)
         self.n_h = len(self.r_h)
         n = len(self.r_r) * self.n_h
-        self._grid = tuple(np.empty(n) for _ in range(7))
+        self._grid = np.empty((7, n))
         self._radius = (self.r_r[:, None] + self.r_h[None, :]).ravel()
+        self._zeros = np.zeros(n)
+        self._fuzzy: MamdaniSystem | None = None
+        self._flat_fuzzy: FlatMamdani | None = None
+        self._work = np.empty(0)
         self._out = np.empty(1)
         self._visit, self._no_visit = np.empty(n, dtype=np.int64), np.empty(0, dtype=np.int64)
 
@@ -228,23 +419,42 @@ class CompiledSets:
                 return None
             return verdict(self._out.item(0), float(shield.ttstop_s), 1.0, *divmod(k, self.n_h))
         params = shield.params
-        low, high = shield.fuzzy.output_range if kind is FuzzyISOShield else (1.0, 1.0)
+        fuzzy = kind is FuzzyISOShield
+        low, high = shield.fuzzy.output_range if fuzzy else (1.0, 1.0)
         v_s = params.stopping_speed_mps
-        visit = self._visit if kind is FuzzyISOShield else self._no_visit
-        value, threshold, part, bound, centre, pv, vv = self._grid
-        k = iso_grid(
+        args = (
             p_r, v_r, self.r_r, p_h, v_h, self.r_h, SPEED_MODES.index(params.speed_mode),
             shield.surface_distance, params.reaction_time_s, params.stopping_time_s,
-            math.nan if v_s is None else float(v_s), params.constant_m, low, high,
-            value, threshold, part, bound, centre, pv, vv, visit,
+            math.nan if v_s is None else float(v_s), params.constant_m, low, high, self._grid,
         )  # fmt: skip
+        if not fuzzy:
+            k = iso_grid(*args, self._no_visit)
+        elif (flat := self._flat(shield.fuzzy)) is not None:
+            floor = self._zeros if shield.surface_distance else self._radius
+            k = fuzzy_iso_grid(*args, floor, self._visit, self._work, *flat)
+        else:  # a system whose tables are built on first use: the shield's own engine
+            k = self._tighten(shield, args)
         if k < 0:
             return None
-        if kind is FuzzyISOShield:
-            floor = 0.0 if shield.surface_distance else self._radius
-            if not shield.tighten(
-                visit.tolist(), value, part, bound, centre, pv, vv, floor, threshold
-            ):
-                return None
-            k = first_min(value, threshold)
+        value, threshold = self._grid[0], self._grid[1]
         return verdict(value.item(k), threshold.item(k), 1.0, *divmod(k, self.n_h))
+
+    def _flat(self, fuzzy: MamdaniSystem) -> FlatMamdani | None:
+        """The system's arrays (:meth:`MamdaniSystem.flat`), made again only for another
+        system (a system is frozen: one with the same identity has the same tables)."""
+        if fuzzy is not self._fuzzy:
+            self._fuzzy, self._flat_fuzzy = fuzzy, fuzzy.flat()
+            if self._flat_fuzzy is not None:
+                self._work = np.empty(2 + work_size(self._flat_fuzzy))
+        return self._flat_fuzzy
+
+    def _tighten(self, shield: FuzzyISOShield, args: tuple) -> int:
+        """Fuzzy ISO with the shield's own single-path engine on the visited pairs."""
+        visit = self._visit
+        if iso_grid(*args, visit) < 0:
+            return -1
+        value, threshold, part, bound, centre, pv, vv = self._grid
+        floor = 0.0 if shield.surface_distance else self._radius
+        if not shield.tighten(visit.tolist(), value, part, bound, centre, pv, vv, floor, threshold):
+            return -1
+        return first_min(value, threshold)
