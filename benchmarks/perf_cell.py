@@ -3,18 +3,20 @@
     python -m ttc_gym.benchmarks.perf_cell [--ticks 250] [--repeat 7] [--sphere-set effector]
         [--substeps 2]
 
-Prints the raw ``mj_step`` time of the compiled cell (all tokens in their feeders), the time of
-one full control tick (human arm placement, sensing, shield and Algorithm 1, differential IK,
-and its physics substeps), and the ratio of the tick to its substeps of raw physics. The arm
-moves along a 0.5 m segment and the human's hand moves, so that no work is skipped; the raw
-physics replays the same commands, so both do the same physical work. Each
-timing is the best of ``--repeat`` interleaved rounds (the machine is shared and noisy).
-Goal: the tick costs at most 1.3 times its raw substeps. With both sets, it also prints each
-shield's whole-body tick against its effector tick (goal: at most 1.3 times), and the
-whole-body tick with the shield's own NumPy decision instead of its compiled twin
-(:mod:`ttc_gym.sim.compiled_sets`), and the raw physics of the same run with no tokens in
-the feeders (what the resting, sleeping tokens still cost). Every configuration runs once in
-every round, in turn, so that the machine's slow spells fall on all of them alike.
+Prints the raw ``mj_step`` time of the compiled cell (all tokens in their feeders, asleep:
+the timed segment starts :data:`SETTLE_TICKS` ticks after a reset, once the tokens have
+settled, as they are for all but the first 0.2 s of an episode), the time of one full control
+tick (human arm placement, sensing, shield and Algorithm 1, differential IK, and its physics
+substeps), and the ratio of the tick to its substeps of raw physics. The arm moves along a
+0.5 m segment and the human's hand moves, so that no work is skipped; the raw physics replays
+the same commands, so both do the same physical work. Each timing is the best of ``--repeat``
+interleaved rounds (the machine is shared and noisy). Goal: the tick costs at most 1.3 times
+its raw substeps. With both sets, it also prints each shield's whole-body tick against its
+effector tick (goal: at most 1.3 times), and the whole-body tick with the shield's own NumPy
+decision instead of its compiled twin (:mod:`ttc_gym.sim.compiled_sets`); and the raw physics
+of the same run with no tokens in the feeders (what the resting, sleeping tokens still cost),
+and of the settling ticks after a reset, with and without them. Every configuration runs once
+in every round, in turn, so that the machine's slow spells fall on all of them alike.
 """
 
 from __future__ import annotations
@@ -31,25 +33,46 @@ from ttc_gym.utils.cli import Parser
 GOAL_RATIO = 1.3
 
 
-def _run_ticks(cell: Cell, ticks: int, record: bool = False) -> np.ndarray | None:
-    """Reset, start the segment, tick with a moving hand; optionally record each tick's
-    commands (ctrl and mocap poses) for the raw replay."""
+def _settle(cell: Cell, record: bool = False) -> np.ndarray | None:
+    """Reset, and tick :data:`SETTLE_TICKS` times with the arm and the hand at rest: the tokens
+    the reset put in the feeders settle, awake, and fall asleep, as in the first 0.2 s of every
+    episode; then start the segment. Optionally record each tick's commands."""
     cell.reset()
+    rows = []
+    for _ in range(SETTLE_TICKS):
+        cell.tick(HAND, ZERO)
+        if record:
+            rows.append(_commands(cell))
     cell.move_to(GOAL)
+    return np.array(rows) if record else None
+
+
+def _run_ticks(cell: Cell, ticks: int, record: bool = False) -> np.ndarray | None:
+    """From the settled start (:func:`_settle`), tick with a moving hand; optionally record
+    each tick's commands (ctrl and mocap poses) for the raw replay."""
     h, hand_v = HAND.copy(), HAND_VELOCITY
     rows = []
     for _ in range(ticks):
         h += hand_v * cell.sim_cfg.dt_s
         cell.tick(h, hand_v)
         if record:
-            d = cell.data
-            rows.append(np.concatenate((d.ctrl, d.mocap_pos.ravel(), d.mocap_quat.ravel())))
+            rows.append(_commands(cell))
     return np.array(rows) if record else None
 
 
+def _commands(cell: Cell) -> np.ndarray:
+    d = cell.data
+    return np.concatenate((d.ctrl, d.mocap_pos.ravel(), d.mocap_quat.ravel()))
+
+
+SETTLE_TICKS = 30
+"""Ticks at rest after a reset before the timed segment: the tokens are asleep after about 20
+(MuJoCo's sleeping islands). An episode spends 0.2 s of its 30-180 in that transient, so the
+segment is timed without it; :meth:`_Bench.settling` times the transient's raw physics."""
 GOAL = (0.20, 0.30, 0.20)  # from home: a 0.5 m segment, about 2.7 s at 0.2 m/s
 HAND = np.array([0.9, -0.1, 0.15])
 HAND_VELOCITY = np.array([-0.05, 0.0, 0.0])
+ZERO = np.zeros(3)
 
 
 class _Bench:
@@ -67,35 +90,59 @@ class _Bench:
         self.ticks, self.substeps = ticks, substeps
         if not compiled:
             self.cell.sensing.compiled = False
-        m, nu = self.cell.model, self.cell.model.nu
-        commands = _run_ticks(self.cell, ticks, record=True)
-        self.ctrl = commands[:, :nu]
-        self.mocap_pos = commands[:, nu : nu + 3 * m.nmocap].reshape(ticks, m.nmocap, 3)
-        self.mocap_quat = commands[:, nu + 3 * m.nmocap :].reshape(ticks, m.nmocap, 4)
+        m = self.cell.model
+        self.reset = mujoco.MjData(m)
         self.cell.reset()
-        self.cell.move_to(GOAL)
+        mujoco.mj_copyData(self.reset, m, self.cell.data)
+        settle = _settle(self.cell, record=True)
+        commands = _run_ticks(self.cell, ticks, record=True)
+        self.ctrl, self.mocap_pos, self.mocap_quat = self._split(commands)
+        self.settle = self._split(settle)
+        _settle(self.cell)
         self.start = mujoco.MjData(m)
         mujoco.mj_copyData(self.start, m, self.cell.data)
+        self.asleep = int(self.start.ntree_awake)  # the awake trees at the segment's start
         self.raw = mujoco.MjData(m)
-        self.step_s = self.tick_s = float("inf")
+        self.step_s = self.tick_s = self.settle_s = float("inf")
+
+    def _split(self, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        m, nu, n = self.cell.model, self.cell.model.nu, len(commands)
+        return (
+            commands[:, :nu],
+            commands[:, nu : nu + 3 * m.nmocap].reshape(n, m.nmocap, 3),
+            commands[:, nu + 3 * m.nmocap :].reshape(n, m.nmocap, 4),
+        )
 
     def round(self) -> float:
         """Time the ticks once and the raw physics once; keep the best of each. Returns this
         round's seconds per tick."""
         m, raw = self.cell.model, self.raw
+        _settle(self.cell)
         t0 = time.perf_counter()
         _run_ticks(self.cell, self.ticks)
         tick_s = (time.perf_counter() - t0) / self.ticks
         self.tick_s = min(self.tick_s, tick_s)
         mujoco.mj_copyData(raw, m, self.start)
-        t0 = time.perf_counter()
-        for k in range(self.ticks):
-            raw.ctrl[:] = self.ctrl[k]
-            raw.mocap_pos[:] = self.mocap_pos[k]
-            raw.mocap_quat[:] = self.mocap_quat[k]
-            mujoco.mj_step(m, raw, nstep=self.substeps)
-        self.step_s = min(self.step_s, (time.perf_counter() - t0) / (self.ticks * self.substeps))
+        self.step_s = min(self.step_s, self._replay((self.ctrl, self.mocap_pos, self.mocap_quat)))
         return tick_s
+
+    def settling(self) -> float:
+        """Time the raw physics of the settling ticks once, from the reset; keep the best."""
+        mujoco.mj_copyData(self.raw, self.cell.model, self.reset)
+        self.settle_s = min(self.settle_s, self._replay(self.settle))
+        return self.settle_s
+
+    def _replay(self, commands: tuple[np.ndarray, np.ndarray, np.ndarray]) -> float:
+        """The raw physics of these ticks' commands from ``raw``'s state: seconds per step."""
+        m, raw = self.cell.model, self.raw
+        ctrl, mocap_pos, mocap_quat = commands
+        t0 = time.perf_counter()
+        for k in range(len(ctrl)):
+            raw.ctrl[:] = ctrl[k]
+            raw.mocap_pos[:] = mocap_pos[k]
+            raw.mocap_quat[:] = mocap_quat[k]
+            mujoco.mj_step(m, raw, nstep=self.substeps)
+        return (time.perf_counter() - t0) / (len(ctrl) * self.substeps)
 
     def result(self) -> dict[str, float]:
         return {
@@ -151,10 +198,13 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     # the same run with no tokens in the feeders: what the resting (sleeping) tokens still cost
     # the physics
     empty = _Bench("ttc", sets[0], args.ticks, sim.substeps, tokens=0)
+    full_bench = benches[("ttc", sets[0], True)]
     per_round = {shield: [] for shield in SHIELDS}
     for _ in range(args.repeat):
         ticks = {c: bench.round() for c, bench in benches.items()}
         empty.round()
+        full_bench.settling()
+        empty.settling()
         if len(sets) == 2:
             for shield in SHIELDS:
                 per_round[shield].append(
@@ -177,12 +227,16 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     results["tokens"] = {
         "step_s": full["step_s"], "empty_step_s": none["step_s"],
         "share": 1.0 - none["step_s"] / full["step_s"],
+        "settle_step_s": full_bench.settle_s, "empty_settle_step_s": empty.settle_s,
+        "awake_trees": full_bench.asleep,
     }  # fmt: skip
     print(
-        f"raw mj_step with the {n_tokens} resting tokens "
+        f"raw mj_step with the {n_tokens} resting tokens asleep "
         f"{full['step_s'] * 1e6:.1f} us, with none {none['step_s'] * 1e6:.1f} us "
         f"(ttc, {sets[0]}): the sleeping tokens' share of the physics "
-        f"{results['tokens']['share']:.0%}"
+        f"{results['tokens']['share']:.0%}; while they settle after a reset (its first "
+        f"{SETTLE_TICKS} ticks, untimed above) {full_bench.settle_s * 1e6:.1f} us, with none "
+        f"{empty.settle_s * 1e6:.1f} us"
     )
     if len(sets) == 2:  # the whole-body sets against the effector pair, tick for tick
         print(

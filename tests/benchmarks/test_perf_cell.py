@@ -1,6 +1,7 @@
 """perf_cell runs and reports a ratio for each shield (the speed itself is not asserted
 here: timings belong to the benchmark's own run, not to CI)."""
 
+import mujoco
 import numpy as np
 import pytest
 from ttc_gym.benchmarks import perf_cell
@@ -13,13 +14,16 @@ def test_reports_step_tick_and_ratio(capsys):
     tokens = results.pop("tokens")
     assert set(results) == {"ttc/effector", "iso/effector", "fuzzy_iso/effector"}
     assert tokens["share"] == 1.0 - tokens["empty_step_s"] / tokens["step_s"]
+    assert tokens["awake_trees"] == 1  # the timed segment starts with the tokens asleep
+    assert tokens["settle_step_s"] > 0 and tokens["empty_settle_step_s"] > 0
     for r in results.values():
         assert r["step_s"] > 0 and r["tick_s"] > 0
         assert r["substeps"] == SimConfig().substeps
         assert r["ratio"] == r["tick_s"] / (r["substeps"] * r["step_s"])
     out = capsys.readouterr().out
     assert "tick / raw substeps" in out
-    assert "raw mj_step with the 24 resting tokens" in out
+    assert "raw mj_step with the 24 resting tokens asleep" in out
+    assert "while they settle after a reset" in out
     assert f"{SimConfig().substeps} substeps per 10 ms tick" in out
 
 
@@ -70,3 +74,19 @@ def test_the_empty_cell_has_no_tokens_and_records_its_own_commands():
     names = [empty.cell.model.body(i).name for i in range(empty.cell.model.nbody)]
     assert not [n for n in names if n.startswith("token_")]
     assert empty.ctrl.shape == (10, empty.cell.model.nu)
+    assert empty.settle[0].shape == (perf_cell.SETTLE_TICKS, empty.cell.model.nu)
+
+
+def test_the_settled_start_is_the_state_the_ticks_start_from():
+    """The raw replay starts where the timed ticks start: the settled state after a reset, the
+    tokens asleep (awake right after the reset), and replaying the segment's commands from it
+    reaches the ticks' own end state."""
+    bench = perf_cell._Bench("ttc", "effector", 20, 1)
+    m, cell = bench.cell.model, bench.cell
+    assert bench.reset.ntree_awake > 1 and bench.start.ntree_awake == 1
+    perf_cell._settle(cell)
+    assert np.array_equal(cell.data.qpos, bench.start.qpos)
+    perf_cell._run_ticks(cell, 20)
+    mujoco.mj_copyData(bench.raw, m, bench.start)
+    bench._replay((bench.ctrl, bench.mocap_pos, bench.mocap_quat))
+    assert np.array_equal(bench.raw.qpos, cell.data.qpos)
