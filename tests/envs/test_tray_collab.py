@@ -249,6 +249,9 @@ def test_a_deep_copy_continues_bit_for_bit(kw):
     assert twin.unwrapped.data is not env.unwrapped.data
     c = twin.unwrapped.cell.controller
     assert np.shares_memory(c._jacp, c._jac_full) and np.shares_memory(c._jacr, c._jac_full)
+    sensing, data = twin.unwrapped.cell.sensing, twin.unwrapped.data
+    for view in getattr(sensing, "_kinematics", ()):  # the whole-body sensing's views
+        assert any(np.shares_memory(view, a) for a in (data.site_xpos, data.cvel, data.subtree_com))
     steps = 0
     for _ in range(4):
         a = planner.act(obs, env.unwrapped.action_masks())

@@ -144,6 +144,33 @@ def test_the_twin_reads_the_shields_parameters_at_every_call():
     assert second.threshold == shield.ttstop_s and second.stop and not first.stop
 
 
+@pytest.mark.parametrize("name", ["iso", "fuzzy_iso"])
+def test_the_twin_follows_a_shields_new_params_and_distance(name):
+    """The twin keeps its kernel's arguments between calls, made again when the shield's
+    (frozen) params are replaced or its surface_distance changes: decided as the shield
+    decides after each change."""
+    from dataclasses import replace
+
+    shield, twin, rng = make_shield(name), CompiledSets(R_R, R_H), np.random.default_rng(19)
+    scenes = [_scene(rng) for _ in range(60)]
+
+    def agree():
+        total = 0
+        for p_r, v_r, p_h, v_h in scenes:
+            want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
+            got = twin.decide(shield, p_r, v_r, p_h, v_h)
+            assert tuple(got) == tuple(want)
+            total += got.threshold
+        return total
+
+    before = agree()
+    shield.params = replace(shield.params, reaction_time_s=0.9, speed_mode="magnitude")
+    after_params = agree()
+    shield.surface_distance = False
+    after_surface = agree()
+    assert len({before, after_params, after_surface}) == 3  # each change changed decisions
+
+
 def test_the_dot_product_is_added_in_the_order_the_twin_adds_it():
     """What makes the twin exact: the safety layer's dot products are (x + y) + z on every path
     (einsum adds them in an order of its own, and moves some values by an ulp here)."""

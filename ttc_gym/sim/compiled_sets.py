@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from ttc_gym.safety import FuzzyISOShield, ISOShield, Shield, ShieldDecision, TTCShield
 from ttc_gym.safety.base import verdict
 from ttc_gym.safety.iso import SPEED_MODES
-from ttc_gym.safety.mamdani import FlatMamdani, MamdaniSystem
+from ttc_gym.safety.mamdani import FlatMamdani
 from ttc_gym.utils.jit import njit as _jit
 
 __all__ = [
@@ -54,9 +54,9 @@ def _dot3(ax, ay, az, bx, by, bz):
 def ttc_grid(
     p_r: np.ndarray,
     v_r: np.ndarray,
-    r_r: np.ndarray,
     p_h: np.ndarray,
     v_h: np.ndarray,
+    r_r: np.ndarray,
     r_h: np.ndarray,
     ttstop: float,
     out: np.ndarray,
@@ -96,9 +96,9 @@ def ttc_grid(
 def iso_grid(
     p_r: np.ndarray,
     v_r: np.ndarray,
-    r_r: np.ndarray,
     p_h: np.ndarray,
     v_h: np.ndarray,
+    r_r: np.ndarray,
     r_h: np.ndarray,
     mode: int,
     surface: bool,
@@ -288,9 +288,9 @@ _SELECT = 4
 def fuzzy_iso_grid(
     p_r: np.ndarray,
     v_r: np.ndarray,
-    r_r: np.ndarray,
     p_h: np.ndarray,
     v_h: np.ndarray,
+    r_r: np.ndarray,
     r_h: np.ndarray,
     mode: int,
     surface: bool,
@@ -324,7 +324,7 @@ def fuzzy_iso_grid(
     picked by a scan for the next (bound, index), and only a longer visit sorts.
     Returns -1 when anything is not finite (the shield's own path decides then)."""
     first = iso_grid(
-        p_r, v_r, r_r, p_h, v_h, r_h, mode, surface, t_r, t_s, v_s, constant, low, high,
+        p_r, v_r, p_h, v_h, r_r, r_h, mode, surface, t_r, t_s, v_s, constant, low, high,
         grid, order[:0],
     )  # fmt: skip
     if first < 0:
@@ -388,9 +388,8 @@ class CompiledSets:
         self._grid = np.empty((7, n))
         self._radius = (self.r_r[:, None] + self.r_h[None, :]).ravel()
         self._zeros = np.zeros(n)
-        self._fuzzy: MamdaniSystem | None = None
-        self._flat_fuzzy: FlatMamdani | None = None
-        self._work = np.empty(0)
+        self._key: tuple | None = None  # the parameters self._kernel and _args were made for
+        self._kernel, self._args = None, ()
         self._out = np.empty(1)
         self._visit, self._no_visit = np.empty(n, dtype=np.int64), np.empty(0, dtype=np.int64)
 
@@ -414,39 +413,53 @@ class CompiledSets:
         if kind not in _TWINNED:
             return None
         if kind is TTCShield:
-            k = ttc_grid(p_r, v_r, self.r_r, p_h, v_h, self.r_h, shield.ttstop_s, self._out)
+            k = ttc_grid(p_r, v_r, p_h, v_h, self.r_r, self.r_h, shield.ttstop_s, self._out)
             if k < 0:
                 return None
             return verdict(self._out.item(0), float(shield.ttstop_s), 1.0, *divmod(k, self.n_h))
-        params = shield.params
-        fuzzy = kind is FuzzyISOShield
-        low, high = shield.fuzzy.output_range if fuzzy else (1.0, 1.0)
-        v_s = params.stopping_speed_mps
-        args = (
-            p_r, v_r, self.r_r, p_h, v_h, self.r_h, SPEED_MODES.index(params.speed_mode),
-            shield.surface_distance, params.reaction_time_s, params.stopping_time_s,
-            math.nan if v_s is None else float(v_s), params.constant_m, low, high, self._grid,
-        )  # fmt: skip
-        if not fuzzy:
-            k = iso_grid(*args, self._no_visit)
-        elif (flat := self._flat(shield.fuzzy)) is not None:
-            floor = self._zeros if shield.surface_distance else self._radius
-            k = fuzzy_iso_grid(*args, floor, self._visit, self._work, *flat)
-        else:  # a system whose tables are built on first use: the shield's own engine
-            k = self._tighten(shield, args)
+        kernel, tail = self._tail(shield, kind)
+        if kernel is not None:
+            k = kernel(p_r, v_r, p_h, v_h, *tail)
+        else:  # a fuzzy system whose tables are built on first use: the shield's own engine
+            k = self._tighten(shield, (p_r, v_r, p_h, v_h, *tail))
         if k < 0:
             return None
         value, threshold = self._grid[0], self._grid[1]
         return verdict(value.item(k), threshold.item(k), 1.0, *divmod(k, self.n_h))
 
-    def _flat(self, fuzzy: MamdaniSystem) -> FlatMamdani | None:
-        """The system's arrays (:meth:`MamdaniSystem.flat`), made again only for another
-        system (a system is frozen: one with the same identity has the same tables)."""
-        if fuzzy is not self._fuzzy:
-            self._fuzzy, self._flat_fuzzy = fuzzy, fuzzy.flat()
-            if self._flat_fuzzy is not None:
-                self._work = np.empty(2 + work_size(self._flat_fuzzy))
-        return self._flat_fuzzy
+    def _tail(self, shield: ISOShield, kind: type) -> tuple:
+        """The kernel for this shield (None: :meth:`_tighten`) and its arguments after the
+        four sets' arrays, for the shield's parameters: made again only when they are others
+        (its ``params`` and ``fuzzy`` are frozen, so ones of the same identity hold the same
+        numbers; ``surface_distance`` is compared)."""
+        fuzzy = shield.fuzzy if kind is FuzzyISOShield else None
+        key = self._key
+        if (
+            key is not None
+            and key[0] is shield.params
+            and key[1] is fuzzy
+            and key[2] == shield.surface_distance
+            and key[3] is kind
+        ):
+            return self._kernel, self._args
+        params = shield.params
+        low, high = (1.0, 1.0) if fuzzy is None else fuzzy.output_range
+        v_s = params.stopping_speed_mps
+        args = (
+            self.r_r, self.r_h, SPEED_MODES.index(params.speed_mode), shield.surface_distance,
+            params.reaction_time_s, params.stopping_time_s,
+            math.nan if v_s is None else float(v_s), params.constant_m, low, high, self._grid,
+        )  # fmt: skip
+        kernel = None
+        if fuzzy is None:
+            kernel, args = iso_grid, args + (self._no_visit,)
+        elif (flat := fuzzy.flat()) is not None:
+            floor = self._zeros if shield.surface_distance else self._radius
+            work = np.empty(2 + work_size(flat))
+            kernel, args = fuzzy_iso_grid, args + (floor, self._visit, work, *flat)
+        self._key = (params, fuzzy, shield.surface_distance, kind)
+        self._kernel, self._args = kernel, args
+        return kernel, args
 
     def _tighten(self, shield: FuzzyISOShield, args: tuple) -> int:
         """Fuzzy ISO with the shield's own single-path engine on the visited pairs."""

@@ -204,6 +204,24 @@ class WholeBodySensing(Sensing):
         self.compiled = True
         """Decide with the compiled twin where it twins the shield; False: with the shield's
         own ``decide_sets_one`` (the same decision; for benchmarks and tests)."""
+        self._link()
+
+    def _link(self) -> None:
+        """The data arrays the tick reads, taken once (an attribute of ``MjData`` makes a new
+        view at every read, about 0.3 us; MuJoCo's arrays stay where they are for the life of
+        the data)."""
+        d = self.data
+        self._kinematics = (d.site_xpos, d.cvel, d.subtree_com)
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["_kinematics"]  # views of data: a copy takes its own data's again
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """A copy (``copy.deepcopy`` of the env, a pickle) takes its views of its own data."""
+        self.__dict__.update(state)
+        self._link()
 
     def reset(self) -> None:
         """Forget the arm's previous centres (the next tick's arm velocities are 0)."""
@@ -214,14 +232,14 @@ class WholeBodySensing(Sensing):
             # the shield sees the bad reading and stops
             human = self.human_set(np.full((5, 3), np.nan), hand_v)
             return monitor.step_sets(self.robot_set(), human)
-        d, n_r = self.data, len(self.site_ids)
+        n_r = len(self.site_ids)
         # fresh arrays each tick: the sets handed to the shield are not overwritten later
         p_r, v_r = np.empty((n_r, 3)), np.empty((n_r, 3))
         p_h, v_h = np.empty((5, 3)), np.empty((5, 3))
         self._hand[:] = hand
         self._hand_v[:] = hand_v
         whole_body_sets(
-            d.site_xpos, d.cvel, d.subtree_com, *self._ids, self._hand, self._hand_v,
+            *self._kinematics, *self._ids, self._hand, self._hand_v,
             *self._arm, UPPER_ARM_M, FOREARM_M, self._arm_prev, self._have_prev, self.dt_s,
             p_r, v_r, p_h, v_h,
         )  # fmt: skip
