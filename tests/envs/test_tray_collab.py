@@ -252,6 +252,8 @@ def test_a_deep_copy_continues_bit_for_bit(kw):
     sensing, data = twin.unwrapped.cell.sensing, twin.unwrapped.data
     for view in getattr(sensing, "_kinematics", ()):  # the whole-body sensing's views
         assert any(np.shares_memory(view, a) for a in (data.site_xpos, data.cvel, data.subtree_com))
+    for view in getattr(sensing, "_set_views", ()):
+        assert np.shares_memory(view, sensing._sets)
     steps = 0
     for _ in range(4):
         a = planner.act(obs, env.unwrapped.action_masks())

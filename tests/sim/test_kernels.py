@@ -206,13 +206,13 @@ def test_whole_body_sets_equal_the_numpy_path_bit_for_bit():
         arm = HumanBody.spheres(cell.human, hand, _elbow_of(hand))
         want_v = np.zeros((5, 3)) if prev is None else (arm - prev) / sensing.dt_s
         want_v[0] = hand_v
-        got = [np.full((12, 3), np.nan), np.full((12, 3), np.nan)]
-        got += [np.full((5, 3), np.nan), np.full((5, 3), np.nan)]
+        out = np.full((34, 3), np.nan)
         arm_prev = np.zeros((5, 3)) if prev is None else prev.copy()
         whole_body_sets(
-            d.site_xpos, d.cvel, d.subtree_com, *sensing._ids, hand, hand_v, *sensing._arm,
-            UPPER_ARM_M, FOREARM_M, arm_prev, prev is not None, sensing.dt_s, *got,
+            d.site_xpos, d.cvel, d.subtree_com, *sensing._ids, *hand, *hand_v, *sensing._arm,
+            UPPER_ARM_M, FOREARM_M, arm_prev, prev is not None, sensing.dt_s, out,
         )  # fmt: skip
+        got = out[:12], out[12:24], out[24:29], out[29:]
         for g_, w_ in zip(got, (p_r, v_r, arm, want_v), strict=True):
             np.testing.assert_array_equal(g_, w_)
         np.testing.assert_array_equal(arm_prev, arm)  # kept for the next tick's velocities
@@ -236,11 +236,12 @@ def test_the_compiled_arm_is_the_spheres_to_the_bit(offset):
     body = object.__new__(HumanBody)
     body._s = SHOULDER
     none, ids = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-    p_h, v_h, prev = np.empty((5, 3)), np.empty((5, 3)), np.zeros((5, 3))
+    out, prev = np.full((10, 3), np.nan), np.zeros((5, 3))
     whole_body_sets(
-        none, np.zeros((0, 6)), none, ids, ids, ids, hand, np.zeros(3), np.array(SHOULDER),
-        np.array(POLE), UPPER_ARM_M, FOREARM_M, prev, False, 0.01, none, none, p_h, v_h,
+        none, np.zeros((0, 6)), none, ids, ids, ids, *hand, 0.0, 0.0, 0.0, np.array(SHOULDER),
+        np.array(POLE), UPPER_ARM_M, FOREARM_M, prev, False, 0.01, out,
     )  # fmt: skip
+    p_h, v_h = out[:5], out[5:]
     np.testing.assert_array_equal(p_h, body.spheres(hand, _elbow_of(hand)))
     np.testing.assert_array_equal(v_h[1:], 0.0)
 

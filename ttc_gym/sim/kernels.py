@@ -239,8 +239,12 @@ def whole_body_sets(
     site_ids: np.ndarray,
     body_ids: np.ndarray,
     root_ids: np.ndarray,
-    hand: np.ndarray,
-    hand_velocity: np.ndarray,
+    hx: float,
+    hy: float,
+    hz: float,
+    hvx: float,
+    hvy: float,
+    hvz: float,
     shoulder: np.ndarray,
     pole: np.ndarray,
     upper: float,
@@ -248,10 +252,7 @@ def whole_body_sets(
     arm_prev: np.ndarray,
     have_prev: bool,
     dt: float,
-    p_r: np.ndarray,
-    v_r: np.ndarray,
-    p_h: np.ndarray,
-    v_h: np.ndarray,
+    out: np.ndarray,
 ) -> None:
     """The whole-body sphere sets of one tick (:class:`~ttc_gym.sim.sensing.WholeBodySensing`).
 
@@ -259,22 +260,24 @@ def whole_body_sets(
         site_xpos, cvel, subtree_com: MuJoCo's ``data`` arrays of the same names.
         site_ids, body_ids, root_ids: each robot sphere's site, its body and that body's
             subtree root, (n,).
-        hand, hand_velocity: the sensed hand's centre (m) and velocity (m/s), (3,).
+        hx, hy, hz, hvx, hvy, hvz: the sensed hand's centre (m) and velocity (m/s).
         shoulder, pole, upper, fore: the arm (:func:`~ttc_gym.sim.human_body.elbow_position`).
         arm_prev: the person's five sphere centres of the previous tick, (5, 3); overwritten
             with this tick's.
         have_prev: False on the first tick of a run (the arm's velocities are then 0).
         dt: the control period, s.
-        p_r, v_r: written: the robot spheres' centres and velocities (v + w x r of their
-            bodies' spatial velocities about the subtree's centre of mass), (n, 3).
-        p_h, v_h: written: the person's sphere centres (hand, two on the forearm, two on the
-            upper arm) and velocities (the hand's as given, the arm's differenced), (5, 3).
+        out: written, (2 n + 10, 3), in rows: the robot spheres' centres and velocities (v + w
+            x r of their bodies' spatial velocities about the subtree's centre of mass), n
+            each; the person's sphere centres (hand, two on the forearm, two on the upper arm)
+            and velocities (the hand's as given, the arm's differenced), 5 each.
 
     The same IEEE operations in the same order as the NumPy path they replace
     (:meth:`~ttc_gym.sim.sensing.Sensing.robot`,
     :meth:`~ttc_gym.sim.human_body.HumanBody.spheres` at
     :func:`~ttc_gym.sim.human_body.elbow_position`), bit for bit.
     """
+    n = site_ids.shape[0]
+    p_r, v_r, p_h, v_h = out[:n], out[n : 2 * n], out[2 * n : 2 * n + 5], out[2 * n + 5 :]
     for k in range(site_ids.shape[0]):
         s, b, root = site_ids[k], body_ids[k], root_ids[k]
         px, py, pz = site_xpos[s, 0], site_xpos[s, 1], site_xpos[s, 2]
@@ -284,7 +287,6 @@ def whole_body_sets(
         v_r[k, 0] = cvel[b, 3] + w1 * r2 - w2 * r1
         v_r[k, 1] = cvel[b, 4] + w2 * r0 - w0 * r2
         v_r[k, 2] = cvel[b, 5] + w0 * r1 - w1 * r0
-    hx, hy, hz = hand[0], hand[1], hand[2]
     sx, sy, sz = shoulder[0], shoulder[1], shoulder[2]
     ex, ey, ez = elbow_xyz(sx, sy, sz, hx, hy, hz, pole[0], pole[1], pole[2], upper, fore)
     fx, fy, fz = ex - hx, ey - hy, ez - hz
@@ -298,5 +300,4 @@ def whole_body_sets(
         for j in range(3):
             v_h[i, j] = (p_h[i, j] - arm_prev[i, j]) / dt if have_prev else 0.0
             arm_prev[i, j] = p_h[i, j]
-    for j in range(3):
-        v_h[0, j] = hand_velocity[j]
+    v_h[0, 0], v_h[0, 1], v_h[0, 2] = hvx, hvy, hvz

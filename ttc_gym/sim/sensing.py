@@ -195,7 +195,11 @@ class WholeBodySensing(Sensing):
             self.site_ids, self.body_ids, self.root_ids
         ))  # fmt: skip
         self._arm = (np.array(body.shoulder, dtype=np.float64), np.array(POLE))
-        self._hand, self._hand_v = np.zeros(3), np.zeros(3)
+        n_r = len(self.site_ids)
+        # the sets' centres and velocities, written in place each tick (rows: robot centres,
+        # robot velocities, the person's centres and velocities): the compiled twin keeps
+        # none of them; the shield's own path is handed copies
+        self._sets = np.zeros((2 * n_r + 2 * n, 3))
         self._arm_prev = np.zeros((n, 3))
         self._have_prev = False
         # the shield's decision over the 60 pairs, compiled, for the built-in shields (the same
@@ -207,19 +211,30 @@ class WholeBodySensing(Sensing):
         self._link()
 
     def _link(self) -> None:
-        """The data arrays the tick reads, taken once (an attribute of ``MjData`` makes a new
-        view at every read, about 0.3 us; MuJoCo's arrays stay where they are for the life of
-        the data)."""
+        """The views the tick reads and writes, taken once: of the data's arrays (an attribute
+        of ``MjData`` makes a new view at every read, about 0.3 us; MuJoCo's arrays stay where
+        they are for the life of the data), and the four sets' rows of ``_sets``."""
         d = self.data
         self._kinematics = (d.site_xpos, d.cvel, d.subtree_com)
+        n_r, n, sets = len(self.site_ids), len(self.human_radii), self._sets
+        self._set_views = (
+            sets[:n_r],
+            sets[n_r : 2 * n_r],
+            sets[2 * n_r : 2 * n_r + n],
+            sets[2 * n_r + n :],
+        )
+
+    _VIEWS = ("_kinematics", "_set_views")
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        del state["_kinematics"]  # views of data: a copy takes its own data's again
+        for name in self._VIEWS:  # views (of data, of _sets): a copy takes its own again
+            del state[name]
         return state
 
     def __setstate__(self, state: dict) -> None:
-        """A copy (``copy.deepcopy`` of the env, a pickle) takes its views of its own data."""
+        """A copy (``copy.deepcopy`` of the env, a pickle) takes its views of its own data and
+        its own ``_sets``: NumPy copies a view as an array of its own."""
         self.__dict__.update(state)
         self._link()
 
@@ -232,22 +247,18 @@ class WholeBodySensing(Sensing):
             # the shield sees the bad reading and stops
             human = self.human_set(np.full((5, 3), np.nan), hand_v)
             return monitor.step_sets(self.robot_set(), human)
-        n_r = len(self.site_ids)
-        # fresh arrays each tick: the sets handed to the shield are not overwritten later
-        p_r, v_r = np.empty((n_r, 3)), np.empty((n_r, 3))
-        p_h, v_h = np.empty((5, 3)), np.empty((5, 3))
-        self._hand[:] = hand
-        self._hand_v[:] = hand_v
         whole_body_sets(
-            *self._kinematics, *self._ids, self._hand, self._hand_v,
-            *self._arm, UPPER_ARM_M, FOREARM_M, self._arm_prev, self._have_prev, self.dt_s,
-            p_r, v_r, p_h, v_h,
+            *self._kinematics, *self._ids, hand[0], hand[1], hand[2], hand_v[0], hand_v[1],
+            hand_v[2], *self._arm, UPPER_ARM_M, FOREARM_M, self._arm_prev, self._have_prev,
+            self.dt_s, self._sets,
         )  # fmt: skip
         self._have_prev = True
         if self.compiled:  # None for a shield it does not twin, or bad data
-            decision = self._twin.decide(monitor.shield, p_r, v_r, p_h, v_h)
+            decision = self._twin.decide(monitor.shield, *self._set_views)
             if decision is not None:
                 return monitor.advance(decision)
+        # arrays of their own: the sets handed to the shield are not overwritten later
+        p_r, v_r, p_h, v_h = (a.copy() for a in self._set_views)
         return monitor.step_sets(self._robot_set.moved(p_r, v_r), self._human_set.moved(p_h, v_h))
 
     def human_set(self, arm: NDArray[np.float64], hand_velocity) -> SphereSet:
