@@ -119,6 +119,30 @@ def test_rewards_are_the_sum_of_their_terms_and_cost_counts_moving_contacts():
             break
 
 
+def test_the_human_wait_term_pays_each_second_the_person_waited_for_the_robot():
+    """With ``human_wait_per_s`` set, the step's term is the weight times the step's
+    ``human_wait_s``, and the episode's waits add up to the fluency metric; by default the
+    term is 0 and the reward is the other terms' sum as before."""
+    weights = {"human_wait_per_s": -0.3}
+    env = gym.make("TrayCollab-v0", interaction="high", reward_weights=weights)
+    plain = gym.make("TrayCollab-v0", interaction="high")
+    obs, _ = env.reset(seed=2)
+    plain.reset(seed=2)
+    planner, waited = RandomPlanner(2), 0.0
+    for _ in range(30):
+        a = planner.act(obs, env.unwrapped.action_masks())
+        obs, r, term, trunc, info = env.step(a)
+        _, r0, *_, info0 = plain.step(a)
+        wait = info["step_fluency"]["human_wait_s"]
+        assert info["reward_terms"]["human_wait"] == -0.3 * wait
+        assert info0["reward_terms"]["human_wait"] == 0.0
+        assert r == pytest.approx(r0 - 0.3 * wait)
+        waited += wait
+        if term or trunc:
+            break
+    assert waited > 1.0 and waited == pytest.approx(info["human_wait_s"])
+
+
 class Thief(HumanModel):
     """Fills whatever compartment the robot heads for, at once; stays far away."""
 

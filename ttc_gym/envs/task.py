@@ -95,6 +95,9 @@ class RewardWeights:
     """Per action the mask did not allow (it is carried out as a wait)."""
     contact: float = 0.0
     """Per contact while the robot moves (the cost counts these too)."""
+    human_wait_per_s: float = 0.0
+    """Per second the person waited for the robot during the step: slowed, paused or sent back
+    by it (the fluency metric ``human_wait_s``, :mod:`~ttc_gym.envs.metrics`)."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -162,6 +165,7 @@ def reward_terms(
     stops: int,
     masked: bool,
     contacts_moving: int,
+    human_wait_s: float = 0.0,
 ) -> dict[str, float]:
     """The step's reward, term by term (its sum is the reward; the order is the summation's)."""
     return {
@@ -171,4 +175,5 @@ def reward_terms(
         "safety_stop": w.safety_stop * stops,
         "masked_action": w.masked_action * float(masked),
         "contact": w.contact * contacts_moving,
+        "human_wait": w.human_wait_per_s * human_wait_s,
     }

@@ -120,7 +120,8 @@ class TrayCollabEnv(gym.Env):
     ## Rewards
     ``robot_fill`` per token the robot placed + ``completion`` once when the tray is full +
     ``time_per_s`` per simulated second + ``safety_stop`` per stop issued + ``masked_action`` +
-    ``contact`` per contact while moving (weights: :class:`~ttc_gym.envs.task.RewardWeights`;
+    ``contact`` per contact while moving + ``human_wait_per_s`` per second the person waited
+    for the robot (0 by default; weights: :class:`~ttc_gym.envs.task.RewardWeights`;
     the terms are in ``info["reward_terms"]``). **Cost** (Safety-Gymnasium convention):
     ``info["cost"]`` counts the contacts while the robot moved during the step, and
     ``info["episode_cost"]`` their running sum. A contact is the hand sphere, or one of the arm's
@@ -379,7 +380,7 @@ class TrayCollabEnv(gym.Env):
         cost = met.end_step(step)
         terms = reward_terms(
             self.reward_weights, self.plan.placed, full, sim_time, step.stops, masked,
-            step.contacts_moving,
+            step.contacts_moving, step.fluency.human_wait_s,
         )  # fmt: skip
         info = {
             "sim_time_s": sim_time,
