@@ -49,6 +49,14 @@ def _scene(rng):
     return p_r, v_r, p_h, v_h
 
 
+def _agree_on_scenes(shield, twin, rng, n):
+    """The twin decides as the shield on ``n`` random scenes, every field to the bit."""
+    for _ in range(n):
+        p_r, v_r, p_h, v_h = _scene(rng)
+        want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
+        assert tuple(twin.decide(shield, p_r, v_r, p_h, v_h)) == tuple(want)
+
+
 def _both(shield, p_r, v_r, p_h, v_h):
     want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
     got = CompiledSets(R_R, R_H).decide(shield, p_r, v_r, p_h, v_h)
@@ -308,15 +316,9 @@ def test_the_compiled_engine_on_the_shipped_system_and_hand_built_ties():
 def test_a_shield_with_its_own_fuzzy_system_is_twinned_to_the_bit(fuzzy):
     shield, twin = make_shield("fuzzy_iso", fuzzy=fuzzy), CompiledSets(R_R, R_H)
     rng = np.random.default_rng(13)
-    for _ in range(200):
-        p_r, v_r, p_h, v_h = _scene(rng)
-        want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
-        assert tuple(twin.decide(shield, p_r, v_r, p_h, v_h)) == tuple(want)
+    _agree_on_scenes(shield, twin, rng, 200)
     shield.fuzzy = DEFAULT_FUZZY_ISO  # another system on the same twin: its tables follow
-    for _ in range(50):
-        p_r, v_r, p_h, v_h = _scene(rng)
-        want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
-        assert tuple(twin.decide(shield, p_r, v_r, p_h, v_h)) == tuple(want)
+    _agree_on_scenes(shield, twin, rng, 50)
 
 
 def test_a_fuzzy_system_of_more_than_six_output_terms_uses_the_shields_own_engine():
@@ -331,8 +333,4 @@ def test_a_fuzzy_system_of_more_than_six_output_terms_uses_the_shields_own_engin
     fuzzy = MamdaniSystem((x, FuzzyVariable("v", {"any": x.terms["any"]})), out, rules)
     assert fuzzy.flat() is None
     shield, twin = make_shield("fuzzy_iso", fuzzy=fuzzy), CompiledSets(R_R, R_H)
-    rng = np.random.default_rng(17)
-    for _ in range(50):
-        p_r, v_r, p_h, v_h = _scene(rng)
-        want = shield.decide_sets_one(SphereSet(p_r, v_r, R_R), SphereSet(p_h, v_h, R_H))
-        assert tuple(twin.decide(shield, p_r, v_r, p_h, v_h)) == tuple(want)
+    _agree_on_scenes(shield, twin, np.random.default_rng(17), 50)
