@@ -2,7 +2,7 @@
 # n_timesteps counts decisions (env steps), each a whole pick-and-place in simulated time.
 TrayCollab-v0:
   n_envs: 2
-  n_timesteps: 45000      # 60 minutes on 2 cores with the 2 ms physics the shipped models had (12.6-12.7 decisions per second with evaluations); the 5 ms default trains 2048 decisions 1.16-1.28x faster
+  n_timesteps: 45000      # 27 minutes on 2 cores at the 10 ms default (28 decisions per second with evaluations); 60 minutes with the 2 ms physics ppo_iso_high was trained in
   policy: MlpPolicy
   n_steps: 256            # per env: 512 decisions per update
   batch_size: 64
@@ -21,3 +21,4 @@ TrayCollab-v0:
       robot_fill: 0.5
       time_per_s: -0.1
       safety_stop: -0.5
+      human_wait_per_s: -0.3  # a second the person waits for the robot weighs three of the team's

@@ -1,8 +1,8 @@
-# Trained with the 2 ms physics, the default then: env_kwargs.substeps and --substeps 5 in
-# the command (added since) train it again in the same physics. Trained with SB3's lockstep
-# loop, the only one then: --sampler lockstep (added since) trains it again the same way.
-# Trained with the Gen3's joint friction (frictionloss), dropped since: env_kwargs.joint_friction
-# and --joint-friction in the command train it again in the same physics.
+# Trained at the default physics of 2026-12-21 (10 ms, the Gen3 without joint friction), in
+# free-running rollouts, with the reward of agents/hyperparams/maskable_ppo.yml that pays the
+# person's waits (human_wait_per_s); trained with --hyperparams holding that same file's
+# contents, before they became its default. The final model, which beat the callback's best
+# (35000 decisions) on 40 train-population episodes at seeds 20000-20039.
 env_id: TrayCollab-v0
 env_kwargs:
   interaction: high
@@ -11,9 +11,8 @@ env_kwargs:
     robot_fill: 0.5
     time_per_s: -0.1
     safety_stop: -0.5
+    human_wait_per_s: -0.3
   shield: ttc
-  substeps: 5
-  joint_friction: true
 algo: MaskablePPO
 policy: MlpPolicy
 hyperparams:
@@ -30,10 +29,11 @@ hyperparams:
     - 64
     - 64
 n_envs: 2
+frame_stack: 1
 n_timesteps: 45000
 seed: 0
-sampler: lockstep
+sampler: free
 eval_seed_offset: 10000
 command: python -m ttc_gym.agents.train --shield ttc --interaction high --seed 0 --out
-  runs/ppo_ttc_high --eval-freq 5000 --eval-episodes 10 --no-progress --substeps 5 --joint-friction --sampler lockstep
-wall_s: 3569.6520414339993
+  runs/ppo_ttc_high --eval-freq 5000 --eval-episodes 10 --no-progress
+wall_s: 1602.433649702998
