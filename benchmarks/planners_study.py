@@ -11,7 +11,8 @@ each population (:mod:`~ttc_gym.benchmarks.planner_ceiling`, 20 people). Writes
 ``OUT/planners_study.md`` (the tables of :mod:`~ttc_gym.benchmarks.planners_report`, the ceiling,
 the goals of the learned planner and whether each is met, the gap), ``OUT/planners_study.json``
 (every evaluation's means and CIs, and per episode its seed and targets per minute) and
-``docs/figures/planners_study.png`` beside ``OUT``'s parent. About 8 minutes on 2 cores at the 10 ms default.
+``docs/figures/planners_study.png`` beside ``OUT``'s parent. About 8 minutes on 2 cores at the
+10 ms default.
 """
 
 from __future__ import annotations

@@ -248,6 +248,15 @@ def test_a_shield_never_clears_on_anything_it_could_not_compute(p_r, v_r, p_h, v
                              (-9.9792015476736e291, 0.0, 0.0), (0.0, 0.0, 0.0)))  # fmt: skip
 @example("none", "directed", ((1.7976931348623157e308, 0.0, 0.0), (0.0, 0.0, 0.0),
                               (-9.9792015476736e291, 0.0, 0.0), (0.0, 0.0, 0.0)))  # fmt: skip
+# and again: coincident centres, a relative velocity that overflows; the pair path gave the
+# value NaN, the batch path the distance of the coincident spheres (NaN on both now; "none"
+# reports its distance on both)
+@example("iso", "directed", ((-9.9792015476736e291, 0.0, 0.0), (1.7976931348623157e308, 0.0, 0.0),
+                             (-9.9792015476736e291, 0.0, 0.0),
+                             (-9.9792015476736e291, 0.0, 0.0)))  # fmt: skip
+@example("none", "directed", ((-9.9792015476736e291, 0.0, 0.0), (1.7976931348623157e308, 0.0, 0.0),
+                              (-9.9792015476736e291, 0.0, 0.0),
+                              (-9.9792015476736e291, 0.0, 0.0)))  # fmt: skip
 def test_the_two_paths_compute_the_same_numbers_to_the_bit(name, mode, s):
     """TTC, ISO (each speed reading) and "none" compute the very numbers on the single-pair and
     the batch path (the same operations in the same order, each dot product (x + y) + z), over

@@ -163,6 +163,8 @@ class Shield(ABC):
     name: str = ""
     unit: str = ""  # the unit of value, threshold and margin: "s" or "m"
     enforcing: bool = True  # whether the shield ever stops the robot ("none" does not)
+    # an invalid reading's value is NaN on both paths ("none" reports its distance as it is)
+    _invalid_value_is_nan: bool = True
     scales: bool = False  # whether it scales the speed (and takes the nominal velocity)
 
     def __init__(self, robot_radius_m: float = 0.05, human_radius_m: float = 0.05) -> None:
@@ -242,9 +244,12 @@ class Shield(ABC):
         value = np.broadcast_to(value, shape)
         threshold = np.broadcast_to(threshold, shape)
         if not valid.all():
-            # a reading that is not finite, or whose difference overflows, has no threshold,
-            # as on the single-pair path (TTC's own would otherwise be its constant tt_stop)
+            # a reading that is not finite, or whose difference overflows, has no threshold
+            # and no value, as on the single-pair path (TTC's threshold would otherwise be its
+            # constant tt_stop, and a distance of coincident centres a number)
             threshold = np.where(valid, threshold, np.nan)
+            if self._invalid_value_is_nan:
+                value = np.where(valid, value, np.nan)
         with np.errstate(invalid="ignore"):  # inf - inf is NaN, which is flagged just below
             margin = value - threshold
         valid = valid & ~np.isnan(margin)  # the criterion could not be computed: stop

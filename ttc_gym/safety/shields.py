@@ -318,6 +318,7 @@ class NoShield(Shield):
     distance (m) as its value and never stops, not even on invalid sensor data."""
 
     name, unit, enforcing = "none", "m", False
+    _invalid_value_is_nan = False
 
     def decide(self, p_r, v_r, p_h, v_h) -> ShieldDecision:
         p_r, v_r = _as3("p_r", p_r), _as3("v_r", v_r)
