@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from ttc_gym.safety import _checks
 from ttc_gym.sim.kernels import dls_track
 from ttc_gym.sim.scene import ARM_JOINTS
+from ttc_gym.sim.views import LinkedViews
 
 # Joint speed limits of the Gen3 (reference: 80 deg/s large, 70 deg/s small actuators)
 JOINT_SPEED_LIMITS = np.array([1.3963] * 4 + [1.2218] * 3)
@@ -81,7 +82,7 @@ DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 """The TCP frame with the gripper pointing down (its z axis along world -z), x along world x."""
 
 
-class Gen3Controller:
+class Gen3Controller(LinkedViews):
     """Drives the Gen3 of a cell model along straight TCP segments (module docstring).
 
     Args:
@@ -145,19 +146,8 @@ class Gen3Controller:
         self._tcp_pos, self._tcp_mat = d.site_xpos[self.site], d.site_xmat[self.site]
         self._ctrl = d.ctrl[self._act]
 
+    # views of _jac_full and of data: a copy takes its own again (LinkedViews)
     _VIEWS = ("_jacp", "_jacr", "_tcp_pos", "_tcp_mat", "_ctrl")
-
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        for name in self._VIEWS:  # views (of _jac_full, of data): a copy must not lose that
-            del state[name]
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        """A copy (``copy.deepcopy`` of the env, a pickle) takes its views of its own
-        ``_jac_full`` and its own data again: NumPy copies a view as an array of its own."""
-        self.__dict__.update(state)
-        self._link()
 
     def reset(self, orientation: NDArray | None = None) -> None:
         """Hold the current pose: the commanded joints are the measured ones, no segment."""

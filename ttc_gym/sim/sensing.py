@@ -27,6 +27,7 @@ from ttc_gym.safety import SafetyMonitor, SphereSet, _checks
 from ttc_gym.sim.compiled_sets import CompiledSets
 from ttc_gym.sim.human_body import FOREARM_M, POLE, UPPER_ARM_M, HumanBody
 from ttc_gym.sim.kernels import whole_body_sets
+from ttc_gym.sim.views import LinkedViews
 
 SPHERE_SETS = ("effector", "whole_body")
 
@@ -173,7 +174,7 @@ class EffectorSensing(Sensing):
         return monitor.step(tcp[0], tcp[1], hand, hand_v)
 
 
-class WholeBodySensing(Sensing):
+class WholeBodySensing(LinkedViews, Sensing):
     """Every robot sphere against the whole arm: the hand, two forearm and two upper-arm
     spheres placed by the arm's kinematics from the sensed hand (their velocities are
     differences of their centres between ticks; the hand's is the motion model's)."""
@@ -224,19 +225,8 @@ class WholeBodySensing(Sensing):
             sets[2 * n_r + n :],
         )
 
+    # views of data and of _sets: a copy takes its own again (LinkedViews)
     _VIEWS = ("_kinematics", "_set_views")
-
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        for name in self._VIEWS:  # views (of data, of _sets): a copy takes its own again
-            del state[name]
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        """A copy (``copy.deepcopy`` of the env, a pickle) takes its views of its own data and
-        its own ``_sets``: NumPy copies a view as an array of its own."""
-        self.__dict__.update(state)
-        self._link()
 
     def reset(self) -> None:
         """Forget the arm's previous centres (the next tick's arm velocities are 0)."""
