@@ -21,6 +21,12 @@ from ttc_gym.safety.iso import (
     simplified_protective_distance,
 )
 from ttc_gym.safety.monitor import BatchSafetyMonitor, MonitorEvent, MonitorOutput, SafetyMonitor
+from ttc_gym.safety.registry import (
+    ALL_SHIELD_NAMES,
+    make_shield,
+    shield_defaults,
+    shield_parameters,
+)
 from ttc_gym.safety.scaled import SCALED_SHIELD_NAMES
 from ttc_gym.safety.scaling import iso_speed_scale, ttc_speed_scale
 from ttc_gym.safety.shields import (
@@ -32,15 +38,9 @@ from ttc_gym.safety.shields import (
     Shield,
     ShieldDecision,
     TTCShield,
-    make_shield,
-    shield_defaults,
-    shield_parameters,
 )
 from ttc_gym.safety.spheres import PairResult, SphereSet, min_distance, min_time_to_contact
 from ttc_gym.safety.ttc import time_to_contact, time_to_contact_pair
-
-ALL_SHIELD_NAMES: tuple[str, ...] = SHIELD_NAMES + SCALED_SHIELD_NAMES
-"""Every shield by name: the four stop-only ones, then the speed-scaling ones."""
 
 __all__ = [
     "ALL_SHIELD_NAMES",

@@ -26,7 +26,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
-from ttc_gym.safety.shields import BatchDecision, Shield, ShieldDecision, make_shield
+from ttc_gym.safety.registry import make_shield
+from ttc_gym.safety.shields import BatchDecision, Shield, ShieldDecision
 from ttc_gym.safety.spheres import SphereSet
 
 __all__ = ["RESUME_MODES", "BatchSafetyMonitor", "MonitorEvent", "MonitorOutput", "SafetyMonitor"]

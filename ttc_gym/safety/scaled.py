@@ -1,7 +1,7 @@
 """Speed-scaling shields: slow the robot instead of only stopping it.
 
 ``"ttc_scaled"``, ``"iso_scaled"`` and ``"fuzzy_iso_scaled"`` (built by name with
-:func:`~ttc_gym.safety.shields.make_shield`) decide, per tick, the largest fraction ``k`` of the
+:func:`~ttc_gym.safety.registry.make_shield`) decide, per tick, the largest fraction ``k`` of the
 nominal speed that keeps their criterion clear (:mod:`~ttc_gym.safety.scaling`): TTC above
 tt_stop; ISO/TS 15066's protective distance within the separation; the same with Fuzzy ISO's
 alpha (evaluated at the nominal motion). A decision reports ``value = k``, ``threshold =
