@@ -19,6 +19,16 @@ disk; the driver writes each into ``OUT/<trial>/`` whole, as the trial finishes.
 At the end ``OUT/grid.md`` and ``OUT/grid.json`` hold one row per trial (its settings, final
 and best evaluation return, decisions per second, wall time) and ``OUT/learning_curves.png`` the
 evaluation returns of every trial against the decisions trained.
+
+``--test-episodes N`` scores each trial's final model where it trained (on the pool or the
+cluster) on ``N`` episodes of the held-out ``"test"`` population from ``--test-seed`` (default
+100000, as ``ttc-gym evaluate``), under the trial's shield, and nearest-first on the same seeds
+here, once per shield (``OUT/nearest_<shield>/evaluation.json``). The table adds each trial's
+targets per minute with its 95 % CI, the paired difference to nearest-first on the same seeds,
+stops, the person's waits and contacts while moving; a second table sums up the trials that
+differ only in their seed (the mean of their paired differences, the lowest and the highest).
+A trial's ``test_evaluation.json`` has the schema of ``ttc-gym evaluate``; a trial finished
+before without one (or with other test settings) is scored here on a rerun.
 """
 
 from __future__ import annotations
@@ -41,7 +51,14 @@ from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fai
 
 GRID_FLAGS = ("--shields", "--seeds", "--grid", "--workers", "--ray")
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
-RETURNED = ("model.zip", "config.yml", "eval/evaluations.npz", "learning_curve.png")
+RETURNED = (
+    "model.zip",
+    "config.yml",
+    "eval/evaluations.npz",
+    "learning_curve.png",
+    "test_evaluation.json",
+)
+TEST_SEED = 100_000
 
 
 @dataclass(frozen=True)
@@ -56,6 +73,8 @@ class Trial:
     hyperparams: str  # the YAML text of the hyperparameter file (no shared disk needed)
     eval_freq: int
     eval_episodes: int
+    test_episodes: int = 0  # 0: no test evaluation
+    test_seed: int = TEST_SEED
 
     @property
     def name(self) -> str:
@@ -80,9 +99,38 @@ def run_trial(trial: Trial) -> dict:
             tensorboard=False, verbose=0,
         )  # fmt: skip
         run = tmp / "run"
+        if trial.test_episodes:
+            doc = test_evaluation(run / "model.zip", trial.test_episodes, trial.test_seed)
+            doc["planner"] = f"{trial.name}/model.zip"  # as in OUT, not this temporary folder
+            (run / "test_evaluation.json").write_text(json.dumps(doc, indent=2) + "\n")
         files = {name: (run / name).read_bytes() for name in RETURNED if (run / name).exists()}
     config = yaml.safe_load(files["config.yml"])
     return {"trial": trial.name, "files": files, **_summary(config, files)}
+
+
+def test_env_kwargs(config: dict) -> dict:
+    """The env settings a run's model is scored with: its training env's, on the ``"test"``
+    people (its reward weights do not change what is measured)."""
+    kw = {k: v for k, v in config["env_kwargs"].items() if k not in ("shield", "interaction")}
+    kw.pop("reward_weights", None)
+    return {**kw, "population": "test"}
+
+
+def test_evaluation(model: Path, episodes: int, seed: int, workers: int = 1) -> dict:
+    """``ttc-gym evaluate`` of the model beside its run's ``config.yml`` on the test people,
+    under the shield and interaction it trained with."""
+    from ttc_gym.agents.evaluate import evaluate
+
+    config = yaml.safe_load((model.parent / "config.yml").read_text())
+    kw = config["env_kwargs"]
+    env_kwargs = test_env_kwargs(config)
+    return evaluate(
+        str(model), kw["shield"], kw["interaction"], episodes, seed, workers, env_kwargs
+    )
+
+
+def _test_matches(doc: dict | None, episodes: int, seed: int) -> bool:
+    return doc is not None and doc["episodes"] == episodes and doc["seed"] == seed
 
 
 def _summary(config: dict, files: dict) -> dict:
@@ -122,6 +170,8 @@ def trials(args, hyperparams_text: str) -> list[Trial]:
             hyperparams_text,
             args.eval_freq,
             args.eval_episodes,
+            args.test_episodes or 0,
+            args.test_seed,
         )
         for shield, seed, combo in itertools.product(
             args.shields, args.seeds, itertools.product(*grid)
@@ -165,16 +215,24 @@ def parse(argv: list[str]):
     p.add_argument("--hyperparams", type=Path, default=single.HYPERPARAMS)
     p.add_argument("--eval-freq", type=int, default=5000)
     p.add_argument("--eval-episodes", type=int, default=10)
+    p.add_argument(
+        "--test-episodes",
+        type=int,
+        help="score each final model on this many episodes of the test people (default: none)",
+    )
+    p.add_argument("--test-seed", type=int, default=TEST_SEED, help="their first seed")
     p.add_argument("--workers", type=int, help="local processes (default 1)")
     p.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster: auto or HOST:PORT")
     p.add_argument("--out", type=Path, default=Path("runs") / "grid")
     args = p.parse_args(argv)
     if args.workers is not None and args.ray is not None:
         fail("--workers and --ray exclude each other (Ray schedules one CPU per trial)")
-    for name in ("timesteps", "workers", "eval_freq", "eval_episodes"):
+    for name in ("timesteps", "workers", "eval_freq", "eval_episodes", "test_episodes"):
         v = getattr(args, name)
         if v is not None and v < 1:
             fail(f"--{name.replace('_', '-')} must be >= 1, got {v}")
+    if args.test_seed < 0:
+        fail(f"--test-seed must be >= 0, got {args.test_seed}")
     return args
 
 
@@ -208,27 +266,103 @@ def write_trial(out: Path, result: dict) -> None:
     atomic_write_bytes(folder / "config.yml", result["files"]["config.yml"])  # last: done
 
 
-def collect(out: Path, names: list[str]) -> list[dict]:
+def collect(out: Path, names: list[str], nearest: dict[str, dict] | None = None) -> list[dict]:
+    """The rows of the trials ``names`` from their folders; with ``nearest`` (nearest-first's
+    test evaluation per shield), each trial's test scores paired with it."""
     rows = []
     for name in names:
         folder = out / name
         files = {n: (folder / n).read_bytes() for n in RETURNED if (folder / n).exists()}
-        rows.append({"trial": name, **_summary(yaml.safe_load(files["config.yml"]), files)})
+        row = {"trial": name, **_summary(yaml.safe_load(files["config.yml"]), files)}
+        doc = json.loads(files["test_evaluation.json"]) if "test_evaluation.json" in files else None
+        if doc is not None and nearest is not None and row["shield"] in nearest:
+            row["test"] = _test_row(doc, nearest[row["shield"]])
+        rows.append(row)
     return rows
 
 
+def _test_row(doc: dict, ref: dict) -> dict:
+    """A trial's test scores: its means, and its targets per minute paired with nearest-first's
+    on the same seeds."""
+    from ttc_gym.benchmarks.planners_report import paired_difference
+
+    keys = ("targets_per_min", "n_stops", "human_wait_s", "contacts_moving")
+    m, r = doc["metrics"], ref["metrics"]
+    return {
+        "episodes": doc["episodes"],
+        "seed": doc["seed"],
+        **{k: m[k] for k in keys},
+        "nearest": {k: r[k] for k in keys},
+        "minus_nearest": paired_difference(doc, ref),
+    }
+
+
 def table(rows: list[dict]) -> str:
-    lines = [
+    tested = any("test" in r for r in rows)
+    head = (
         "| trial | shield | seed | decisions | final return | best return | decisions / s "
-        "| wall (min) |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+        "| wall (min) |"
+    )
+    rule = "|---|---|---|---|---|---|---|---|"
+    if tested:
+        head += (
+            " test targets / min | minus nearest-first, paired | stops (nearest) "
+            "| human wait, s (nearest) | contacts moving |"
+        )
+        rule += "---|---|---|---|---|"
+    lines = [head, rule]
     for r in rows:
         fin = "-" if r["final_return"] is None else f"{r['final_return']:.2f}"
         best = "-" if r["best_return"] is None else f"{r['best_return']:.2f}"
-        lines.append(
+        line = (
             f"| {r['trial']} | {r['shield']} | {r['seed']} | {r['decisions']} | {fin} | {best} "
             f"| {r['decisions_per_s']:.1f} | {r['wall_s'] / 60:.1f} |"
+        )
+        if tested:
+            line += _test_cells(r.get("test"))
+        lines.append(line)
+    out = "\n".join(lines) + "\n"
+    if tested:
+        out += "\n" + _over_seeds(rows)
+    return out
+
+
+def _test_cells(t: dict | None) -> str:
+    if t is None:
+        return " - | - | - | - | - |"
+    tp, d, n = t["targets_per_min"], t["minus_nearest"], t["nearest"]
+    rel = 100.0 * d["mean"] / n["targets_per_min"]["mean"]
+    return (
+        f" {tp['mean']:.2f} [{tp['ci95'][0]:.2f}, {tp['ci95'][1]:.2f}] "
+        f"| {d['mean']:+.2f} [{d['ci95'][0]:+.2f}, {d['ci95'][1]:+.2f}] ({rel:+.1f} %) "
+        f"| {t['n_stops']['mean']:.2f} ({n['n_stops']['mean']:.2f}) "
+        f"| {t['human_wait_s']['mean']:.1f} ({n['human_wait_s']['mean']:.1f}) "
+        f"| {t['contacts_moving']['mean']:.2f} |"
+    )
+
+
+def _over_seeds(rows: list[dict]) -> str:
+    """The trials that differ only in their seed, summed up: the mean of their paired
+    differences to nearest-first on the test people, and the lowest and highest."""
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        if "test" in r:
+            settings = r["trial"].replace(f"_seed{r['seed']}", "", 1)
+            groups.setdefault(settings, []).append(r)
+    lines = [
+        "| settings | seeds | test targets / min, mean over seeds | minus nearest-first: mean "
+        "over seeds [lowest, highest] |",
+        "|---|---|---|---|",
+    ]
+    for settings, members in groups.items():
+        diffs = [m["test"]["minus_nearest"]["mean"] for m in members]
+        scores = [m["test"]["targets_per_min"]["mean"] for m in members]
+        ref = members[0]["test"]["nearest"]["targets_per_min"]["mean"]
+        mean = sum(diffs) / len(diffs)
+        lines.append(
+            f"| {settings} | {', '.join(str(m['seed']) for m in members)} "
+            f"| {sum(scores) / len(scores):.2f} | {mean:+.2f} ({100 * mean / ref:+.1f} %) "
+            f"[{min(diffs):+.2f}, {max(diffs):+.2f}] |"
         )
     return "\n".join(lines) + "\n"
 
@@ -286,7 +420,10 @@ def main(argv: list[str] | None = None):
         for f in report.failures:
             print(f"error: trial {f.unit.name} failed: {f.error}", file=sys.stderr)
         return 1
-    rows = collect(args.out, names)
+    nearest = None
+    if args.test_episodes:
+        nearest = score_on_test(args, todo)
+    rows = collect(args.out, names, nearest)
     doc = {
         "backend": f"ray {args.ray}" if ray else f"local pool, {args.workers or 1} workers",
         "wall_s": time.perf_counter() - t0,
@@ -297,6 +434,44 @@ def main(argv: list[str] | None = None):
     atomic_write_bytes(args.out / "learning_curves.png", curves_png(rows))
     sys.stdout.write(table(rows))
     return 0
+
+
+def score_on_test(args, todo: list[Trial]) -> dict[str, dict]:
+    """The test evaluations the table pairs, made here where a trial has none that matches
+    (it finished before without one): each trial's, and nearest-first's per shield (kept in
+    ``OUT/nearest_<shield>/``, made again when its settings differ). Returns nearest-first's
+    by shield."""
+    from ttc_gym.agents.evaluate import evaluate
+
+    n, seed, workers = args.test_episodes, args.test_seed, args.workers or 1
+    nearest: dict[str, dict] = {}
+    for t in todo:
+        folder = args.out / t.name
+        path = folder / "test_evaluation.json"
+        doc = json.loads(path.read_text()) if path.exists() else None
+        if not _test_matches(doc, n, seed):
+            print(f"  {t.name}: scoring on {n} test episodes", flush=True)
+            doc = test_evaluation(folder / "model.zip", n, seed, workers)
+            doc["planner"] = f"{t.name}/model.zip"  # as a trial scored where it ran names it
+            atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
+        if t.shield in nearest:
+            continue
+        ref_path = args.out / f"nearest_{t.shield}" / "evaluation.json"
+        ref = json.loads(ref_path.read_text()) if ref_path.exists() else None
+        config = yaml.safe_load((folder / "config.yml").read_text())
+        kw = test_env_kwargs(config)
+        settings = (t.interaction, kw)
+        if (
+            not _test_matches(ref, n, seed)
+            or (ref["interaction"], ref.get("env_kwargs")) != settings
+        ):
+            print(f"  nearest-first under {t.shield}: {n} test episodes", flush=True)
+            ref = evaluate("nearest", t.shield, t.interaction, n, seed, workers, kw)
+            ref["env_kwargs"] = kw  # what it was scored with, to know when it is stale
+            ref_path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(ref_path, json.dumps(ref, indent=2) + "\n")
+        nearest[t.shield] = ref
+    return nearest
 
 
 if __name__ == "__main__":

@@ -1,7 +1,9 @@
 """``ttc-gym train`` with a set of trials: the same models on a local pool and on Ray, a rerun
-that goes on, one-line errors that write nothing."""
+that goes on, each model scored on the test people beside nearest-first, one-line errors that
+write nothing."""
 
 import json
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -9,11 +11,15 @@ from pathlib import Path
 
 import pytest
 import yaml
+from ttc_gym.agents.evaluate import evaluate
 from ttc_gym.benchmarks import train_grid
 
 from tests.agents.tiny import TINY_HYPERPARAMS
+from ttc_gym.utils.stats import mean_ci95
 
 ROOT = Path(__file__).parents[2]
+NAMES = ["ttc_seed0_learning_rate=0.001", "ttc_seed0_learning_rate=0.0003"]
+TESTED = ("--test-episodes", "2", "--test-seed", "100003")
 
 
 def cmd(hp, out, *extra):
@@ -34,7 +40,7 @@ def hp(tmp_path_factory):
 @pytest.fixture(scope="module")
 def local(hp, tmp_path_factory):
     out = tmp_path_factory.mktemp("grid") / "local"
-    run = subprocess.run(cmd(hp, out, "--workers", "2"), cwd=ROOT, capture_output=True,
+    run = subprocess.run(cmd(hp, out, "--workers", "2", *TESTED), cwd=ROOT, capture_output=True,
                          text=True, timeout=300)  # fmt: skip
     assert run.returncode == 0, run.stderr
     return out
@@ -62,20 +68,72 @@ def test_each_trial_is_a_whole_run_and_the_set_is_tabled(local):
 
 def test_a_rerun_keeps_the_finished_trials(local, hp):
     before = {p: p.read_bytes() for p in local.rglob("model.zip")}
-    run = subprocess.run(cmd(hp, local), cwd=ROOT, capture_output=True, text=True, timeout=120)
+    tests = {p: p.read_bytes() for p in local.rglob("*evaluation.json")}
+    run = subprocess.run(cmd(hp, local, *TESTED), cwd=ROOT, capture_output=True, text=True,
+                         timeout=120)  # fmt: skip
     assert run.returncode == 0, run.stderr
-    assert "2 trials, 2 done before" in run.stdout
+    assert "2 trials, 2 done before" in run.stdout and "scoring" not in run.stdout
     assert {p: p.read_bytes() for p in local.rglob("model.zip")} == before
+    assert {p: p.read_bytes() for p in local.rglob("*evaluation.json")} == tests  # not redone
+
+
+def test_each_model_is_scored_on_the_test_people_as_ttc_gym_evaluate_scores_it(local):
+    ref = json.loads((local / "nearest_ttc" / "evaluation.json").read_text())
+    assert (ref["planner"], ref["population"], ref["episodes"], ref["seed"]) == (
+        "nearest", "test", 2, 100003,
+    )  # fmt: skip
+    rows = {t["trial"]: t for t in json.loads((local / "grid.json").read_text())["trials"]}
+    for name in NAMES:
+        doc = json.loads((local / name / "test_evaluation.json").read_text())
+        assert (doc["shield"], doc["population"], doc["interaction"]) == ("ttc", "test", "high")
+        assert [r["seed"] for r in doc["per_episode"]] == [100003, 100004]
+        assert doc["planner"] == f"{name}/model.zip"
+        # the same model, scored here as `ttc-gym evaluate` scores it: the same episodes
+        again = evaluate(
+            str(local / name / "model.zip"), "ttc", "high", 2, 100003, 1,
+            {"max_episode_s": 20.0, "population": "test"},
+        )  # fmt: skip
+        assert again["per_episode"] == doc["per_episode"]
+        # the paired difference, by hand from the two evaluations' episodes
+        diffs = [
+            a["targets_per_min"] - b["targets_per_min"]
+            for a, b in zip(doc["per_episode"], ref["per_episode"], strict=True)
+        ]
+        assert rows[name]["test"]["minus_nearest"] == mean_ci95(diffs)
+        assert rows[name]["test"]["targets_per_min"] == doc["metrics"]["targets_per_min"]
+    md = (local / "grid.md").read_text()
+    assert "minus nearest-first, paired" in md and "| ttc_learning_rate=0.001 | 0 |" in md
+
+
+def test_other_test_settings_score_the_finished_trials_again(local, hp, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(local, out)
+    models = {p.relative_to(out): p.read_bytes() for p in out.rglob("model.zip")}
+    run = subprocess.run(cmd(hp, out, "--test-episodes", "1", "--test-seed", "100007"),
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert "2 trials, 2 done before" in run.stdout and run.stdout.count("scoring") == 2
+    assert {p.relative_to(out): p.read_bytes() for p in out.rglob("model.zip")} == models
+    for path in [
+        *(out / n / "test_evaluation.json" for n in NAMES),
+        out / "nearest_ttc" / "evaluation.json",
+    ]:
+        doc = json.loads(path.read_text())
+        assert [r["seed"] for r in doc["per_episode"]] == [100007]
 
 
 def test_ray_trains_the_very_models_of_the_local_pool(local, hp, tmp_path, ray_cluster):
     address, env, _ = ray_cluster
     out = tmp_path / "ray"
-    run = subprocess.run(cmd(hp, out, "--ray", address), cwd=ROOT, capture_output=True,
-                         text=True, timeout=300, env=env)  # fmt: skip
+    run = subprocess.run(cmd(hp, out, "--ray", address, *TESTED), cwd=ROOT,
+                         capture_output=True, text=True, timeout=300, env=env)  # fmt: skip
     assert run.returncode == 0, run.stderr
-    for name in ("ttc_seed0_learning_rate=0.001", "ttc_seed0_learning_rate=0.0003"):
+    for name in NAMES:
         assert weights(out / name) == weights(local / name)
+        # scored on the cluster, where it trained: the same episodes as on the local pool
+        assert (out / name / "test_evaluation.json").read_bytes() == (
+            local / name / "test_evaluation.json"
+        ).read_bytes()
     doc = json.loads((out / "grid.json").read_text())
     assert doc["backend"] == f"ray {address}"
 
@@ -87,6 +145,8 @@ def test_ray_trains_the_very_models_of_the_local_pool(local, hp, tmp_path, ray_c
         (["--grid", "learning_rate"], "--grid must be NAME=V1,V2"),
         (["--shields", "ttc,bogus"], "'bogus' is not one of"),
         (["--workers", "2", "--ray", "auto"], "exclude each other"),
+        (["--test-episodes", "0"], "--test-episodes must be >= 1, got 0"),
+        (["--test-episodes", "2", "--test-seed", "-1"], "--test-seed must be >= 0, got -1"),
     ],
 )
 def test_bad_settings_are_one_line_and_write_nothing(hp, tmp_path, extra, message):
