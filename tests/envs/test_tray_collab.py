@@ -274,7 +274,7 @@ def test_a_deep_copy_continues_bit_for_bit(kw):
     c = twin.unwrapped.cell.controller
     assert np.shares_memory(c._jacp, c._jac_full) and np.shares_memory(c._jacr, c._jac_full)
     sensing, data = twin.unwrapped.cell.sensing, twin.unwrapped.data
-    for view in getattr(sensing, "_kinematics", ()):  # the whole-body sensing's views
+    for view in sensing._kinematics:  # every sensing's views of the data
         assert any(np.shares_memory(view, a) for a in (data.site_xpos, data.cvel, data.subtree_com))
     for view in getattr(sensing, "_set_views", ()):
         assert np.shares_memory(view, sensing._sets)

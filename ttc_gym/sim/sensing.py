@@ -73,7 +73,7 @@ def add_robot_spheres(spec: mujoco.MjSpec) -> None:
         )
 
 
-class Sensing:
+class Sensing(LinkedViews):
     """What a shield sees of the cell, for one sphere set: a strategy chosen once, at
     construction (:func:`make_sensing`), so the tick never asks which set it runs.
 
@@ -115,6 +115,17 @@ class Sensing:
         self._tcp = self.site_ids[0]
         self._tcp_body = self.body_ids[0]
         self._tcp_root = self.root_ids[0]
+        Sensing._link(self)  # the base's views (a subclass takes its own once its arrays exist)
+
+    def _link(self) -> None:
+        """The data's arrays the tick reads, taken once (an attribute of ``MjData`` makes a new
+        view at every read, about 0.3 us; MuJoCo's arrays stay where they are for the life of
+        the data)."""
+        d = self.data
+        self._kinematics = (d.site_xpos, d.cvel, d.subtree_com)
+
+    # views of data: a copy takes its own again (LinkedViews)
+    _VIEWS = ("_kinematics",)
 
     def reset(self) -> None:
         """Forget what the previous tick saw (a new run starts)."""
@@ -127,10 +138,10 @@ class Sensing:
 
     def tcp_floats(self) -> tuple[list[float], list[float]]:
         """:meth:`tcp` as lists of floats (the per-tick path: no small NumPy arrays)."""
-        d = self.data
-        p = d.site_xpos[self._tcp].tolist()
-        w0, w1, w2, v0, v1, v2 = d.cvel[self._tcp_body].tolist()
-        c0, c1, c2 = d.subtree_com[self._tcp_root].tolist()
+        site_xpos, cvel, subtree_com = self._kinematics
+        p = site_xpos[self._tcp].tolist()
+        w0, w1, w2, v0, v1, v2 = cvel[self._tcp_body].tolist()
+        c0, c1, c2 = subtree_com[self._tcp_root].tolist()
         r0, r1, r2 = p[0] - c0, p[1] - c1, p[2] - c2
         # v + w x r (np.cross costs ~10 us a call)
         return p, [v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0]
@@ -174,7 +185,7 @@ class EffectorSensing(Sensing):
         return monitor.step(tcp[0], tcp[1], hand, hand_v)
 
 
-class WholeBodySensing(LinkedViews, Sensing):
+class WholeBodySensing(Sensing):
     """Every robot sphere against the whole arm: the hand, two forearm and two upper-arm
     spheres placed by the arm's kinematics from the sensed hand (their velocities are
     differences of their centres between ticks; the hand's is the motion model's)."""
@@ -212,11 +223,9 @@ class WholeBodySensing(LinkedViews, Sensing):
         self._link()
 
     def _link(self) -> None:
-        """The views the tick reads and writes, taken once: of the data's arrays (an attribute
-        of ``MjData`` makes a new view at every read, about 0.3 us; MuJoCo's arrays stay where
-        they are for the life of the data), and the four sets' rows of ``_sets``."""
-        d = self.data
-        self._kinematics = (d.site_xpos, d.cvel, d.subtree_com)
+        """The data's views (:meth:`Sensing._link`) and the four sets' rows of ``_sets``, which
+        the tick writes."""
+        super()._link()
         n_r, n, sets = len(self.site_ids), len(self.human_radii), self._sets
         self._set_views = (
             sets[:n_r],
@@ -226,7 +235,7 @@ class WholeBodySensing(LinkedViews, Sensing):
         )
 
     # views of data and of _sets: a copy takes its own again (LinkedViews)
-    _VIEWS = ("_kinematics", "_set_views")
+    _VIEWS = (*Sensing._VIEWS, "_set_views")
 
     def reset(self) -> None:
         """Forget the arm's previous centres (the next tick's arm velocities are 0)."""
