@@ -44,7 +44,7 @@ def _collect(model, n_steps: int) -> _Count:
     return cb
 
 
-@pytest.mark.parametrize("n", [12, 14])  # 14: the rollout's last step ends an episode
+@pytest.mark.parametrize("n", [12, 13])  # 13: the rollout's last step ends an episode
 def test_one_env_fills_the_buffer_of_sb3s_own_loop_bit_for_bit(n):
     hp = {"n_steps": n, "batch_size": n // 2, "n_epochs": 1, "device": "cpu"}
     sb3 = MaskablePPO("MlpPolicy", _vec(1, 3, free=False), seed=1, **hp)
@@ -68,8 +68,9 @@ def test_one_env_fills_the_buffer_of_sb3s_own_loop_bit_for_bit(n):
     assert free.num_timesteps == sb3.num_timesteps == n and cb.n_calls == sb3_cb.n_calls == n
     assert np.array_equal(free._last_obs, sb3._last_obs)
     assert np.array_equal(free._last_episode_starts, sb3._last_episode_starts)
-    # (which n ends an episode on its last step depends on the physics: 14 at the 10 ms default)
-    assert bool(sb3._last_episode_starts[0]) == (n == 14)
+    # (which n ends an episode on its last step depends on the physics and the person: 13 at
+    # the 10 ms default, with a person who sees the tray)
+    assert bool(sb3._last_episode_starts[0]) == (n == 13)
 
 
 def test_the_policys_draws_leave_the_trainers_random_stream_alone():

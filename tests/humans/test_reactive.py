@@ -282,3 +282,103 @@ def test_a_hand_caught_inside_a_stopped_robot_gets_out_and_goes_on():
     out = next(k for k, s in enumerate(steps) if scene.separation(s.position) > 0)
     assert out * DT < 1.0
     assert np.linalg.norm(steps[-1].position - REST) < 1e-6  # and then home
+
+
+def run_until(scene, done, seconds=20.0):
+    """Step ``scene`` until ``done()``; the steps taken."""
+    steps = []
+    for _ in range(round(seconds / DT)):
+        steps.append(scene.step())
+        if done():
+            return steps
+    raise AssertionError("the condition was never reached")
+
+
+def heading_for_a_compartment(human):
+    head = human.plan[0]
+    return head[0] == "reach" and head[2] == "compartment" and human.follower is not None
+
+
+def test_a_compartment_the_robot_fills_meanwhile_is_given_up_with_the_token_in_hand():
+    # the person insisted on a compartment and the robot got there first: without a look at the
+    # tray, it went on reaching for a full compartment (a wasted reach, and beside a working
+    # robot a loop of reach, stop, withdraw and resume: 200 stops in one Fuzzy ISO episode)
+    human = ReactiveCoWorker(fixed=CALM | {"correction_latency_s": 0.15}, noise_std_mps=0.0)
+    scene = Scene(human, [[0.0, -0.8, 0.3]])
+    run_until(scene, lambda: heading_for_a_compartment(human))
+    first = human.target
+    scene.occupancy[first] = True  # the robot places its token there
+    steps = run_until(scene, lambda: human.target != first, seconds=0.2)
+    assert len(steps) * DT <= 0.15 + DT + 1e-9  # at the next look
+    second = human.target
+    assert second >= 0 and not scene.occupancy[second] and human.counts["retargets"] == 1
+    assert human.plan[0][2] == "compartment"  # straight on, no trip back to the feeder
+    steps = run_until(scene, lambda: scene.occupancy[second], seconds=6.0)
+    assert [s.filled for s in steps if s.filled >= 0] == [second]
+
+
+def test_a_compartment_filled_as_the_hand_places_is_not_counted_and_another_is_filled():
+    human = ReactiveCoWorker(fixed=CALM, noise_std_mps=0.0)
+    scene = Scene(human, [[0.0, -0.8, 0.3]])
+    run_until(scene, lambda: human.plan[0][0] == "hold" and human.plan[0][2] == "place")
+    first = human.target
+    scene.occupancy[first] = True
+    steps = run_until(scene, lambda: human.target not in (first, -1), seconds=1.0)
+    assert all(s.filled < 0 for s in steps) and human.counts["retargets"] == 1
+    assert human.plan[0][2] == "compartment"  # the token still in hand
+    second = human.target
+    steps = run_until(scene, lambda: scene.occupancy[second], seconds=6.0)
+    assert [s.filled for s in steps if s.filled >= 0] == [second]
+
+
+def test_the_resume_waits_until_the_work_beside_the_stopped_robot_is_done():
+    # resumed while its next placement lies nearer the robot than where its hand stopped it,
+    # the person would stop the robot again on the way there: it places first, then resumes
+    human = ReactiveCoWorker(fixed=CALM | {"reaction_time_s": 0.3}, noise_std_mps=0.0)
+    scene = Scene(human, [[0.0, -0.8, 0.3]])
+    run_until(scene, lambda: heading_for_a_compartment(human))
+    k = human.target
+    goal = scene.lay.compartments[k] + (0.0, 0.0, HOVER_M)
+    out = (goal - scene.hand) * (1.0, 1.0, 0.0)
+    out /= np.linalg.norm(out)
+    scene.spheres = np.array([goal + 0.19 * out])  # beyond the compartment: 10 cm from the goal
+    human.seen = None  # the robot was put there, not seen moving there
+    scene.stopped = True
+    stop_gap = scene.separation(scene.hand)
+    assert stop_gap >= 0.2 + 0.05  # the hand far enough to resume at once, were it not for k
+    steps = scene.run(6.0)
+    resumed = [i for i, s in enumerate(steps) if s.resume]
+    placed = [i for i, s in enumerate(steps) if s.filled == k]
+    assert placed and resumed, (placed, resumed)
+    assert resumed[0] > placed[0]
+    assert min_gap(scene, steps) > 0.0
+    assert scene.separation(steps[resumed[0]].position) >= 0.2 - 1e-6
+
+
+def test_a_person_kept_waiting_beside_the_stopped_robot_withdraws_and_resumes_it():
+    # the stopped robot takes both free compartments and stands 15 cm from the feeder and from
+    # the rest position: waiting there, the hand never got 0.2 m away to give the resume
+    # command (a whole episode stopped)
+    human = ReactiveCoWorker(fixed=CALM | {"reaction_time_s": 0.3}, noise_std_mps=0.0)
+    scene = Scene(human, [[0.0, -0.8, 0.3]], interaction="high")
+    free = [3, 7]
+    scene.occupancy[:] = True
+    scene.occupancy[free] = False
+    feeder = FEEDER + (0.0, 0.0, HOVER_M)
+    mid, half = 0.5 * (feeder + REST), 0.5 * (feeder - REST)
+    side = np.array([half[1], -half[0], 0.0]) / np.linalg.norm(half[:2])  # towards the tray
+    near = mid + side * np.sqrt(0.24**2 - half @ half)  # 0.24 m from both: a 15 cm gap
+    taken = [scene.lay.compartments[k] + (0.0, 0.0, HOVER_M + 0.07) for k in free]
+    scene.spheres = np.array([*taken, near])
+    scene.lay = layout("high", np.full(3, 0.04))
+    human.layout = scene.lay
+    scene.stopped = True  # since a while: its withdrawal done, where the hand then was
+    human.was_stopped, human.lamp, human.stop_gap = True, True, 0.3
+    for point in (feeder, REST):
+        assert scene.separation(point) == pytest.approx(0.15)
+    steps = scene.run(20.0)
+    resumed = [i for i, s in enumerate(steps) if s.resume]
+    assert resumed, "the person never gave the resume command"
+    assert scene.separation(steps[resumed[0]].position) >= 0.2 - 1e-6
+    assert min_gap(scene, steps) > 0.0
+    assert not scene.occupancy[free].any()  # it could not fill them: the robot is there

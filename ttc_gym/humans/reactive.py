@@ -36,7 +36,15 @@ their sources and ranges: :mod:`~ttc_gym.humans.population`):
    the stopped robot and gives the resume command once its hand has been ``withdraw_m`` away
    for ``reaction_time_s``; for ``caution_s`` its comfort distance is ``caution_gain`` times
    larger.
-7. **A population**: every parameter is drawn per episode from a
+7. **A compartment filled meanwhile.** At every look the person also sees the tray: a
+   compartment its reach (or its place) is for that the robot has filled meanwhile is given
+   up for another, the token still in hand (online corrections of a reach to a target that
+   changes start 100-200 ms after the change is seen, the ``correction_latency_s`` of every
+   look). Without it, a person who insisted on a compartment the robot filled first went on
+   reaching for it: a wasted reach in 78 % of the test episodes (1.8 s per episode), and,
+   where the robot worked beside that compartment, a loop of reach, stop, withdraw, resume
+   that ran to 200 stops in an episode under Fuzzy ISO.
+8. **A population**: every parameter is drawn per episode from a
    :class:`~ttc_gym.humans.population.Population` (``"train"`` or the held-out ``"test"``),
    by the env's seed; ``fixed`` fixes some (or all) of them.
 """
@@ -158,7 +166,9 @@ class ReactiveCoWorker(HumanModel):
         self.looks, self.failed_look = 0, -1  # looks so far; the look of the last failed plan
         self.stop_times: list[float] = []  # when the recent safety stops began, s
         self.was_stopped = False
-        self.counts = {"startles": 0, "lapses": 0, "yields": 0, "replans": 0}
+        self.lamp = False  # the stop lamp at the last tick
+        self.stop_gap = 0.0  # the hand's gap to the robot when the lamp last lit, m
+        self.counts = {"startles": 0, "lapses": 0, "yields": 0, "replans": 0, "retargets": 0}
         self._hold(self.rng.uniform(0.2, 0.8) * p.pause_s, "choose")
         return np.array(self.pos)
 
@@ -174,6 +184,11 @@ class ReactiveCoWorker(HumanModel):
         """Look at the robot: its spheres, their velocities (from the last look), the nearest
         part; may start a startle, a withdrawal, a yield, or give up a blocked path."""
         self.looks += 1
+        # 7. the tray: the compartment this reach (or this place) is for was filled meanwhile
+        kind = self.plan[0][2] if self.plan[0][0] == "reach" else ""
+        if kind == "compartment" and self.target >= 0 and world.occupancy[self.target]:
+            self.counts["retargets"] += 1
+            self._choose(world, avoid=self.target, from_reach=True)
         c = world.robot_spheres_m
         if c is None or len(self.layout.robot_radii_m) == 0:
             return
@@ -215,11 +230,14 @@ class ReactiveCoWorker(HumanModel):
             self.caution_until = t + p.caution_s
             # stopped again and again, the person backs off further each time
             withdraw = min(
-                self.resume_policy.withdraw_m + BACK_OFF_M * (len(self.stop_times) - 1), 0.5
+                self.resume_policy.withdraw_m + BACK_OFF_M * max(len(self.stop_times) - 1, 0), 0.5
             )
             # once per stop: a hand near the robot withdraws, then the person goes on with its
-            # work around the stopped robot (which is safe to work beside)
-            if new_stop and world.separation_m < withdraw and kind != "withdraw":
+            # work around the stopped robot (which is safe to work beside); kept waiting beside
+            # it (its compartment taken by the robot, or no path), the hand withdraws again, to
+            # where the person can give the resume command
+            waits = self.waited_s > 0.0 and world.separation_m < self.resume_policy.withdraw_m
+            if ((new_stop and world.separation_m < withdraw) or waits) and kind != "withdraw":
                 goal = hand + away * (withdraw + 0.03 - max(gap, 0.0))
                 goal[2] = min(max(goal[2], 0.06), 0.6)
                 self._interrupt()
@@ -401,9 +419,43 @@ class ReactiveCoWorker(HumanModel):
         self.blocked = False
         return True
 
+    def wants_resume(self, world: WorldView) -> bool:
+        """The resume command (:class:`~ttc_gym.humans.base.ResumePolicy`), held back while the
+        person's work of the moment lies beside the stopped robot (6.)."""
+        if world.robot_stopped and self._work_beside_robot():
+            self._resume.since = None  # the reaction time counts once the work there is done
+            return False
+        return self._resume(world)
+
+    def _work_beside_robot(self) -> bool:
+        """Whether the point the person works at next (the compartment or feeder its plan
+        reaches for, or the hand itself while it picks or places) is nearer the robot than
+        the hand was when the lamp last lit (resumed now, the robot would stop again), and the
+        work there can be done: not while the person waits for a path, nor where the stopped
+        robot takes the point (then only the robot moving on frees it)."""
+        if self.waited_s > 0.0:
+            return False
+        point = None
+        for item in self.plan:
+            if item[0] == "reach":
+                if item[2] in ("compartment", "feeder"):
+                    point = item[1]
+                elif item[2] == "withdraw":
+                    continue
+            elif item[2] in ("place", "picked"):
+                point = np.array(self.pos)
+            break
+        if point is None:
+            return False
+        gap = point_clearance(point, *self.bodies) - self.layout.hand_radius_m
+        return GOAL_GAP_M <= gap < self.stop_gap
+
     def step(self, world: WorldView) -> HumanStep:
         dt, t = self.dt_s, world.time_s
         event, filled, waiting = "", -1, False
+        if world.robot_stopped and not self.lamp:
+            self.stop_gap = world.separation_m
+        self.lamp = world.robot_stopped
         if t >= self.next_look - 1e-9:
             self._look(world)
             self.next_look = t + self.person.correction_latency_s
@@ -473,15 +525,17 @@ class ReactiveCoWorker(HumanModel):
             if self.hold_t >= seconds - 1e-9:
                 self.plan.pop(0)
                 self.hold_t = 0.0
-                if ev == "place":
-                    k = self.target
-                    if k >= 0 and not world.occupancy[k]:
-                        filled = k
-                    self.target = -1
-                if ev == "choose" or not self.plan:
-                    self._choose(world)
-                elif ev == "picked" and self.target >= 0 and world.occupancy[self.target]:
-                    self._choose(world, from_reach=True)
+                if ev == "place" and self.target >= 0 and world.occupancy[self.target]:
+                    # 7. filled as the hand got there: another compartment, the token in hand
+                    self.counts["retargets"] += 1
+                    self._choose(world, avoid=self.target, from_reach=True)
+                else:
+                    if ev == "place":
+                        filled, self.target = self.target, -1
+                    if ev == "choose" or not self.plan:
+                        self._choose(world)
+                    elif ev == "picked" and self.target >= 0 and world.occupancy[self.target]:
+                        self._choose(world, from_reach=True)
         n = self._noise_step()
         return HumanStep(
             np.array(self._hand()), np.array([vel[0] + n[0], vel[1] + n[1], vel[2] + n[2]]),
