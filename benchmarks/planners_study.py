@@ -2,6 +2,7 @@
 
     python -m ttc_gym.benchmarks.planners_study [--model ppo_ttc_high] [--episodes 100]
                                                 [--workers 2] [--out docs/results]
+    python -m ttc_gym.benchmarks.planners_study --compare BEFORE.json AFTER.json [--out DIR]
 
 Evaluates (``ttc-gym evaluate``, high interaction, seeds from 100000, paired across planners)
 ``random``, ``nearest``, ``human_aware``, ``predictive`` and the model under ``ttc``, ``iso`` and
@@ -12,7 +13,8 @@ each population (:mod:`~ttc_gym.benchmarks.planner_ceiling`, 20 people). Writes
 the goals of the learned planner and whether each is met, the gap), ``OUT/planners_study.json``
 (every evaluation's means and CIs, and per episode its seed and targets per minute) and
 ``docs/figures/planners_study.png`` beside ``OUT``'s parent. About 8 minutes on 2 cores at the
-10 ms default.
+10 ms default. ``--compare`` sets two studies' ``planners_study.json`` side by side (a change of
+the person, of the physics; :func:`compare`) into ``OUT/planners_compare.md``.
 """
 
 from __future__ import annotations
@@ -140,6 +142,81 @@ def _slim(doc: dict) -> dict:
     }  # fmt: skip
 
 
+STORM_STOPS = 40  # an episode with more stops than this is a stop storm
+STUCK_TPM = 10.0  # an episode filling fewer targets per minute than this is stuck
+
+
+def compare(before: dict, after: dict) -> str:
+    """Two studies side by side: for every planner, shield and population in both, targets
+    per minute before and after, their paired difference on the seeds both ran (mean [95 %
+    CI]), the mean and the largest number of stops, and the episodes of a stop storm (more
+    than :data:`STORM_STOPS` stops) and stuck ones (under :data:`STUCK_TPM` targets per
+    minute)."""
+    from ttc_gym.utils.stats import mean_ci95
+
+    def rows(study):
+        return {
+            (d["planner"], d["shield"], d.get("population", "train")): {
+                r["seed"]: r for r in d["per_episode"]
+            }
+            for d in study["test"] + study["train"]
+        }
+
+    then, now = rows(before), rows(after)
+    lines = [
+        "# Two planners studies compared",
+        "",
+        "Targets per minute, mean of each study and paired difference (after - before on the "
+        f"same seeds, [95 % CI]); stops per episode, mean (largest); storms: episodes with more "
+        f"than {STORM_STOPS} stops; stuck: episodes under {STUCK_TPM:g} targets per minute.",
+        "",
+        "| planner | shield | population | episodes | targets / min before | after | paired "
+        "difference | stops before | after | storms before / after | stuck before / after |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, new in now.items():
+        old = then.get(key)
+        seeds = sorted(old.keys() & new.keys()) if old else []
+        if not seeds:
+            continue
+        a, b = ([d[s] for s in seeds] for d in (old, new))
+        tpm = [[r["targets_per_min"] for r in x] for x in (a, b)]
+        stops = [[r["n_stops"] for r in x] for x in (a, b)]
+        diff = mean_ci95([y - x for x, y in zip(*tpm, strict=True)])
+        lo, hi = diff["ci95"]
+        storms = [sum(v > STORM_STOPS for v in x) for x in stops]
+        stuck = [sum(v < STUCK_TPM for v in x) for x in tpm]
+        lines.append(
+            f"| {key[0]} | `{key[1]}` | {key[2]} | {len(seeds)} | "
+            f"{sum(tpm[0]) / len(seeds):.2f} | {sum(tpm[1]) / len(seeds):.2f} | "
+            f"{diff['mean']:+.2f} [{lo:+.2f}, {hi:+.2f}] | "
+            f"{sum(stops[0]) / len(seeds):.2f} ({max(stops[0]):.0f}) | "
+            f"{sum(stops[1]) / len(seeds):.2f} ({max(stops[1]):.0f}) | "
+            f"{storms[0]} / {storms[1]} | {stuck[0]} / {stuck[1]} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _compare_files(paths: list[Path], out: Path) -> str:
+    studies = []
+    for path in paths:
+        try:
+            study = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            fail(f"--compare: cannot read {path} ({type(exc).__name__}: {exc})")
+        if not isinstance(study, dict) or not {"test", "train"} <= study.keys():
+            fail(f"--compare: {path} is not a planners_study.json (no 'test' and 'train')")
+        studies.append(study)
+    md = compare(*studies)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / "planners_compare.md", md)
+    except OSError as exc:
+        fail(f"cannot write into --out {out}: {exc}")
+    print(md, end="")
+    return md
+
+
 def main(argv: list[str] | None = None) -> dict:
     p = Parser(
         prog="python -m ttc_gym.benchmarks.planners_study", description=__doc__.split("\n\n")[0]
@@ -148,7 +225,13 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=Path("docs") / "results")
+    p.add_argument(
+        "--compare", nargs=2, type=Path, metavar=("BEFORE", "AFTER"),
+        help="set two studies' planners_study.json side by side (no run)",
+    )  # fmt: skip
     args = p.parse_args(argv)
+    if args.compare:
+        return {"compare": _compare_files(args.compare, args.out)}
     if args.episodes < 2 or args.workers < 1:
         fail(f"--episodes must be >= 2 and --workers >= 1, got {args.episodes}, {args.workers}")
     try:

@@ -63,3 +63,33 @@ def test_the_report_has_the_ceiling_the_gap_and_every_table():
     assert "| test | 7.85 | 4.60 | 20.70 |" in md
     assert "| nearest | 14.00 | 15.00 | +1.00 (+7.1 %) |" in md
     assert md.count("### Shield") == 4  # three shields on test, ttc on train
+
+
+def test_two_studies_are_compared_seed_by_seed():
+    before, after = study(15.0), study(16.0)
+    # one stop storm and a stuck planner before, gone after (random under iso)
+    before["test"][5] = doc("random", "iso", 9.0, stops=50.0)
+    after["test"] = after["test"][:-1]  # the model under fuzzy_iso: only before, not compared
+    after["test"][5]["per_episode"][2]["targets_per_min"] = 13.0  # seed 100002: 9.5 -> 13.0
+    md = planners_study.compare(before, after)
+    lines = md.splitlines()
+    model = next(x for x in lines if x.startswith("| m.zip | `ttc` | test |"))
+    assert "| 3 | 15.00 | 16.00 | +1.00 [+1.00, +1.00] | 1.00 (1) | 1.00 (1) | 0 / 0 | 0 / 0 |" in (
+        model
+    )
+    storm = next(x for x in lines if x.startswith("| random | `iso` | test |"))
+    # after: 11.5, 12.0, 13.0 against 8.5, 9.0, 9.5: differences 3.0, 3.0, 3.5
+    want = "| 9.00 | 12.17 | +3.17 [+2.45, +3.88] | 50.00 (50) | 1.00 (1) | 3 / 0 | 3 / 0 |"
+    assert want in storm
+    assert not any(x.startswith("| m.zip | `fuzzy_iso` |") for x in lines)
+    assert sum(x.startswith("| ") for x in lines) == 1 + 14 + 3  # header, 15 - 1 test, 3 train
+
+
+def test_compare_names_a_file_that_is_not_a_study(tmp_path, capsys):
+    bad = tmp_path / "x.json"
+    bad.write_text('{"episodes": {}}')
+    with pytest.raises(SystemExit) as exc:
+        planners_study.main(["--compare", str(bad), str(bad), "--out", str(tmp_path / "o")])
+    assert exc.value.code == 2
+    assert "is not a planners_study.json" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
