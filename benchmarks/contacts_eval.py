@@ -36,7 +36,13 @@ from ttc_gym.humans.factory import check_human
 from ttc_gym.humans.population import POPULATIONS
 from ttc_gym.safety import ALL_SHIELD_NAMES
 from ttc_gym.sim.tick import MAX_SUBSTEPS, SimConfig
-from ttc_gym.utils.cli import Parser, atomic_write_bytes, check_int_range, fail
+from ttc_gym.utils.cli import (
+    Parser,
+    atomic_write_bytes,
+    check_int_range,
+    compare_files,
+    fail,
+)
 from ttc_gym.utils.stats import mean_ci95
 
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
@@ -262,26 +268,6 @@ def compare(before: dict, after: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _compare_files(paths: list[Path], out: Path) -> str:
-    docs = []
-    for path in paths:
-        try:
-            doc = json.loads(path.read_text())
-        except (OSError, ValueError) as exc:
-            fail(f"--compare: cannot read {path} ({type(exc).__name__}: {exc})")
-        if not isinstance(doc, dict) or not {"episodes", "config"} <= doc.keys():
-            fail(f"--compare: {path} is not a contacts_eval.json (no 'episodes' and 'config')")
-        docs.append(doc)
-    md = compare(*docs)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_bytes(out / "contacts_compare.md", md.encode())
-    except OSError as exc:
-        fail(f"cannot write into --out {out}: {exc}")
-    sys.stdout.write(md)
-    return md
-
-
 def _names(text: str, allowed, what: str) -> list[str]:
     names = [n for n in text.split(",") if n]
     bad = [n for n in names if n not in allowed]
@@ -335,7 +321,11 @@ def main(argv: list[str] | None = None) -> dict:
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out must be a folder, got the file {args.out}")
     if args.compare:
-        return {"comparison": _compare_files(args.compare, args.out)}
+        md = compare_files(
+            args.compare, args.out, "contacts_compare.md", "contacts_eval.json",
+            {"episodes", "config"}, compare,
+        )  # fmt: skip
+        return {"comparison": md}
     if args.episodes < 1 or args.workers < 1:
         fail(f"--episodes and --workers must be >= 1, got {args.episodes} and {args.workers}")
     check_int_range("--substeps", args.substeps, 1, MAX_SUBSTEPS)

@@ -25,7 +25,13 @@ from pathlib import Path
 from ttc_gym.agents.evaluate import DEFAULT_SEED, evaluate, model_path
 from ttc_gym.benchmarks import planner_ceiling, planners_report
 
-from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
+from ttc_gym.utils.cli import (
+    Parser,
+    atomic_write_bytes,
+    atomic_write_text,
+    compare_files,
+    fail,
+)
 
 SCRIPTED = ("random", "nearest", "human_aware", "predictive")
 SHIELDS = ("ttc", "iso", "fuzzy_iso")
@@ -197,26 +203,6 @@ def compare(before: dict, after: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _compare_files(paths: list[Path], out: Path) -> str:
-    studies = []
-    for path in paths:
-        try:
-            study = json.loads(path.read_text())
-        except (OSError, ValueError) as exc:
-            fail(f"--compare: cannot read {path} ({type(exc).__name__}: {exc})")
-        if not isinstance(study, dict) or not {"test", "train"} <= study.keys():
-            fail(f"--compare: {path} is not a planners_study.json (no 'test' and 'train')")
-        studies.append(study)
-    md = compare(*studies)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "planners_compare.md", md)
-    except OSError as exc:
-        fail(f"cannot write into --out {out}: {exc}")
-    print(md, end="")
-    return md
-
-
 def main(argv: list[str] | None = None) -> dict:
     p = Parser(
         prog="python -m ttc_gym.benchmarks.planners_study", description=__doc__.split("\n\n")[0]
@@ -231,7 +217,11 @@ def main(argv: list[str] | None = None) -> dict:
     )  # fmt: skip
     args = p.parse_args(argv)
     if args.compare:
-        return {"compare": _compare_files(args.compare, args.out)}
+        md = compare_files(
+            args.compare, args.out, "planners_compare.md", "planners_study.json",
+            {"test", "train"}, compare,
+        )  # fmt: skip
+        return {"compare": md}
     if args.episodes < 2 or args.workers < 1:
         fail(f"--episodes must be >= 2 and --workers >= 1, got {args.episodes}, {args.workers}")
     try:

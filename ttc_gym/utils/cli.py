@@ -50,3 +50,29 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         fail(f"{message} (see '{self.prog} --help')")
+
+
+def compare_files(paths, out: Path, name: str, what: str, keys: set, compare) -> str:
+    """``--compare BEFORE AFTER`` of a benchmark: read the two JSON documents (each must be an
+    object holding ``keys``, else a one-line error that calls it no ``what``), write
+    ``compare(before, after)`` whole into ``out/name`` and print it; returns the text."""
+    import json
+
+    docs = []
+    for path in paths:
+        try:
+            doc = json.loads(Path(path).read_text())
+        except (OSError, ValueError) as exc:
+            fail(f"--compare: cannot read {path} ({type(exc).__name__}: {exc})")
+        if not isinstance(doc, dict) or not keys <= doc.keys():
+            need = " and ".join(repr(k) for k in sorted(keys))
+            fail(f"--compare: {path} is not a {what} (no {need})")
+        docs.append(doc)
+    text = compare(*docs)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / name, text)
+    except OSError as exc:
+        fail(f"cannot write into --out {out}: {exc}")
+    sys.stdout.write(text)
+    return text
