@@ -34,16 +34,26 @@ their sources and ranges: :mod:`~ttc_gym.humans.population`):
    ``withdraw_m`` withdraws to it (0.1 m further for each other stop of the last 10 s, up to
    0.5 m: stopped again and again, a person backs off); the person goes on with its work around
    the stopped robot and gives the resume command once its hand has been ``withdraw_m`` away
-   for ``reaction_time_s``; for ``caution_s`` its comfort distance is ``caution_gain`` times
-   larger.
+   for ``reaction_time_s`` and its work beside the robot is done: while the point it works at
+   next (the compartment or the feeder it reaches for, or where it picks or places) lies nearer
+   the robot than its hand was when the lamp lit, the robot resumed would stop again on the
+   way there, so the person works there first (unless the stopped robot takes that point or
+   no path is free: then only the robot moving on frees it). Kept waiting beside the stopped
+   robot within ``withdraw_m``, the hand withdraws again, to where it can give the command.
+   For ``caution_s`` after a stop its comfort distance is ``caution_gain`` times larger.
+   (Algorithm 1 of the chapter resumes on the person's explicit command; when a person gives
+   it is ours: without the last two rules, a hand that reached in again right after resuming
+   kept a parked robot stopping under ISO, up to 143 stops in an episode, and a hand waiting
+   at the feeder 0.19 m from a stopped robot never resumed it.)
 7. **A compartment filled meanwhile.** At every look the person also sees the tray: a
    compartment its reach (or its place) is for that the robot has filled meanwhile is given
    up for another, the token still in hand (online corrections of a reach to a target that
    changes start 100-200 ms after the change is seen, the ``correction_latency_s`` of every
    look). Without it, a person who insisted on a compartment the robot filled first went on
-   reaching for it: a wasted reach in 78 % of the test episodes (1.8 s per episode), and,
-   where the robot worked beside that compartment, a loop of reach, stop, withdraw, resume
-   that ran to 200 stops in an episode under Fuzzy ISO.
+   reaching for it (1.8 s per episode on the first 100 test people beside nearest-first under
+   TTC, 0.13 s with it: a look's latency), and, where the robot worked beside that
+   compartment, reached, stopped it, withdrew and resumed it in a loop: 200 stops in one Fuzzy
+   ISO episode.
 8. **A population**: every parameter is drawn per episode from a
    :class:`~ttc_gym.humans.population.Population` (``"train"`` or the held-out ``"test"``),
    by the env's seed; ``fixed`` fixes some (or all) of them.
