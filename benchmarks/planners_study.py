@@ -158,17 +158,14 @@ def compare(before: dict, after: dict) -> str:
     CI]), the mean and the largest number of stops, and the episodes of a stop storm (more
     than :data:`STORM_STOPS` stops) and stuck ones (under :data:`STUCK_TPM` targets per
     minute)."""
-    from ttc_gym.utils.stats import mean_ci95
 
-    def rows(study):
+    def evaluations(study):
         return {
-            (d["planner"], d["shield"], d.get("population", "train")): {
-                r["seed"]: r for r in d["per_episode"]
-            }
+            (d["planner"], d["shield"], d.get("population", "train")): d
             for d in study["test"] + study["train"]
         }
 
-    then, now = rows(before), rows(after)
+    then, now = evaluations(before), evaluations(after)
     lines = [
         "# Two planners studies compared",
         "",
@@ -180,15 +177,15 @@ def compare(before: dict, after: dict) -> str:
         "difference | stops before | after | storms before / after | stuck before / after |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for key, new in now.items():
-        old = then.get(key)
-        seeds = sorted(old.keys() & new.keys()) if old else []
-        if not seeds:
+    for key, doc in now.items():
+        ref = then.get(key)
+        diff = None if ref is None else planners_report.paired_difference(doc, ref)
+        if diff is None:
             continue
-        a, b = ([d[s] for s in seeds] for d in (old, new))
-        tpm = [[r["targets_per_min"] for r in x] for x in (a, b)]
-        stops = [[r["n_stops"] for r in x] for x in (a, b)]
-        diff = mean_ci95([y - x for x, y in zip(*tpm, strict=True)])
+        old, new = ({r["seed"]: r for r in d["per_episode"]} for d in (ref, doc))
+        seeds = sorted(old.keys() & new.keys())
+        tpm = [[d[s]["targets_per_min"] for s in seeds] for d in (old, new)]
+        stops = [[d[s]["n_stops"] for s in seeds] for d in (old, new)]
         lo, hi = diff["ci95"]
         storms = [sum(v > STORM_STOPS for v in x) for x in stops]
         stuck = [sum(v < STUCK_TPM for v in x) for x in tpm]
