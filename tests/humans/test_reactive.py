@@ -374,6 +374,7 @@ def test_a_person_kept_waiting_beside_the_stopped_robot_withdraws_and_resumes_it
     human.layout = scene.lay
     scene.stopped = True  # since a while: its withdrawal done, where the hand then was
     human.was_stopped, human.lamp, human.stop_gap = True, True, 0.3
+    human.stop_times = [0.0]  # the one stop, seen at its start
     for point in (feeder, REST):
         assert scene.separation(point) == pytest.approx(0.15)
     steps = scene.run(20.0)

@@ -240,7 +240,7 @@ class ReactiveCoWorker(HumanModel):
             self.caution_until = t + p.caution_s
             # stopped again and again, the person backs off further each time
             withdraw = min(
-                self.resume_policy.withdraw_m + BACK_OFF_M * max(len(self.stop_times) - 1, 0), 0.5
+                self.resume_policy.withdraw_m + BACK_OFF_M * (len(self.stop_times) - 1), 0.5
             )
             # once per stop: a hand near the robot withdraws, then the person goes on with its
             # work around the stopped robot (which is safe to work beside); kept waiting beside
