@@ -14,7 +14,8 @@ interval (Student's t), plus the per-episode values.
 ``--population`` picks the reactive co-worker's population (``train``, the default, or the
 held-out ``test``: people a planner never met). Metrics per episode: ``targets_per_min``
 (compartments filled by the team per simulated minute), ``robot_targets_per_min``,
-``time_moving_frac`` (share of the episode the TCP moved), ``n_stops``,
+``time_moving_frac`` (share of the episode the TCP moved), ``time_stopped_frac`` (share of the
+episode the robot stood in a safety stop), ``n_stops``,
 ``episode_min_separation_m``, ``min_separation_moving_m`` (null if the robot never moved),
 ``contacts_moving`` (the hand's) and ``arm_contacts_moving``, ``completion_time_s`` (null when
 the tray was not filled in time), and Hoffman's fluency metrics ``robot_idle_frac``,
@@ -49,6 +50,7 @@ METRICS = (
     "targets_per_min",
     "robot_targets_per_min",
     "time_moving_frac",
+    "time_stopped_frac",
     "n_stops",
     "episode_min_separation_m",
     "min_separation_moving_m",
@@ -208,6 +210,7 @@ def evaluation_metrics(info: dict, sim_time_s: float) -> dict[str, float | None]
     """:func:`episode_metrics` and what an evaluation adds (module docstring)."""
     return {
         **episode_metrics(info, sim_time_s),
+        "time_stopped_frac": info["time_stopped_s"] / sim_time_s,
         "min_separation_moving_m": _finite_or_none(info["min_separation_moving_m"]),
         "arm_contacts_moving": float(info["arm_contacts_moving"]),
         **{k: float(info[k]) for k in FLUENCY},

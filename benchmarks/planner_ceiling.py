@@ -55,11 +55,9 @@ def whole_token_ceiling(n: int, t_robot_s: float, t_human_s: float) -> float:
     return 60.0 * n / makespan
 
 
-def ceiling(
-    episodes: int = 3, interaction: str = "high", shield: str = "ttc", population: str = "train"
-) -> dict[str, float]:
-    """The robot's and the co-worker's seconds per token alone, and the team's ceiling
-    (module docstring); ``shield`` is the robot's while it works alone."""
+def robot_alone(episodes: int = 3, interaction: str = "high", shield: str = "ttc") -> float:
+    """The robot's seconds per token working alone (nearest-first beside a still hand far
+    away that fills nothing), the mean of ``episodes`` seeds from 0."""
     with tempfile.TemporaryDirectory() as tmp:
         still = Path(tmp) / "still.csv"
         still.write_text("t_s,x_m,y_m,z_m\n0,1.1,0.4,0.3\n1,1.1,0.4,0.3\n")
@@ -72,15 +70,53 @@ def ceiling(
             for s in range(episodes)
         ]
         env.close()
+    return float(np.mean(robot))
+
+
+def _person_alone(job: tuple[str, str, list[int]]) -> list[dict]:
+    interaction, population, seeds = job
     env = gym.make("TrayCollab-v0", interaction=interaction, shield="none", population=population)
-    human = []
-    for s in range(episodes):
+    n, rows = env.unwrapped.n, []
+    for s in seeds:
         run = run_episode(env, _Wait(), seed=s)
         if not run["terminated"]:
             raise RuntimeError(f"the co-worker alone did not fill the tray (seed {s})")
-        human.append(run["completion_time_s"] / n)
+        rows.append({"seed": s, "human_s_per_token": run["completion_time_s"] / n, "n": n})
     env.close()
-    r, h = float(np.mean(robot)), float(np.mean(human))
+    return rows
+
+
+def person_alone(
+    seeds: list[int], interaction: str = "high", population: str = "train", workers: int = 1
+) -> list[dict]:
+    """Per seed, the co-worker's seconds per token working alone (the robot only waits; no
+    shield: module docstring): the person of that seed, the one an evaluation on the same seed
+    meets. Rows ``seed``, ``human_s_per_token`` and ``n`` (the tray's compartments)."""
+    from ttc_gym.agents.evaluate import map_seeds
+
+    return map_seeds(
+        _person_alone, lambda chunk: (interaction, population, chunk), list(seeds), workers
+    )
+
+
+def ceiling(
+    episodes: int = 3,
+    interaction: str = "high",
+    shield: str = "ttc",
+    population: str = "train",
+    seed: int = 0,
+    workers: int = 1,
+    robot_episodes: int | None = None,
+) -> dict[str, float]:
+    """The robot's and the co-worker's seconds per token alone, and the team's ceiling
+    (module docstring); ``shield`` is the robot's while it works alone (``robot_episodes``
+    seeds from 0, ``episodes`` if None); the people are those of the ``episodes`` seeds from
+    ``seed``."""
+    r = robot_alone(episodes if robot_episodes is None else robot_episodes, interaction, shield)
+    rows = person_alone(range(seed, seed + episodes), interaction, population, workers)
+    human = [row["human_s_per_token"] for row in rows]
+    n = rows[0]["n"]
+    h = float(np.mean(human))
     return {
         "robot_s_per_token": r,
         "human_s_per_token": h,

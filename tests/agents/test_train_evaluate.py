@@ -111,6 +111,7 @@ def test_evaluate_writes_metrics_with_confidence_intervals(tmp_path):
     for key in (
         "targets_per_min",
         "time_moving_frac",
+        "time_stopped_frac",
         "n_stops",
         "episode_min_separation_m",
         "min_separation_moving_m",
@@ -124,6 +125,7 @@ def test_evaluate_writes_metrics_with_confidence_intervals(tmp_path):
     # the fractions of the fluency metrics are fractions of the episode
     for row in data["per_episode"]:
         assert 0.0 <= row["robot_idle_frac"] <= 1.0 and 0.0 <= row["human_idle_frac"] <= 1.0
+        assert 0.0 <= row["time_stopped_frac"] <= 1.0
 
 
 def test_evaluate_runs_and_records_the_physics_substeps_asked_for():
