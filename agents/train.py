@@ -3,6 +3,7 @@
     python -m ttc_gym.agents.train --shield ttc [--interaction high] [--timesteps N] [--n-envs 2]
                            [--seed 0] [--out runs/ppo_ttc_high] [--hyperparams FILE]
                            [--eval-freq 1000] [--eval-episodes 5] [--no-progress]
+                           [--imitate nearest [--imitate-episodes 200]]
 
 Hyperparameters come from ``agents/hyperparams/maskable_ppo.yml``, keyed by env id (RL Zoo
 style); command-line values override them. Several envs run in a ``SubprocVecEnv`` (seeded
@@ -10,7 +11,9 @@ style); command-line values override them. Several envs run in a ``SubprocVecEnv
 ``seed + 10_000``) and keeps the best model; TensorBoard logs go to ``OUT/tb``, checkpoints to
 ``OUT/checkpoints``. The run ends with ``OUT/model.zip`` beside ``OUT/config.yml`` (everything
 needed to rebuild the env and retrain), ``OUT/learning_curve.png`` and the evaluation log
-``OUT/eval/evaluations.npz``.
+``OUT/eval/evaluations.npz``. ``--imitate PLANNER`` first fits the policy (actor and critic) to
+that scripted planner's episodes on the training population (:mod:`~ttc_gym.agents.imitation`),
+a warm start saved as ``OUT/imitation.zip``.
 """
 
 from __future__ import annotations
@@ -127,6 +130,8 @@ def train(
     sampler: str = "free",
     frame_stack: int | None = None,
     joint_friction: bool = False,
+    imitate: str | None = None,
+    imitate_episodes: int = 200,
 ) -> Path:
     """Train and save; returns the path of ``model.zip`` (``verbose=0``: no line per
     evaluation; ``substeps``: the env's physics substeps per tick, None for its default; the
@@ -134,7 +139,9 @@ def train(
     ``sampler``: one of :data:`SAMPLERS`; ``frame_stack``: observations the policy sees at
     once, :func:`make_env`, None for the hyperparameters' ``frame_stack`` or 1;
     ``joint_friction``: the Gen3's joint friction the shipped models were trained with,
-    :attr:`~ttc_gym.sim.tick.SimConfig.joint_friction`)."""
+    :attr:`~ttc_gym.sim.tick.SimConfig.joint_friction`; ``imitate``: a scripted planner whose
+    ``imitate_episodes`` episodes the policy is first fitted to, :mod:`~ttc_gym.agents.imitation`,
+    saved as ``OUT/imitation.zip`` before PPO starts)."""
     from sb3_contrib import MaskablePPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
     from stable_baselines3.common.callbacks import CheckpointCallback
@@ -144,6 +151,17 @@ def train(
 
     if sampler not in SAMPLERS:
         raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+    if imitate is not None:
+        from ttc_gym.agents.scripted import PLANNERS
+
+        if imitate not in PLANNERS:
+            raise ValueError(f"imitate must be one of {sorted(PLANNERS)}, got {imitate!r}")
+        if (
+            isinstance(imitate_episodes, bool)
+            or not isinstance(imitate_episodes, int)
+            or (imitate_episodes < 1)
+        ):
+            raise ValueError(f"imitate_episodes must be an integer >= 1, got {imitate_episodes!r}")
     hp = load_hyperparams(hyperparams)
     n_envs = int(n_envs or hp.pop("n_envs", 1))
     hp.pop("n_envs", None)
@@ -153,6 +171,8 @@ def train(
     hp.pop("frame_stack", None)
     if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
         raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
+    if imitate is not None and frame_stack != 1:
+        raise ValueError(f"imitate needs frame_stack 1, got {frame_stack!r}")
     env_kwargs = {**hp.pop("env_kwargs", {}), "shield": shield, "interaction": interaction}
     if substeps is not None:
         env_kwargs["substeps"] = substeps
@@ -190,6 +210,25 @@ def train(
         device="cpu",
         **hp,
     )
+    if imitate is not None:
+        from ttc_gym.agents import imitation
+
+        t0 = time.perf_counter()
+        demos = imitation.demonstrations(
+            imitate, env_kwargs, imitate_episodes, seed + imitation.IMITATION_SEED_OFFSET,
+            float(hp.get("gamma", 0.99)), workers=n_envs,
+        )  # fmt: skip
+        fit = imitation.clone(model.policy, demos, seed=seed)
+        config["imitate"] = {
+            "planner": imitate,
+            "episodes": imitate_episodes,
+            "seed": seed + imitation.IMITATION_SEED_OFFSET,
+            **fit,
+            "wall_s": time.perf_counter() - t0,
+        }
+        if verbose:
+            print(f"imitated {imitate}: {fit}", flush=True)
+        model.save(out / "imitation.zip")
     callbacks = [
         MaskableEvalCallback(
             eval_env,
@@ -202,7 +241,7 @@ def train(
         ),
         CheckpointCallback(save_freq=max(1, 5000 // n_envs), save_path=str(out / "checkpoints")),
     ]
-    t0 = time.perf_counter()
+    t0 = time.perf_counter()  # the PPO phase's wall time (the imitation's is its own)
     model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress)
     config["wall_s"] = time.perf_counter() - t0
     model.save(out / "model.zip")
@@ -219,6 +258,8 @@ def train(
 
 
 def main(argv: list[str] | None = None) -> Path:
+    from ttc_gym.agents.scripted import PLANNERS
+
     from ttc_gym.sim.tick import MAX_SUBSTEPS
     from ttc_gym.utils.cli import Parser, check_int_range, fail
 
@@ -256,7 +297,17 @@ def main(argv: list[str] | None = None) -> Path:
         type=int,
         help="the policy sees the last K observations at once (default: hyperparams, or 1)",
     )
+    parser.add_argument(
+        "--imitate",
+        choices=tuple(PLANNERS),
+        help="fit the policy to this scripted planner's episodes before PPO (a warm start)",
+    )
+    parser.add_argument(
+        "--imitate-episodes", type=int, default=200, help="its episodes (default 200)"
+    )
     args = parser.parse_args(argv)
+    if args.imitate_episodes < 1:
+        fail(f"--imitate-episodes must be >= 1, got {args.imitate_episodes}")
     if args.frame_stack is not None and args.frame_stack < 1:
         fail(f"--frame-stack must be >= 1, got {args.frame_stack}")
     check_int_range("--substeps", args.substeps, 1, MAX_SUBSTEPS)
@@ -283,6 +334,8 @@ def main(argv: list[str] | None = None) -> Path:
             sampler=args.sampler,
             frame_stack=args.frame_stack,
             joint_friction=args.joint_friction,
+            imitate=args.imitate,
+            imitate_episodes=args.imitate_episodes,
         )
     except (ValueError, OSError) as exc:  # bad settings, or --out cannot be written
         fail(str(exc))
