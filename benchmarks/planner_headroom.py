@@ -31,6 +31,7 @@ rows, and the person's time alone per seed). About 8 minutes on 2 cores for 400 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -193,6 +194,30 @@ def markdown(study: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _round(x):
+    return round(x, 4) if isinstance(x, float) else x
+
+
+def to_json(study: dict) -> str:
+    """``study`` as ``OUT/headroom.json``: the per-episode values of :data:`KEPT` and the
+    people's times alone rounded to 4 decimals, one episode (or person) a line."""
+    rows: list[str] = []
+
+    def row(r: dict, keys) -> str:
+        rows.append(json.dumps({k: _round(r[k]) for k in keys}))
+        return f"\0{len(rows) - 1}\0"  # a placeholder, replaced by the row's one line
+
+    slim = [
+        {**d, "per_episode": [row(r, KEPT) for r in d["per_episode"]]} for d in study["evaluations"]
+    ]
+    people = [row(p, p) for p in study["people"]]
+    text = json.dumps({**study, "evaluations": slim, "people": people}, indent=1)
+    placeholder = re.compile(
+        re.escape(json.dumps("\0")[:-1]) + r"(\d+)" + re.escape(json.dumps("\0")[1:])
+    )
+    return placeholder.sub(lambda m: rows[int(m.group(1))], text) + "\n"
+
+
 def main(argv: list[str] | None = None) -> dict:
     p = Parser(
         prog="python -m ttc_gym.benchmarks.planner_headroom", description=__doc__.split("\n\n")[0]
@@ -213,13 +238,7 @@ def main(argv: list[str] | None = None) -> dict:
         fail(str(exc))
     study = run(args.planner, args.population, args.episodes, args.seed, args.workers)
     md = markdown(study)
-    slim = [
-        {**d, "per_episode": [{k: r[k] for k in KEPT} for r in d["per_episode"]]}
-        for d in study["evaluations"]
-    ]
-    atomic_write_text(
-        args.out / "headroom.json", json.dumps({**study, "evaluations": slim}, indent=1) + "\n"
-    )
+    atomic_write_text(args.out / "headroom.json", to_json(study))
     atomic_write_text(args.out / "headroom.md", md)
     print(md)
     return study

@@ -67,3 +67,12 @@ def test_bad_arguments_are_one_line_errors(capsys):
     with pytest.raises(SystemExit) as e:
         planner_headroom.main(["--planner", "nobody"])
     assert e.value.code == 2 and "'nobody'" in capsys.readouterr().err
+
+
+def test_the_written_study_gives_the_same_report_and_one_episode_a_line():
+    import json
+
+    text = planner_headroom.to_json(study())
+    assert planner_headroom.markdown(json.loads(text)) == planner_headroom.markdown(study())
+    rows = [x for x in text.splitlines() if x.strip().startswith('{"seed": 10')]
+    assert len(rows) == 2 + 4 * 2 and all(x.rstrip(",").endswith("}") for x in rows)
