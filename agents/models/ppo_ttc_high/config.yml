@@ -1,8 +1,9 @@
-# Trained at the default physics of 2026-12-21 (10 ms, the Gen3 without joint friction), in
-# free-running rollouts, with the reward of agents/hyperparams/maskable_ppo.yml that pays the
-# person's waits (human_wait_per_s); trained with --hyperparams holding that same file's
-# contents, before they became its default. The final model, which beat the callback's best
-# (35000 decisions) on 40 train-population episodes at seeds 20000-20039.
+# Trained on 2026-12-22 at today's defaults (10 ms physics, free-running rollouts, the reward of
+# agents/hyperparams/maskable_ppo.yml), warm-started by behaviour cloning of nearest-first on 400
+# train-population episodes (seeds 30000-30399; agents/imitation.py; 99.0 % of its 3364
+# decisions taken as nearest-first took them). The final model, which beat the callback's best
+# (20000 decisions) on 40 train-population episodes at seeds 20000-20039 (15.081 against 15.079
+# targets per minute; the clone before PPO 15.079, nearest-first 15.098).
 env_id: TrayCollab-v0
 env_kwargs:
   interaction: high
@@ -35,5 +36,14 @@ seed: 0
 sampler: free
 eval_seed_offset: 10000
 command: python -m ttc_gym.agents.train --shield ttc --interaction high --seed 0 --out
-  runs/ppo_ttc_high --eval-freq 5000 --eval-episodes 10 --no-progress
-wall_s: 1602.433649702998
+  runs/ppo_ttc_high --eval-freq 5000 --eval-episodes 10 --no-progress --imitate nearest
+  --imitate-episodes 400
+imitate:
+  planner: nearest
+  episodes: 400
+  seed: 30000
+  accuracy: 0.9904875159263611
+  value_rmse: 0.9970595240592957
+  decisions: 3364
+  wall_s: 99.83550917399998
+wall_s: 1160.288399896
