@@ -216,7 +216,7 @@ def train(
         t0 = time.perf_counter()
         demos = imitation.demonstrations(
             imitate, env_kwargs, imitate_episodes, seed + imitation.IMITATION_SEED_OFFSET,
-            float(hp.get("gamma", 0.99)), workers=n_envs,
+            float(hp.get("gamma", 0.99)), workers=n_envs if subproc else 1,
         )  # fmt: skip
         fit = imitation.clone(model.policy, demos, seed=seed)
         config["imitate"] = {

@@ -3,6 +3,7 @@
     ttc-gym train [the options of python -m ttc_gym.agents.train]       one run
     ttc-gym train --shields ttc,iso --seeds 0,1 [--grid NAME=V1,V2 ...]
                   [--workers N | --ray ADDRESS] [--timesteps N] [--out runs/grid]
+                  [--imitate nearest [--imitate-episodes 200]]
 
 With ``--shields``, ``--seeds``, ``--grid``, ``--workers`` or ``--ray`` it runs every combination
 of shields x seeds x the grid's hyperparameter values (``--grid learning_rate=3e-4,1e-3``: a
@@ -15,6 +16,8 @@ a temporary folder where it runs and sends its files back (``model.zip``, ``conf
 ``evaluations.npz``, ``learning_curve.png``: a few hundred KB), so Ray workers need no shared
 disk; the driver writes each into ``OUT/<trial>/`` whole, as the trial finishes. A trial whose
 ``OUT/<trial>/config.yml`` exists is done and is not run again (a rerun after Ctrl-C goes on).
+``--imitate PLANNER`` warm-starts every trial from that scripted planner, as a single run's
+(:mod:`~ttc_gym.agents.imitation`; its demonstrations run in the trial's process).
 
 At the end ``OUT/grid.md`` and ``OUT/grid.json`` hold one row per trial (its settings, final
 and best evaluation return, decisions per second, wall time) and ``OUT/learning_curves.png`` the
@@ -46,6 +49,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 from ttc_gym.agents import train as single
+from ttc_gym.agents.scripted import PLANNERS
 
 from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
 
@@ -75,10 +79,14 @@ class Trial:
     eval_episodes: int
     test_episodes: int = 0  # 0: no test evaluation
     test_seed: int = TEST_SEED
+    imitate: str | None = None  # the scripted planner of the warm start, or None
+    imitate_episodes: int = 200
 
     @property
     def name(self) -> str:
         extra = "".join(f"_{k}={v}" for k, v in self.params)
+        if self.imitate:
+            extra += f"_imitate={self.imitate}{self.imitate_episodes}"
         return re.sub(r"[^A-Za-z0-9._=+-]", "", f"{self.shield}_seed{self.seed}{extra}")
 
 
@@ -96,7 +104,8 @@ def run_trial(trial: Trial) -> dict:
         single.train(
             trial.shield, trial.interaction, tmp / "run", trial.timesteps, None, trial.seed, hp,
             trial.eval_freq, trial.eval_episodes, progress=False, subproc=False,
-            tensorboard=False, verbose=0,
+            tensorboard=False, verbose=0, imitate=trial.imitate,
+            imitate_episodes=trial.imitate_episodes,
         )  # fmt: skip
         run = tmp / "run"
         if trial.test_episodes:
@@ -172,6 +181,8 @@ def trials(args, hyperparams_text: str) -> list[Trial]:
             args.eval_episodes,
             args.test_episodes or 0,
             args.test_seed,
+            args.imitate,
+            args.imitate_episodes,
         )
         for shield, seed, combo in itertools.product(
             args.shields, args.seeds, itertools.product(*grid)
@@ -221,13 +232,21 @@ def parse(argv: list[str]):
         help="score each final model on this many episodes of the test people (default: none)",
     )
     p.add_argument("--test-seed", type=int, default=TEST_SEED, help="their first seed")
+    p.add_argument(
+        "--imitate",
+        choices=tuple(PLANNERS),
+        help="warm-start every trial from this scripted planner (agents/imitation.py)",
+    )
+    p.add_argument("--imitate-episodes", type=int, default=200, help="its episodes (default 200)")
     p.add_argument("--workers", type=int, help="local processes (default 1)")
     p.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster: auto or HOST:PORT")
     p.add_argument("--out", type=Path, default=Path("runs") / "grid")
     args = p.parse_args(argv)
     if args.workers is not None and args.ray is not None:
         fail("--workers and --ray exclude each other (Ray schedules one CPU per trial)")
-    for name in ("timesteps", "workers", "eval_freq", "eval_episodes", "test_episodes"):
+    for name in (
+        "timesteps", "workers", "eval_freq", "eval_episodes", "test_episodes", "imitate_episodes"
+    ):  # fmt: skip
         v = getattr(args, name)
         if v is not None and v < 1:
             fail(f"--{name.replace('_', '-')} must be >= 1, got {v}")

@@ -147,6 +147,8 @@ def test_ray_trains_the_very_models_of_the_local_pool(local, hp, tmp_path, ray_c
         (["--workers", "2", "--ray", "auto"], "exclude each other"),
         (["--test-episodes", "0"], "--test-episodes must be >= 1, got 0"),
         (["--test-episodes", "2", "--test-seed", "-1"], "--test-seed must be >= 0, got -1"),
+        (["--imitate", "greedy"], "argument --imitate: invalid choice: 'greedy'"),
+        (["--imitate", "nearest", "--imitate-episodes", "0"], "--imitate-episodes must be >= 1"),
     ],
 )
 def test_bad_settings_are_one_line_and_write_nothing(hp, tmp_path, extra, message):
@@ -162,3 +164,13 @@ def test_without_set_flags_it_is_the_single_run(monkeypatch):
     monkeypatch.setattr(train_grid.single, "main", lambda argv: seen.append(argv) or "path")
     assert train_grid.main(["--shield", "iso", "--timesteps", "5"]) == "path"
     assert seen == [["--shield", "iso", "--timesteps", "5"]]
+
+
+def test_a_warm_started_trial_is_named_so_and_records_its_imitation(hp):
+    trial = train_grid.Trial("ttc", 0, (), "high", 16, hp.read_text(), 16, 1, imitate="nearest",
+                             imitate_episodes=1)  # fmt: skip
+    assert trial.name == "ttc_seed0_imitate=nearest1"
+    result = train_grid.run_trial(trial)
+    cfg = yaml.safe_load(result["files"]["config.yml"])
+    assert cfg["imitate"]["planner"] == "nearest" and cfg["imitate"]["episodes"] == 1
+    assert cfg["imitate"]["decisions"] > 0
