@@ -179,6 +179,21 @@ def resolve_planner(planner: str) -> str:
     return planner
 
 
+def prepare_study(planner: str, episodes: int, workers: int, out: Path, check=resolve_planner):
+    """A study's command line (``--episodes``, ``--workers``, the planner or model ``check``
+    accepts, ``--out`` made): a one-line error and exit code 2 for what is not allowed, before
+    anything runs."""
+    from ttc_gym.utils.cli import fail
+
+    if episodes < 2 or workers < 1:
+        fail(f"--episodes must be >= 2 and --workers >= 1, got {episodes}, {workers}")
+    try:
+        check(planner)
+        out.mkdir(parents=True, exist_ok=True)
+    except (ValueError, OSError) as exc:
+        fail(str(exc))
+
+
 def make(planner: str, env, seed: int | None):
     """The planner ``planner`` (:func:`resolve_planner`) for ``env``, seeded."""
     from ttc_gym.agents.scripted import PLANNERS, make_planner

@@ -35,11 +35,11 @@ import re
 from pathlib import Path
 
 import numpy as np
-from ttc_gym.agents.evaluate import DEFAULT_SEED, evaluate, resolve_planner
+from ttc_gym.agents.evaluate import DEFAULT_SEED, evaluate, prepare_study
 from ttc_gym.benchmarks import planner_ceiling, planners_report
 
 from ttc_gym.humans.population import POPULATIONS
-from ttc_gym.utils.cli import Parser, atomic_write_text, fail
+from ttc_gym.utils.cli import Parser, atomic_write_text
 from ttc_gym.utils.stats import mean_ci95
 
 SHIELDS = ("ttc", "iso", "fuzzy_iso", "none")
@@ -229,13 +229,7 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=Path("docs") / "results" / "headroom")
     args = p.parse_args(argv)
-    if args.episodes < 2 or args.workers < 1:
-        fail(f"--episodes must be >= 2 and --workers >= 1, got {args.episodes}, {args.workers}")
-    try:
-        resolve_planner(args.planner)
-        args.out.mkdir(parents=True, exist_ok=True)
-    except (ValueError, OSError) as exc:
-        fail(str(exc))
+    prepare_study(args.planner, args.episodes, args.workers, args.out)
     study = run(args.planner, args.population, args.episodes, args.seed, args.workers)
     md = markdown(study)
     atomic_write_text(args.out / "headroom.json", to_json(study))

@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ttc_gym.agents.evaluate import DEFAULT_SEED, evaluate, model_path
+from ttc_gym.agents.evaluate import DEFAULT_SEED, evaluate, model_path, prepare_study
 from ttc_gym.benchmarks import planner_ceiling, planners_report
 
 from ttc_gym.utils.cli import (
@@ -30,7 +30,6 @@ from ttc_gym.utils.cli import (
     atomic_write_bytes,
     atomic_write_text,
     compare_files,
-    fail,
 )
 
 SCRIPTED = ("random", "nearest", "human_aware", "predictive")
@@ -219,13 +218,7 @@ def main(argv: list[str] | None = None) -> dict:
             {"test", "train"}, compare,
         )  # fmt: skip
         return {"compare": md}
-    if args.episodes < 2 or args.workers < 1:
-        fail(f"--episodes must be >= 2 and --workers >= 1, got {args.episodes}, {args.workers}")
-    try:
-        model_path(args.model)
-        args.out.mkdir(parents=True, exist_ok=True)
-    except (ValueError, OSError) as exc:
-        fail(str(exc))
+    prepare_study(args.model, args.episodes, args.workers, args.out, check=model_path)
     study = run(args.model, args.episodes, args.workers)
     md = markdown(study)
     slim = {**study, **{k: [_slim(d) for d in study[k]] for k in ("test", "train")}}

@@ -93,3 +93,14 @@ def test_compare_names_a_file_that_is_not_a_study(tmp_path, capsys):
     assert exc.value.code == 2
     assert "is not a planners_study.json" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_bad_arguments_are_one_line_errors_before_anything_runs(capsys, tmp_path):
+    with pytest.raises(SystemExit) as e:
+        planners_study.main(["--model", "nearest", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and "existing MaskablePPO model .zip, got 'nearest'" in err
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(SystemExit) as e:
+        planners_study.main(["--workers", "0", "--out", str(tmp_path / "out")])
+    assert e.value.code == 2 and "--workers >= 1, got 100, 0" in capsys.readouterr().err
