@@ -22,11 +22,13 @@ IMITATION_SEED_OFFSET = 30_000
 def _demonstrate(job: tuple) -> list[dict]:
     """One chunk of demonstration episodes: per decision its observation, mask, action and
     discounted return."""
+    import gymnasium as gym
     from ttc_gym.agents.scripted import make_planner
-    from ttc_gym.agents.train import make_env
+
+    import ttc_gym  # noqa: F401  (registers TrayCollab-v0 in a pool's worker)
 
     planner_name, env_kwargs, seeds, gamma = job
-    env = make_env(env_kwargs)
+    env = gym.make("TrayCollab-v0", **env_kwargs)  # the training env (no frame stack)
     planner = make_planner(planner_name, env, None)
     u = env.unwrapped
     out = []
