@@ -68,21 +68,16 @@ def test_the_shipped_planners_load_are_small_and_act(name, shield):
     cfg = yaml.safe_load((path.parent / "config.yml").read_text())
     assert cfg["env_kwargs"]["shield"] == shield and cfg["env_kwargs"]["population"] == "train"
     assert f"python -m ttc_gym.agents.train --shield {shield}" in cfg["command"]  # to retrain it
-    if name == "ppo_iso_high":
-        # trained with the 2 ms physics, the default then: the command retrains it in the same
-        assert cfg["env_kwargs"]["substeps"] == 5 and "--substeps 5" in cfg["command"]
-        # and with the Gen3's joint friction of then, dropped since
-        assert cfg["env_kwargs"]["joint_friction"] is True and "--joint-friction" in cfg["command"]
-        # trained in SB3's lockstep loop, the only one then: the command trains it again so
-        assert cfg["sampler"] == "lockstep" and cfg["command"].endswith("--sampler lockstep")
-    else:
-        # today's physics, sampler and hyperparameters file: the command takes their defaults
-        hp = train.load_hyperparams()
-        assert {**hp["env_kwargs"], "interaction": "high", "shield": shield} == cfg["env_kwargs"]
-        assert cfg["env_kwargs"]["reward_weights"]["human_wait_per_s"] < 0
-        assert cfg["n_timesteps"] == hp["n_timesteps"] and cfg["sampler"] == "free"
-        assert all(cfg["hyperparams"][k] == v for k, v in hp.items() if k in cfg["hyperparams"])
-        assert not any(f in cfg["command"] for f in ("--substeps", "--hyperparams", "--sampler"))
+    # today's physics, sampler and hyperparameters file: the command takes their defaults
+    hp = train.load_hyperparams()
+    assert {**hp["env_kwargs"], "interaction": "high", "shield": shield} == cfg["env_kwargs"]
+    assert cfg["env_kwargs"]["reward_weights"]["human_wait_per_s"] < 0
+    assert cfg["n_timesteps"] == hp["n_timesteps"] and cfg["sampler"] == "free"
+    assert all(cfg["hyperparams"][k] == v for k, v in hp.items() if k in cfg["hyperparams"])
+    assert not any(f in cfg["command"] for f in ("--substeps", "--hyperparams", "--sampler"))
+    # warm-started from nearest-first, as the command says and the config records
+    assert "--imitate nearest --imitate-episodes 400" in cfg["command"]
+    assert cfg["imitate"]["planner"] == "nearest" and cfg["imitate"]["episodes"] == 400
     planner = evaluate.ModelPlanner(path)
     assert planner.obs_size == 84  # trained with the partner_* elements
     obs = np.zeros(84, dtype=np.float32)
