@@ -334,3 +334,24 @@ def test_a_fuzzy_system_of_more_than_six_output_terms_uses_the_shields_own_engin
     assert fuzzy.flat() is None
     shield, twin = make_shield("fuzzy_iso", fuzzy=fuzzy), CompiledSets(R_R, R_H)
     _agree_on_scenes(shield, twin, np.random.default_rng(17), 50)
+
+
+def test_an_edge_of_subnormal_width_is_vertical_on_both_paths():
+    """The case the random systems found: an edge 4.5e-311 wide, whose slope overflows to inf
+    (a membership of inf beside it, NaN on the compiled path). Both paths now take the edge as
+    vertical: the rule does not fire at 0, and both give the no-fire value."""
+    tiny = 2.225073858507e-311
+    zero = Trapezoid(0.0, 0.0, 0.0, 0.0)
+    system = MamdaniSystem(
+        inputs=(
+            FuzzyVariable("x0", {"t0": zero}),
+            FuzzyVariable("x1", {"t0": zero, "t1": zero, "t2": Trapezoid(-tiny, tiny, 1.0, 1.0)}),
+        ),
+        output=FuzzyVariable("y", {"o0": zero}),
+        rules=(FuzzyRule(when=(None, "t2"), then="o0"),),
+        resolution=3,
+    )
+    assert math.isinf(1 / (2 * tiny))
+    for x in [(0.0, 0.0), (0.0, tiny), (0.0, 0.5), (0.0, -tiny)]:
+        assert _compiled(system, x) == system._evaluate_finite(x), x
+    assert system._evaluate_finite((0.0, 0.0)) == system.no_fire_value

@@ -264,8 +264,8 @@ class MamdaniSystem:
         terms = np.zeros((len(self.inputs), most, 6))
         for i, var in enumerate(self.inputs):
             for j, mf in enumerate(var.terms.values()):
-                rise = 1 / (mf.b - mf.a) if mf.a != mf.b else 0.0  # as _membership_source
-                fall = 1 / (mf.d - mf.c) if mf.c != mf.d else 0.0
+                rise = _slope(mf.a, mf.b)  # as _membership_source
+                fall = _slope(mf.c, mf.d)
                 terms[i, j] = mf.a, mf.b, mf.c, mf.d, rise, fall
         index = [{t: j for j, t in enumerate(var.terms)} for var in self.inputs]
         out_index = {t: j for j, t in enumerate(self.output.terms)}
@@ -350,14 +350,24 @@ class MamdaniSystem:
         return num / den if den > 0.0 else self.no_fire_value
 
 
+def _slope(lo: float, hi: float) -> float:
+    """``1 / (hi - lo)``, the slope of a trapezoid's edge from ``lo`` to ``hi``; 0.0 for an
+    edge taken as vertical: ``lo == hi``, an infinite side, or an edge so short (a subnormal
+    width) that the slope overflows, which would make a membership above 1."""
+    if lo == hi:
+        return 0.0
+    k = 1 / (hi - lo)
+    return k if math.isfinite(k) else 0.0
+
+
 def _membership_source(mf: Trapezoid, x: str, const) -> str:
     """A Python expression for mf(x), constants bound by ``const`` (the hot path, inlined)."""
     rise = fall = "0.0"  # vertical edges (and the shoulders' infinite sides)
-    if mf.a != mf.b:
-        a, k = const(mf.a), const(1 / (mf.b - mf.a))
+    if _slope(mf.a, mf.b):
+        a, k = const(mf.a), const(_slope(mf.a, mf.b))
         rise = f"(0.0 if {x} <= {a} else ({x} - {a}) * {k})"
-    if mf.c != mf.d:
-        d, k = const(mf.d), const(1 / (mf.d - mf.c))
+    if _slope(mf.c, mf.d):
+        d, k = const(mf.d), const(_slope(mf.c, mf.d))
         fall = f"(0.0 if {x} >= {d} else ({d} - {x}) * {k})"
     return f"({rise} if {x} < {const(mf.b)} else ({fall} if {x} > {const(mf.c)} else 1.0))"
 
