@@ -100,20 +100,12 @@ def person_alone(
 
 
 def ceiling(
-    episodes: int = 3,
-    interaction: str = "high",
-    shield: str = "ttc",
-    population: str = "train",
-    seed: int = 0,
-    workers: int = 1,
-    robot_episodes: int | None = None,
+    episodes: int = 3, interaction: str = "high", shield: str = "ttc", population: str = "train"
 ) -> dict[str, float]:
     """The robot's and the co-worker's seconds per token alone, and the team's ceiling
-    (module docstring); ``shield`` is the robot's while it works alone (``robot_episodes``
-    seeds from 0, ``episodes`` if None); the people are those of the ``episodes`` seeds from
-    ``seed``."""
-    r = robot_alone(episodes if robot_episodes is None else robot_episodes, interaction, shield)
-    rows = person_alone(range(seed, seed + episodes), interaction, population, workers)
+    (module docstring); ``shield`` is the robot's while it works alone."""
+    r = robot_alone(episodes, interaction, shield)
+    rows = person_alone(range(episodes), interaction, population)
     human = [row["human_s_per_token"] for row in rows]
     n = rows[0]["n"]
     h = float(np.mean(human))
