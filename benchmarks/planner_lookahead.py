@@ -2,7 +2,7 @@
 
     python -m ttc_gym.benchmarks.planner_lookahead [--planner clairvoyant] [--futures 4]
         [--shield ttc] [--interaction high] [--population test] [--episodes 20]
-        [--seed 100000] [--workers 2] [--out DIR]
+        [--seed 100000] [--workers 2] [--fetch-action] [--out DIR]
 
 Two reference planners that no robot could run, to read a real planner's score against. Both
 choose the robot's next compartment (or a wait) by simulating what follows each allowed action
@@ -20,6 +20,11 @@ to the end of the episode, with nearest-first after it (the base heuristic):
   generator reseeded from the seed, the decision and the future's index, the same futures for
   every action), and it takes the best mean, nearest-first's action on a tie. A planner that
   reads the person from the observation knows less than this one.
+
+With ``--fetch-action`` the env has the fetch decision (``TrayCollab-v0(fetch_action=True)``)
+and the base heuristic is ``late`` (fetch first, then nearest-first away from the person's
+announced target), the strongest scripted planner there: both planners then ask what the
+planners with that decision could win over ``late``.
 
 The gap from nearest-first to ``lookahead`` shows what knowing the person wins with this many
 futures; the gap from ``lookahead`` to ``clairvoyant`` is what only knowing the future can win.
@@ -63,10 +68,10 @@ def _score(env, info) -> float:
 
 
 def _rollout(snapshot, first: int, base, future=None) -> tuple[float, list[int]]:
-    """A copy of ``snapshot`` (an env at a decision) takes ``first``, then nearest-first
-    (``base``) to the episode's end: its score and actions. ``future``, a generator, replaces
-    the copy's random state (a sampled future); without it the copy continues the episode's
-    own."""
+    """A copy of ``snapshot`` (an env at a decision) takes ``first``, then the base heuristic
+    (``base``: nearest-first, or ``late`` with the fetch decision) to the episode's end: its
+    score and actions. ``future``, a generator, replaces the copy's random state (a sampled
+    future); without it the copy continues the episode's own."""
     env = copy.deepcopy(snapshot)  # continues bit for bit as the original would
     u = env.unwrapped
     if future is not None:
@@ -102,9 +107,9 @@ def clairvoyant(env, seed: int, base) -> tuple[list[int], int]:
 def lookahead(env, seed: int, base, futures: int) -> tuple[list[int], int, list[dict]]:
     """Each allowed action's mean over ``futures`` sampled futures (module docstring): the
     actions taken, the number of rollouts run, and per decision with a choice its index among
-    the episode's decisions (``step``), the number of allowed actions, nearest-first's action
-    and the one taken (``nearest``, ``choice``; the wait is ``n``), and the estimates of
-    :func:`_advantages`."""
+    the episode's decisions (``step``), the number of allowed actions, the base heuristic's
+    action and the one taken (``nearest``, ``choice``; the wait is ``n``, the fetch ``n + 1``),
+    and the estimates of :func:`_advantages`."""
     u = env.unwrapped
     obs, _ = env.reset(seed=seed)
     prefix: list[int] = []
@@ -159,13 +164,20 @@ def _advantages(scores: dict[int, list[float]], default: int) -> dict[str, float
     return out
 
 
+def base_planner(env):
+    """The base heuristic the rollouts follow: ``late`` on an env with the fetch decision,
+    nearest-first otherwise (module docstring)."""
+    from ttc_gym.agents.scripted import LatePlanner, NearestPlanner
+
+    return (LatePlanner if env.unwrapped.fetch_action is not None else NearestPlanner)(env=env)
+
+
 def _run(job: tuple) -> list[dict]:
     from ttc_gym.agents.evaluate import evaluation_metrics, make_env
-    from ttc_gym.agents.scripted import NearestPlanner
 
     planner, futures, shield, interaction, seeds, env_kwargs = job
     env = make_env(shield, interaction, env_kwargs)
-    base = NearestPlanner(env=env)
+    base = base_planner(env)
     rows = []
     for seed in seeds:
         extra = {}
@@ -197,7 +209,7 @@ def evaluate_lookahead(
 ) -> dict:
     """``planner`` (``clairvoyant`` or ``lookahead``) on ``episodes`` seeds from ``seed``: a
     document with the schema of ``ttc-gym evaluate``."""
-    from ttc_gym.agents.evaluate import METRICS, map_seeds
+    from ttc_gym.agents.evaluate import evaluation_doc, map_seeds
 
     if planner not in PLANNERS:
         raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {planner!r}")
@@ -208,20 +220,18 @@ def evaluate_lookahead(
         list(range(seed, seed + episodes)),
         workers,
     )
-    return {
-        "planner": planner if planner == "clairvoyant" else f"lookahead{futures}",
-        "shield": shield,
-        "interaction": interaction,
-        "population": kwargs.get("population", "train"),
-        "episodes": episodes,
-        "seed": seed,
-        "futures": futures if planner == "lookahead" else None,
-        "metrics": {k: mean_ci95([r[k] for r in rows]) for k in METRICS},
-        "advantage": None
+    name = planner if planner == "clairvoyant" else f"lookahead{futures}"
+    doc = evaluation_doc(name, shield, interaction, episodes, seed, kwargs, rows)
+    per_episode = doc.pop("per_episode")  # kept last, after what only these planners add
+    doc["base"] = "late" if kwargs.get("fetch_action") else "nearest"
+    doc["futures"] = futures if planner == "lookahead" else None
+    doc["advantage"] = (
+        None
         if planner == "clairvoyant"
-        else {k: mean_ci95([r[f"advantage_{k}"] for r in rows]) for k in ("upper", "split")},
-        "per_episode": rows,
-    }
+        else {k: mean_ci95([r[f"advantage_{k}"] for r in rows]) for k in ("upper", "split")}
+    )
+    doc["per_episode"] = per_episode
+    return doc
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -242,6 +252,11 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--seed", type=int, default=100_000)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--max-episode-s", type=float, default=180.0)
+    parser.add_argument(
+        "--fetch-action",
+        action="store_true",
+        help="the env with the fetch decision; the rollouts follow late instead of nearest-first",
+    )
     parser.add_argument("--out", type=Path, help="folder for evaluation.json (default: print only)")
     args = parser.parse_args(argv)
     for name in ("futures", "episodes", "workers"):
@@ -250,6 +265,8 @@ def main(argv: list[str] | None = None) -> dict:
     if args.seed < 0:
         fail(f"--seed must be >= 0, got {args.seed}")
     env_kwargs = {"max_episode_s": args.max_episode_s, "population": args.population}
+    if args.fetch_action:
+        env_kwargs["fetch_action"] = True
     try:  # the env's own checks, once here: a bad value ends in one line, not in N workers
         make_env(args.shield, args.interaction, env_kwargs).close()
     except ValueError as exc:

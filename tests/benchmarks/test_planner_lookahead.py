@@ -81,6 +81,29 @@ def test_lookahead_scores_each_action_over_sampled_futures():
     assert row["advantage_upper"] == pytest.approx(sum(d["upper"] for d in row["decisions"]))
 
 
+def test_with_the_fetch_decision_the_rollouts_follow_late():
+    """With the fetch decision the base heuristic is late: the clairvoyant planner never ends
+    below late on a seed, the lookahead's first decision has late's fetch as its default, and
+    the documents say which base they followed."""
+    kw = {**KW, "fetch_action": True}
+    doc = planner_lookahead.evaluate_lookahead("clairvoyant", episodes=2, seed=5, workers=1,
+                                               env_kwargs=kw)  # fmt: skip
+    late = evaluate("late", "ttc", "high", 2, 5, 1, kw)["per_episode"]
+    fetch = 3 + 1  # the 1 x 3 tray: compartments 0-2, the wait 3, the fetch 4
+    for row, base in zip(doc["per_episode"], late, strict=True):
+        assert row["targets_per_min"] >= base["targets_per_min"]  # fortified over late
+        assert fetch in row["actions"]
+    assert doc["fetch_action"] is True and doc["base"] == "late"
+    look = planner_lookahead.evaluate_lookahead("lookahead", episodes=1, seed=5, workers=1,
+                                                futures=1, env_kwargs=kw)  # fmt: skip
+    first = look["per_episode"][0]["decisions"][0]
+    assert first["step"] == 0 and first["nearest"] == fetch  # late fetches first
+    plain = planner_lookahead.evaluate_lookahead("lookahead", episodes=1, seed=5, workers=1,
+                                                 futures=1, env_kwargs=KW)  # fmt: skip
+    assert plain["fetch_action"] is False and plain["base"] == "nearest"
+    assert plain["per_episode"][0]["decisions"][0]["nearest"] < 3  # nearest-first fills
+
+
 def test_cli_writes_an_evaluation_that_pairs_with_nearest(tmp_path):
     doc = planner_lookahead.main(
         ["--episodes", "1", "--seed", "5", "--workers", "1", "--max-episode-s", "3",
