@@ -3,7 +3,8 @@
     python -m ttc_gym.agents.train --shield ttc [--interaction high] [--timesteps N] [--n-envs 2]
                            [--seed 0] [--out runs/ppo_ttc_high] [--hyperparams FILE]
                            [--eval-freq 1000] [--eval-episodes 5] [--no-progress]
-                           [--imitate nearest [--imitate-episodes 200]]
+                           [--imitate nearest [--imitate-episodes 200]] [--fetch-action]
+                           [--policy mlp|compartment]
 
 Hyperparameters come from ``agents/hyperparams/maskable_ppo.yml``, keyed by env id (RL Zoo
 style); command-line values override them. Several envs run in a ``SubprocVecEnv`` (seeded
@@ -13,7 +14,9 @@ style); command-line values override them. Several envs run in a ``SubprocVecEnv
 needed to rebuild the env and retrain), ``OUT/learning_curve.png`` and the evaluation log
 ``OUT/eval/evaluations.npz``. ``--imitate PLANNER`` first fits the policy (actor and critic) to
 that scripted planner's episodes on the training population (:mod:`~ttc_gym.agents.imitation`),
-a warm start saved as ``OUT/imitation.zip``.
+a warm start saved as ``OUT/imitation.zip``. ``--policy compartment`` trains the policy that
+scores every compartment with one shared network (:mod:`~ttc_gym.agents.policies`) instead of
+SB3's flat MLP.
 """
 
 from __future__ import annotations
@@ -133,6 +136,7 @@ def train(
     imitate: str | None = None,
     imitate_episodes: int = 200,
     fetch_action: bool = False,
+    policy: str | None = None,
 ) -> Path:
     """Train and save; returns the path of ``model.zip`` (``verbose=0``: no line per
     evaluation; ``substeps``: the env's physics substeps per tick, None for its default; the
@@ -143,7 +147,8 @@ def train(
     :attr:`~ttc_gym.sim.tick.SimConfig.joint_friction`; ``imitate``: a scripted planner whose
     ``imitate_episodes`` episodes the policy is first fitted to, :mod:`~ttc_gym.agents.imitation`,
     saved as ``OUT/imitation.zip`` before PPO starts; ``fetch_action``: the env's fetch decision,
-    for a policy that may commit late, :class:`~ttc_gym.envs.TrayCollabEnv`)."""
+    for a policy that may commit late, :class:`~ttc_gym.envs.TrayCollabEnv`; ``policy``: a name
+    of :data:`~ttc_gym.agents.policies.POLICIES`, None for the hyperparameters' policy)."""
     from sb3_contrib import MaskablePPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
     from stable_baselines3.common.callbacks import CheckpointCallback
@@ -182,13 +187,28 @@ def train(
         env_kwargs["joint_friction"] = True
     if fetch_action:
         env_kwargs["fetch_action"] = True
-    policy = hp.pop("policy", "MlpPolicy")
+    from ttc_gym.agents.policies import POLICIES
+
+    if policy is not None and policy not in POLICIES:
+        raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {policy!r}")
+    name = hp.pop("policy", "MlpPolicy")
+    name = name if policy is None else policy
+    policy_cls = POLICIES.get(name, name)  # a name of POLICIES, or SB3's own ("MlpPolicy")
+    model_hp = hp
+    if not isinstance(policy_cls, str):  # the shared scorer: the tray's compartments too
+        if frame_stack != 1:
+            raise ValueError(f"policy {name!r} needs frame_stack 1, got {frame_stack!r}")
+        probe = make_env(env_kwargs)
+        centres = probe.unwrapped.compartments.tolist()
+        probe.close()
+        kw = {**hp.get("policy_kwargs", {}), "compartments": centres}
+        model_hp = {**hp, "policy_kwargs": kw}
     out.mkdir(parents=True, exist_ok=True)
     config = {
         "env_id": ENV_ID,
         "env_kwargs": env_kwargs,
         "algo": "MaskablePPO",
-        "policy": policy,
+        "policy": policy_cls if isinstance(policy_cls, str) else policy_cls.__name__,
         "hyperparams": hp,
         "n_envs": n_envs,
         "frame_stack": frame_stack,
@@ -206,13 +226,13 @@ def train(
         env_kwargs, 1, seed + EVAL_SEED_OFFSET, subproc=False, frame_stack=frame_stack
     )
     model = (FreeRunningMaskablePPO if free else MaskablePPO)(
-        policy,
+        policy_cls,
         venv,
         seed=seed,
         verbose=0,
         tensorboard_log=str(out / "tb") if tensorboard else None,
         device="cpu",
-        **hp,
+        **model_hp,
     )
     if imitate is not None:
         from ttc_gym.agents import imitation
@@ -315,6 +335,12 @@ def main(argv: list[str] | None = None) -> Path:
         help="give the robot the fetch decision (the env's fetch_action: a token first, its "
         "compartment at the next decision)",
     )
+    parser.add_argument(
+        "--policy",
+        choices=("mlp", "compartment"),
+        help="mlp: SB3's flat MLP; compartment: one network scores every compartment "
+        "(default: the hyperparameters', mlp)",
+    )
     args = parser.parse_args(argv)
     if args.imitate_episodes < 1:
         fail(f"--imitate-episodes must be >= 1, got {args.imitate_episodes}")
@@ -347,6 +373,7 @@ def main(argv: list[str] | None = None) -> Path:
             imitate=args.imitate,
             imitate_episodes=args.imitate_episodes,
             fetch_action=args.fetch_action,
+            policy=args.policy,
         )
     except (ValueError, OSError) as exc:  # bad settings, or --out cannot be written
         fail(str(exc))
