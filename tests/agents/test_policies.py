@@ -112,6 +112,18 @@ def test_a_training_run_with_it_records_it_and_is_evaluated_with_it(tmp_path):
     assert doc["metrics"]["targets_per_min"]["n"] == 1
 
 
+def test_the_hyperparameters_may_name_it_as_a_grid_does(tmp_path):
+    """``policy: compartment`` in the hyperparameter file (what ``ttc-gym train --grid
+    policy=MlpPolicy,compartment`` writes into each trial's) trains the shared scorer."""
+    table = {"TrayCollab-v0": {**TINY_HYPERPARAMS["TrayCollab-v0"], "policy": "compartment"}}
+    hp = tmp_path / "hp.yml"
+    hp.write_text(yaml.safe_dump(table))
+    path = train.train("ttc", "high", tmp_path / "run", hyperparams=hp, eval_freq=16,
+                       eval_episodes=1, progress=False, subproc=False,
+                       tensorboard=False)  # fmt: skip
+    assert isinstance(MaskablePPO.load(path, device="cpu").policy, CompartmentPolicy)
+
+
 def test_bad_settings_are_refused_with_what_is_allowed(env, tmp_path):
     with pytest.raises(ValueError, match="policy must be one of \\['compartment', 'mlp'\\]"):
         train.train("ttc", "high", tmp_path / "x", policy="transformer")
