@@ -1,24 +1,25 @@
 """A MaskablePPO policy that scores each compartment with one shared network.
 
 The default ``MlpPolicy`` maps the whole observation to one logit per action through a flat
-MLP, so what it learns about compartment 3 tells it nothing about compartment 7: each rule
-must be learnt twelve times over, from outcomes whose noise swamps one decision's worth (a
-decision changes an episode's score by about 0.05 targets per minute, the person's future by
-about 1.1; the README's learned-collaboration section). :class:`CompartmentPolicy` shares
-one scorer across the compartments instead (a permutation-equivariant policy over the tray,
-in the spirit of Deep Sets, Zaheer et al., NeurIPS 2017, and of the attention policies that
-score a set's items, Kool, van Hoof and Welling, ICLR 2019): the logit of filling compartment
-``k`` is ``score(f_k, g)``, where ``f_k`` is what the observation says of that compartment
+MLP, so what it learns about compartment 3 tells it nothing about compartment 7: each rule must
+be learnt twelve times over, from outcomes whose noise swamps one decision's worth (a decision
+is worth about 0.05 targets per minute of an episode's score, which the person's futures spread
+by about 1.1; the README's learned-collaboration section). :class:`CompartmentPolicy` shares
+one scorer across the compartments instead (a permutation-equivariant policy over the tray, in
+the spirit of Deep Sets, Zaheer et al., NeurIPS 2017, and of the attention policies that score
+a set's items, Kool, van Hoof and Welling, ICLR 2019): the logit of filling compartment ``k``
+is ``score(f_k, g)``, where ``f_k`` is what the observation says of that compartment
 (:data:`COMPARTMENT_FEATURES`: its place against the TCP and the hand, whether it is filled,
 allowed, the robot's or the person's target, how fast the hand closes on it) and ``g`` an
 embedding of the whole observation; the wait (and the fetch, with the env's fetch decision)
-take their logits from ``g``. Every compartment's experience trains the same scorer. The
-value function is the default's MLP (``net_arch``) on the whole observation.
+take their logits from ``g``. Every compartment's experience trains the same scorer. The value
+function is the default's MLP (``net_arch``) on the whole observation.
 
     python -m ttc_gym.agents.train --policy compartment ...
 
 The compartments' places come from the env (``TrayCollabEnv.compartments``) as the policy's
-``compartments`` argument, saved with the model.
+``compartments`` argument, saved with the model. Measured against the flat MLP with the fetch
+decision, it ties it (``docs/results/ppo_ttc_fetch_cp/``).
 """
 
 from __future__ import annotations
