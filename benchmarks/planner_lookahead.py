@@ -2,7 +2,7 @@
 
     python -m ttc_gym.benchmarks.planner_lookahead [--planner clairvoyant] [--futures 4]
         [--shield ttc] [--interaction high] [--population test] [--episodes 20]
-        [--seed 100000] [--workers 2] [--fetch-action] [--out DIR]
+        [--seed 100000] [--workers 2] [--fetch-action [--candidates planners]] [--out DIR]
 
 Two reference planners that no robot could run, to read a real planner's score against. Both
 choose the robot's next compartment (or a wait) by simulating what follows each allowed action
@@ -24,7 +24,10 @@ to the end of the episode, with nearest-first after it (the base heuristic):
 With ``--fetch-action`` the env has the fetch decision (``TrayCollab-v0(fetch_action=True)``)
 and the base heuristic is ``late`` (fetch first, then nearest-first away from the person's
 announced target), the strongest scripted planner there: both planners then ask what the
-planners with that decision could win over ``late``.
+planners with that decision could win over ``late``. ``--candidates planners`` (with
+``--fetch-action``) lets the lookahead choose only between what ``late`` and nearest-first would
+do at each decision (commit late or commit now): what knowing the person's state wins from
+that one lever, at a fraction of the cost of scoring every allowed action.
 
 The gap from nearest-first to ``lookahead`` shows what knowing the person wins with this many
 futures; the gap from ``lookahead`` to ``clairvoyant`` is what only knowing the future can win.
@@ -51,6 +54,7 @@ from ttc_gym.humans.population import POPULATIONS
 from ttc_gym.utils.stats import mean_ci95
 
 PLANNERS = ("clairvoyant", "lookahead")
+CANDIDATES = ("all", "planners")
 
 
 def _replay(env, seed: int, actions: list[int]) -> dict:
@@ -104,12 +108,15 @@ def clairvoyant(env, seed: int, base) -> tuple[list[int], int]:
     return best, rollouts
 
 
-def lookahead(env, seed: int, base, futures: int) -> tuple[list[int], int, list[dict]]:
+def lookahead(
+    env, seed: int, base, futures: int, others: tuple = ()
+) -> tuple[list[int], int, list[dict]]:
     """Each allowed action's mean over ``futures`` sampled futures (module docstring): the
     actions taken, the number of rollouts run, and per decision with a choice its index among
     the episode's decisions (``step``), the number of allowed actions, the base heuristic's
     action and the one taken (``nearest``, ``choice``; the wait is ``n``, the fetch ``n + 1``),
-    and the estimates of :func:`_advantages`."""
+    and the estimates of :func:`_advantages`. With ``others`` (planners), only the base's
+    action and theirs are candidates, not every allowed action."""
     u = env.unwrapped
     obs, _ = env.reset(seed=seed)
     prefix: list[int] = []
@@ -118,8 +125,11 @@ def lookahead(env, seed: int, base, futures: int) -> tuple[list[int], int, list[
     done = False
     while not done:
         mask = u.action_masks()
-        allowed = np.flatnonzero(mask).tolist()
         default = choice = int(base.act(obs, mask))
+        if others:
+            allowed = sorted({default, *(int(p.act(obs, mask)) for p in others)})
+        else:
+            allowed = np.flatnonzero(mask).tolist()
         if len(allowed) > 1:
             scores = {
                 a: [
@@ -174,17 +184,19 @@ def base_planner(env):
 
 def _run(job: tuple) -> list[dict]:
     from ttc_gym.agents.evaluate import evaluation_metrics, make_env
+    from ttc_gym.agents.scripted import NearestPlanner
 
-    planner, futures, shield, interaction, seeds, env_kwargs = job
+    planner, futures, candidates, shield, interaction, seeds, env_kwargs = job
     env = make_env(shield, interaction, env_kwargs)
     base = base_planner(env)
+    others = (NearestPlanner(env=env),) if candidates == "planners" else ()
     rows = []
     for seed in seeds:
         extra = {}
         if planner == "clairvoyant":
             actions, rollouts = clairvoyant(env, seed, base)
         else:
-            actions, rollouts, decisions = lookahead(env, seed, base, futures)
+            actions, rollouts, decisions = lookahead(env, seed, base, futures, others)
             extra = {
                 "advantage_upper": sum(d["upper"] for d in decisions),
                 "advantage_split": None if futures < 2 else sum(d["split"] for d in decisions),
@@ -206,25 +218,37 @@ def evaluate_lookahead(
     workers: int = 2,
     futures: int = 4,
     env_kwargs: dict | None = None,
+    candidates: str = "all",
 ) -> dict:
     """``planner`` (``clairvoyant`` or ``lookahead``) on ``episodes`` seeds from ``seed``: a
-    document with the schema of ``ttc-gym evaluate``."""
+    document with the schema of ``ttc-gym evaluate``. ``candidates``: ``all`` allowed actions,
+    or (``lookahead`` with the fetch decision) only what the ``planners`` late and nearest-first
+    would do."""
     from ttc_gym.agents.evaluate import evaluation_doc, map_seeds
 
     if planner not in PLANNERS:
         raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {planner!r}")
     kwargs = env_kwargs or {}
+    if candidates not in CANDIDATES:
+        raise ValueError(f"candidates must be one of {', '.join(CANDIDATES)}, got {candidates!r}")
+    if candidates == "planners" and (planner != "lookahead" or not kwargs.get("fetch_action")):
+        raise ValueError(
+            "candidates 'planners' needs the lookahead with the fetch decision, got "
+            f"{planner!r} with fetch_action {bool(kwargs.get('fetch_action'))}"
+        )
     rows = map_seeds(
         _run,
-        lambda chunk: (planner, futures, shield, interaction, chunk, kwargs),
+        lambda chunk: (planner, futures, candidates, shield, interaction, chunk, kwargs),
         list(range(seed, seed + episodes)),
         workers,
     )
     name = planner if planner == "clairvoyant" else f"lookahead{futures}"
+    name += "_planners" if candidates == "planners" else ""
     doc = evaluation_doc(name, shield, interaction, episodes, seed, kwargs, rows)
     per_episode = doc.pop("per_episode")  # kept last, after what only these planners add
     doc["base"] = "late" if kwargs.get("fetch_action") else "nearest"
     doc["futures"] = futures if planner == "lookahead" else None
+    doc["candidates"] = candidates
     doc["advantage"] = (
         None
         if planner == "clairvoyant"
@@ -257,6 +281,12 @@ def main(argv: list[str] | None = None) -> dict:
         action="store_true",
         help="the env with the fetch decision; the rollouts follow late instead of nearest-first",
     )
+    parser.add_argument(
+        "--candidates",
+        choices=CANDIDATES,
+        default="all",
+        help="all allowed actions, or (lookahead, --fetch-action) only late's and nearest-first's",
+    )
     parser.add_argument("--out", type=Path, help="folder for evaluation.json (default: print only)")
     args = parser.parse_args(argv)
     for name in ("futures", "episodes", "workers"):
@@ -264,6 +294,8 @@ def main(argv: list[str] | None = None) -> dict:
             fail(f"--{name} must be >= 1, got {getattr(args, name)}")
     if args.seed < 0:
         fail(f"--seed must be >= 0, got {args.seed}")
+    if args.candidates == "planners" and (args.planner != "lookahead" or not args.fetch_action):
+        fail("--candidates planners needs --planner lookahead and --fetch-action")
     env_kwargs = {"max_episode_s": args.max_episode_s, "population": args.population}
     if args.fetch_action:
         env_kwargs["fetch_action"] = True
@@ -282,6 +314,7 @@ def main(argv: list[str] | None = None) -> dict:
         args.workers,
         args.futures,
         env_kwargs,
+        args.candidates,
     )
     report(doc, args.out)
     return doc

@@ -104,6 +104,27 @@ def test_with_the_fetch_decision_the_rollouts_follow_late():
     assert plain["per_episode"][0]["decisions"][0]["nearest"] < 3  # nearest-first fills
 
 
+def test_with_the_planners_as_candidates_it_scores_only_their_two_actions():
+    """``candidates="planners"``: at each decision only late's and nearest-first's actions are
+    scored (one when they agree), and the first decision's choice is the better mean of the
+    two over the futures, as with every allowed action scored."""
+    kw = {**KW, "fetch_action": True}
+    doc = planner_lookahead.evaluate_lookahead("lookahead", episodes=1, seed=5, workers=1,
+                                               futures=2, env_kwargs=kw,
+                                               candidates="planners")  # fmt: skip
+    full = planner_lookahead.evaluate_lookahead("lookahead", episodes=1, seed=5, workers=1,
+                                                futures=2, env_kwargs=kw)  # fmt: skip
+    assert doc["planner"] == "lookahead2_planners" and doc["candidates"] == "planners"
+    decisions = doc["per_episode"][0]["decisions"]
+    assert decisions and all(d["allowed"] == 2 for d in decisions)  # never more than theirs
+    first, every = decisions[0], full["per_episode"][0]["decisions"][0]
+    assert first["allowed"] < every["allowed"] and first["nearest"] == every["nearest"] == 4
+    with pytest.raises(ValueError, match="candidates 'planners' needs the lookahead"):
+        planner_lookahead.evaluate_lookahead("clairvoyant", env_kwargs=kw, candidates="planners")
+    with pytest.raises(ValueError, match="candidates must be one of all, planners"):
+        planner_lookahead.evaluate_lookahead("lookahead", env_kwargs=kw, candidates="some")
+
+
 def test_cli_writes_an_evaluation_that_pairs_with_nearest(tmp_path):
     doc = planner_lookahead.main(
         ["--episodes", "1", "--seed", "5", "--workers", "1", "--max-episode-s", "3",
@@ -123,6 +144,7 @@ def test_cli_writes_an_evaluation_that_pairs_with_nearest(tmp_path):
         (["--seed", "-1"], "--seed must be >= 0, got -1"),
         (["--max-episode-s", "0"], "max_episode_s"),
         (["--planner", "oracle"], "invalid choice: 'oracle'"),
+        (["--candidates", "planners"], "--candidates planners needs --planner lookahead"),
     ],
 )
 def test_cli_refuses_bad_values_in_one_line(tmp_path, capsys, args, match):
