@@ -18,7 +18,7 @@ import io
 import json
 from pathlib import Path
 
-from ttc_gym.utils.cli import Parser, atomic_write_bytes, atomic_write_text, fail
+from ttc_gym.utils.cli import Parser, fail, write_outputs
 
 
 def label(doc: dict) -> str:
@@ -182,12 +182,7 @@ def main(argv: list[str] | None = None) -> str:
     args = parser.parse_args(argv)
     docs = load(args.dirs)
     md = markdown(docs)
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(args.out / "planners.md", md)
-        atomic_write_bytes(args.out / "planners.png", figure(docs, args.ceiling))
-    except OSError as exc:
-        fail(f"cannot write into --out {args.out}: {exc}")
+    write_outputs(args.out, {"planners.md": md, "planners.png": figure(docs, args.ceiling)})
     print(md)
     return md
 

@@ -31,6 +31,18 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
+def write_outputs(out: Path, files: dict[str, str | bytes]) -> None:
+    """Make the folder ``out`` and write each of ``files`` (name: text or bytes) into it with
+    :func:`atomic_write_bytes`; a folder that cannot be made or written ends the run with a
+    one-line error naming ``--out``."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for name, data in files.items():
+            atomic_write_bytes(out / name, data.encode() if isinstance(data, str) else data)
+    except OSError as exc:
+        fail(f"cannot write into --out {out}: {exc}")
+
+
 def fail(message: str) -> NoReturn:
     """End a command-line run with a one-line error and exit code 2."""
     print(f"error: {message}", file=sys.stderr)
@@ -69,10 +81,6 @@ def compare_files(paths, out: Path, name: str, what: str, keys: set, compare) ->
             fail(f"--compare: {path} is not a {what} (no {need})")
         docs.append(doc)
     text = compare(*docs)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / name, text)
-    except OSError as exc:
-        fail(f"cannot write into --out {out}: {exc}")
+    write_outputs(out, {name: text})
     sys.stdout.write(text)
     return text
