@@ -11,7 +11,10 @@ Prints, all measured in this process:
   166 us tick), and that time per tick;
 - the raw physics of the same episode: the very commands of the timed ticks (servo targets,
   mocap poses, weld switches, the human's token placements) replayed with bare ``mj_step``,
-  and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick);
+  and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick); and the same
+  physics calls timed inside the env's ticks (a recorded round) against that bare replay: what
+  the physics itself costs more inside the env, the interpreter's work between the calls
+  leaving MuJoCo's data colder in the caches;
 - the same with ``substeps=5``, the 2 ms physics of the results recorded before the 5 ms and
   the 10 ms defaults, and the default's speed against it;
 - Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
@@ -34,6 +37,7 @@ from ttc_gym.agents.scripted import RandomPlanner
 
 import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 from ttc_gym.envs.tray_collab import TrayCollabEnv
+from ttc_gym.sim import cell as cell_module
 from ttc_gym.sim.tick import SimConfig
 from ttc_gym.utils.cli import Parser
 
@@ -60,6 +64,34 @@ class _TimedHuman:
         out = self.model.step(world)
         self.seconds += time.perf_counter() - t0
         return out
+
+
+class _TimedPhysics:
+    """Stands in for the ``mujoco`` module in :mod:`ttc_gym.sim.cell` while a round is recorded:
+    the cell's physics calls (``mj_step1``, ``mj_step2``, ``mj_step``) are MuJoCo's own, timed;
+    every other name is MuJoCo's. What the same physics costs inside the env's ticks, against
+    the same ticks replayed bare (the interpreter's work between the calls leaves MuJoCo's data
+    colder in the caches than a bare loop does)."""
+
+    def __init__(self):
+        self.seconds = 0.0
+
+    def __getattr__(self, name):
+        return getattr(mujoco, name)
+
+    def _timed(self, fn, *args, **kwargs):
+        t0 = time.perf_counter()
+        fn(*args, **kwargs)
+        self.seconds += time.perf_counter() - t0
+
+    def mj_step1(self, m, d):
+        self._timed(mujoco.mj_step1, m, d)
+
+    def mj_step2(self, m, d):
+        self._timed(mujoco.mj_step2, m, d)
+
+    def mj_step(self, m, d, nstep=1):
+        self._timed(mujoco.mj_step, m, d, nstep=nstep)
 
 
 class _Recording(TrayCollabEnv):
@@ -122,6 +154,7 @@ def env_vs_raw(
     m = env.model
     best_env = best_raw = float("inf")
     sim_s = wall_s = human_frac = 0.0
+    in_env = []  # per round: the physics timed inside the env's ticks / the same ticks bare
     for r in range(repeat):
         r = r if seed is None else seed
         # the env, recording; then the same ticks as bare physics from the same start
@@ -135,7 +168,11 @@ def env_vs_raw(
         in_human = timed.seconds
         env.record = True
         env.tape = []
-        timed_decisions(env, RandomPlanner(r), decisions, r)  # the same episode, recorded
+        physics = cell_module.mujoco = _TimedPhysics()
+        try:  # the same episode, recorded, its physics calls timed
+            timed_decisions(env, RandomPlanner(r), decisions, r)
+        finally:
+            cell_module.mujoco = mujoco
         ticks = sum(entry[0] is not None for entry in env.tape)
         per_tick_env = wall / ticks
         raw = mujoco.MjData(m)
@@ -153,6 +190,7 @@ def env_vs_raw(
             if teleport is not None:
                 raw.qpos[:], raw.qvel[:] = teleport
         per_tick_raw = (time.perf_counter() - t0) / ticks
+        in_env.append(physics.seconds / ticks / per_tick_raw)
         if per_tick_env < best_env:
             best_env, sim_s, wall_s, human_frac = per_tick_env, sim, wall, in_human / wall
         best_raw = min(best_raw, per_tick_raw)
@@ -164,6 +202,7 @@ def env_vs_raw(
         "raw_tick_s": best_raw,
         "ratio": best_env / best_raw,
         "human_frac": human_frac,
+        "physics_in_env_ratio": float(np.median(in_env)),
         "substeps": substeps,
         "sim_s": sim_s,
     }
@@ -302,7 +341,8 @@ def main(argv: list[str] | None = None) -> dict:
         print(
             f"  100 Hz tick {x['tick_s'] * 1e6:.0f} us, "
             f"its raw physics {x['raw_tick_s'] * 1e6:.0f} us: "
-            f"{x['ratio']:.2f}x (goal <= {GOAL_RATIO})"
+            f"{x['ratio']:.2f}x (goal <= {GOAL_RATIO}); the same physics timed inside the "
+            f"env's ticks: {x['physics_in_env_ratio']:.2f}x the bare replay (median of rounds)"
         )
         print(
             f"  the human model: {x['human_frac'] * 100:.1f} % of the wall time (goal <= 10 %), "

@@ -15,10 +15,39 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     assert r["ratio"] == r["tick_s"] / r["raw_tick_s"] and r["pusher_ratio"] > 0
     for x in (r, r["awake"], r["blind"], r["fine"]):  # the human model's share of the wall time
         assert 0 < x["human_frac"] < 1
+        # the physics timed inside the env's ticks, against the same ticks bare: of that order
+        assert 0.2 < x["physics_in_env_ratio"] < 10
     assert r["substeps"] == SimConfig().substeps and r["fine"]["substeps"] == 5
     out = capsys.readouterr().out
     assert "Pusher-v5" in out and "the human model:" in out and "coworker:blind" in out
     assert f"the default {SimConfig().substeps} substeps against 5, same run:" in out
+
+
+def test_the_physics_timer_times_the_cells_calls_and_is_taken_away():
+    """While a round is recorded the cell's physics calls go through the timer (MuJoCo's own
+    functions: the same state as without it), and the cell has MuJoCo back afterwards."""
+    import mujoco
+
+    from ttc_gym.sim import cell as cell_module
+    from ttc_gym.sim.cell import Cell
+
+    states = []
+    for timed in (False, True):
+        timer = perf_env._TimedPhysics()
+        c = Cell("ttc")
+        c.move_to([0.5, 0.1, 0.2])
+        if timed:
+            cell_module.mujoco = timer
+        try:
+            for _ in range(20):
+                c.tick([0.85, 0.22, 0.12], [0.0, 0.0, 0.0])
+        finally:
+            cell_module.mujoco = mujoco
+        states.append(c.data.qpos.copy())
+        assert (timer.seconds > 0) == timed
+    assert (states[0] == states[1]).all()
+    perf_env.env_vs_raw("ttc", 1, 1, seed=3)
+    assert cell_module.mujoco is mujoco
 
 
 def test_a_seed_runs_every_round_on_the_same_stretch_of_episode(capsys):
