@@ -6,6 +6,8 @@
   what a fresh machine would. Ray's variables of the user's shell are dropped too.
 - Under pytest-xdist (``-n auto --dist loadgroup``, as the README runs the suite), the tests
   that use the local Ray cluster share one worker, and so one cluster.
+- The package's compiled kernels are compiled once, by the process that starts the run, before
+  any worker or subprocess needs them (:func:`pytest_configure`).
 """
 
 import atexit
@@ -38,3 +40,27 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "ray_cluster" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.xdist_group("ray"))
+
+
+def pytest_configure(config):
+    """Compile the package's Numba kernels into their cache once, in the process that starts
+    the run (not in an xdist worker), before the workers and the subprocesses they start (pools,
+    Ray workers) need them. In a clean clone the cache is empty, and each process that steps an
+    env would otherwise compile them itself, several at once: about 16 s of CPU each, where
+    loading the cache takes about 0.3 s; the suite's first run took 540 s against 300 s for the
+    next. With the cache filled this costs a second or two."""
+    if hasattr(config, "workerinput"):
+        return
+    try:
+        import gymnasium as gym
+
+        import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
+
+        for shield in ("ttc", "iso", "fuzzy_iso"):
+            for sphere_set in ("effector", "whole_body"):
+                env = gym.make("TrayCollab-v0", shield=shield, sphere_set=sphere_set)
+                env.reset(seed=0)
+                env.step(0)
+                env.close()
+    except Exception:  # a broken env fails its own tests, with their own messages
+        pass
