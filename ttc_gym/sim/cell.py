@@ -13,6 +13,10 @@ One :meth:`Cell.tick` is one 100 Hz control period of Algorithm 1 on the simulat
 5. ``mj_step2`` finishes the step from there (forces, constraints, integration), and further
    substeps, if any, are whole ``mj_step`` calls.
 
+Where MuJoCo's C library loads for Numba (:mod:`ttc_gym.sim.mjc`), everything but the shield
+runs as two compiled calls, one on each side of it (:mod:`ttc_gym.sim.compiled_tick`; the
+same states as the Python path, bit for bit; :attr:`Cell.compiled`).
+
 The step leaves the data's kinematics as ``mj_step`` does, of the state it started from: the
 cell's readers between ticks (:meth:`Cell.tcp`, :meth:`Cell.robot_spheres`, the tokens'
 grasp, a picture) bring them to the current state first, once
@@ -36,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import SafetyMonitor, Shield, ShieldDecision, _checks, make_shield
+from ttc_gym.sim import compiled_tick
 from ttc_gym.sim.controller import (
     GRIPPER_OPEN_M,
     ControllerConfig,
@@ -52,6 +57,7 @@ from ttc_gym.sim.sensing import (
 )
 from ttc_gym.sim.tick import HAND_REST, LAMP_COLOURS, KinematicsSync, SimConfig, Tick
 from ttc_gym.sim.tokens import Tokens
+from ttc_gym.sim.views import LinkedViews
 
 _new_tuple = tuple.__new__
 
@@ -67,7 +73,7 @@ def _floats3(name: str, x) -> list[float]:
     return v
 
 
-class Cell:
+class Cell(LinkedViews):
     """The collaborative cell, ready to tick.
 
     Args:
@@ -140,7 +146,29 @@ class Cell:
         self._pole = np.array(POLE)
         self._hand_arr = np.zeros(3)
         self._separations = np.zeros(2)  # written by the compiled kernel each tick
+        # the compiled physics half of the tick (module ttc_gym.sim.compiled_tick), chosen once
+        self.compiled = compiled_tick.enabled()
+        """Whether the tick's physics half runs compiled (True where MuJoCo's C library loads
+        for Numba; the Python path gives the same states bit for bit)."""
+        se, ctl = self.sensing, self.controller
+        tcp_ids = [se.site_ids[0], se.body_ids[0], se.root_ids[0]]
+        self._tick_ids = np.array(tcp_ids + self._body_sites.tolist(), dtype=np.int64)
+        self._tcp_out = np.zeros(6)
+        nominal = controller.nominal_speed_mps
+        self._tick_params = np.array(
+            [nominal, ctl._accel, ctl.dt_s, *ctl._gains, UPPER_ARM_M, FOREARM_M]
+        )
+        self._link()
         self.reset()
+
+    def _link(self) -> None:
+        """The data's arrays the compiled tick reads and writes, taken once (LinkedViews)."""
+        d = self.data
+        self._mocap = d.mocap_pos
+        self._hand_view = self._mocap[self._hand_mocap]
+        self._kinematics = (d.site_xpos, d.cvel, d.subtree_com)
+
+    _VIEWS = ("_mocap", "_hand_view", "_kinematics")
 
     # ------------------------------------------------------------------ state
     @property
@@ -285,6 +313,8 @@ class Cell:
             else _floats3("sensed_hand_velocity_mps", sensed_hand_velocity_mps)
         )
         valid = math.isfinite(hand[0] + hand[1] + hand[2])
+        if self.compiled:
+            return self._tick_compiled(hand, hand_v, seen, seen_v, valid)
         if valid:  # an invalid reading moves nothing; the shield sees it and stops
             # the hand's mocap body every tick (a token may be welded to it); the arm, which
             # touches nothing, only when a picture is taken (sync_human)
@@ -352,6 +382,53 @@ class Cell:
                 arm_sep,  # arm_separation_m
             ),
         )
+
+    def _tick_compiled(self, hand, hand_v, seen, seen_v, valid: bool) -> Tick:
+        """:meth:`tick` from its checked inputs, with the physics half compiled (module
+        :mod:`ttc_gym.sim.compiled_tick`): the same steps in the same order as the Python path
+        in :meth:`tick`, which the comments there explain."""
+        m, d, ctl = self.model, self.data, self.controller
+        ma, da = m._address, d._address
+        t = float(d.time)  # mj_step1 does not advance the time
+        if valid:
+            hand_arr = self._hand_view
+            self._hand_list = hand
+            self._arm_stale = True
+        else:
+            hand_arr = self._hand_arr
+            hand_arr[:] = hand
+        site_xpos, cvel, subtree_com = self._kinematics
+        body_xpos = compiled_tick.tick_begin(
+            ma, da, self._mocap, self._hand_mocap, hand[0], hand[1], hand[2], valid,
+            site_xpos, cvel, subtree_com, self._tick_ids, self._tcp_out,
+        )  # fmt: skip
+        self._sync.stale = False
+        state = self._tcp_out.tolist()
+        tp, tv = state[:3], state[3:]
+        v_shield = ctl.nominal_velocity() if self._scales else tv
+        speed, stopped, event, decision = self.sensing.decide(
+            self.monitor, (tp, v_shield), seen, seen_v, valid
+        )
+        self._set_lamp(self._lamp_state(stopped, decision))
+        seps = self._separations
+        compiled_tick.tick_finish(
+            ma, da, self.sim_cfg.substeps, speed, ctl._path, self._tick_params, ctl._jac_full,
+            ctl.site, ctl._dof0, ctl._tcp_pos, ctl._tcp_mat, ctl._orientation_flat, ctl._line,
+            ctl._joints, ctl._q, ctl._qdot, ctl._ctrl, body_xpos, hand_arr, self._shoulder,
+            self._pole, self._person_radii, self._arm_reach if valid else -math.inf, seps,
+        )  # fmt: skip
+        self._sync.stale = True
+        separation, arm_sep = seps.tolist()
+        dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
+        return _new_tuple(
+            Tick,
+            (
+                t, speed, stopped, event, decision, self.lamp, np.array(tp), np.array(tv),
+                np.array(hand), math.sqrt(dx * dx + dy * dy + dz * dz) - self._radius_sum,
+                separation, math.sqrt(tv[0] * tv[0] + tv[1] * tv[1] + tv[2] * tv[2]),
+                body_xpos, arm_sep,
+            ),
+        )  # fmt: skip
 
     def _lamp_state(self, stopped: bool, decision: ShieldDecision) -> str:
         """Red while stopped; amber while an enforcing shield's criterion is within

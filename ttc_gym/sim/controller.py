@@ -19,7 +19,6 @@ speed also slows down in time to stop at the segment's end.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import mujoco
@@ -27,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import _checks
-from ttc_gym.sim.kernels import dls_track
+from ttc_gym.sim.kernels import advance_path, dls_track
 from ttc_gym.sim.scene import ARM_JOINTS
 from ttc_gym.sim.views import LinkedViews
 
@@ -155,12 +154,12 @@ class Gen3Controller(LinkedViews):
         self._qdot = np.zeros(7)
         self.start = self.data.site_xpos[self.site].copy()
         self.goal = self.start.copy()
-        self.length = 0.0
+        # the path's state in one array, which the tick's kernels advance in place: the
+        # distance travelled along the segment (m), its length (m) and the path speed (m/s)
+        self._path = np.zeros(3)
         self._dir = np.zeros(3)
         self._line = np.concatenate([self.start, self._dir])  # start, unit direction
         self._dir_f = (0.0, 0.0, 0.0)
-        self.s = 0.0  # distance travelled along the segment, m
-        self.path_speed = 0.0
         rot = DOWN.copy() if orientation is None else np.asarray(orientation, dtype=np.float64)
         if rot.shape != (3, 3) or not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6):
             raise ValueError(f"orientation must be a 3 x 3 rotation matrix, got {orientation!r}")
@@ -175,11 +174,26 @@ class Gen3Controller(LinkedViews):
         if goal.shape != (3,) or not np.all(np.isfinite(goal)):
             raise ValueError(f"goal must be a finite (x, y, z) in m, got {goal!r}")
         self.start, self.goal = here, goal.copy()
-        self.length = float(np.linalg.norm(goal - here))
-        self._dir = (goal - here) / self.length if self.length > 0 else np.zeros(3)
+        length = float(np.linalg.norm(goal - here))
+        self._path[0], self._path[1] = 0.0, length
+        self._dir = (goal - here) / length if length > 0 else np.zeros(3)
         self._line = np.concatenate([here, self._dir])
         self._dir_f = tuple(self._dir.tolist())
-        self.s = 0.0
+
+    @property
+    def s(self) -> float:
+        """Distance travelled along the current segment, m."""
+        return float(self._path[0])
+
+    @property
+    def length(self) -> float:
+        """The current segment's length, m (0 while there is none)."""
+        return float(self._path[1])
+
+    @property
+    def path_speed(self) -> float:
+        """The path's speed, m/s."""
+        return float(self._path[2])
 
     def point(self) -> NDArray[np.float64]:
         """The current point of the path (where the TCP is commanded to be), m."""
@@ -190,11 +204,13 @@ class Gen3Controller(LinkedViews):
     @property
     def remaining_m(self) -> float:
         """Path length left to the segment's goal, m."""
-        return self.length - self.s
+        s, length, _ = self._path.tolist()
+        return length - s
 
     @property
     def arrived(self) -> bool:
-        return self.remaining_m <= 1e-9 and self.path_speed == 0.0
+        s, length, speed = self._path.tolist()
+        return length - s <= 1e-9 and speed == 0.0
 
     @property
     def direction(self) -> NDArray[np.float64]:
@@ -204,7 +220,8 @@ class Gen3Controller(LinkedViews):
     def nominal_velocity(self) -> list[float]:
         """The TCP's velocity at nominal speed along what is left of its segment, m/s (zeros
         at the segment's end): what a speed-scaling shield scales."""
-        if self.length - self.s <= 1e-9:
+        s, length, _ = self._path.tolist()
+        if length - s <= 1e-9:
             return [0.0, 0.0, 0.0]
         v = self.cfg.nominal_speed_mps
         return [self._dir_f[0] * v, self._dir_f[1] * v, self._dir_f[2] * v]
@@ -223,23 +240,14 @@ class Gen3Controller(LinkedViews):
         1 published) and write the actuators' commands. Uses the kinematics in ``data``, which
         the cell's tick computes for the current state just before (``mj_step1``).
 
-        This runs every tick: the path speed on plain floats, then MuJoCo's Jacobian and the
-        compiled :func:`~ttc_gym.sim.kernels.dls_track` (the twist, the solve, the limits and
-        the servo commands) on preallocated arrays."""
-        dt = self.dt_s
+        This runs every tick: the compiled :func:`~ttc_gym.sim.kernels.advance_path` (the path
+        speed), MuJoCo's Jacobian and the compiled :func:`~ttc_gym.sim.kernels.dls_track` (the
+        twist, the solve, the limits and the servo commands) on preallocated arrays. The cell's
+        compiled tick (:mod:`ttc_gym.sim.compiled_tick`) runs the same three in one call."""
+        dt, path = self.dt_s, self._path
         # path speed: toward the limit at bounded acceleration, and slow enough to stop in time
-        a = self._accel
-        remaining = self.length - self.s
-        target = min(
-            speed_limit_mps, self.cfg.nominal_speed_mps, math.sqrt(2.0 * a * max(remaining, 0.0))
-        )
-        step = a * dt
-        speed = self.path_speed
-        speed = min(target, speed + step) if target >= speed else max(target, speed - step)
-        self.s = min(self.s + speed * dt, self.length)
-        if self.length - self.s <= 1e-9 and speed < step:
-            speed = 0.0
-        self.path_speed = speed
+        advance_path(path, speed_limit_mps, self.cfg.nominal_speed_mps, self._accel, dt)
+        s, _, speed = path.tolist()
 
         mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self.site)
         kp, ko, damping2 = self._gains
@@ -250,7 +258,7 @@ class Gen3Controller(LinkedViews):
             self._tcp_mat,
             self._orientation_flat,
             self._line,
-            self.s,
+            s,
             speed,
             kp,
             ko,

@@ -19,7 +19,14 @@ import numpy as np
 
 from ttc_gym.utils.jit import njit as _jit
 
-__all__ = ["dls_track", "elbow_xyz", "person_separation", "whole_body_sets"]
+__all__ = [
+    "advance_path",
+    "dls_track",
+    "elbow_xyz",
+    "person_separation",
+    "tcp_state",
+    "whole_body_sets",
+]
 
 
 @_jit
@@ -48,6 +55,69 @@ def elbow_xyz(sx, sy, sz, hx, hy, hz, px, py, pz, upper, fore):
     wx, wy, wz = wx / n, wy / n, wz / n
     c, s = upper * math.cos(a), upper * math.sin(a)
     return sx + c * ux + s * wx, sy + c * uy + s * wy, sz + c * uz + s * wz
+
+
+@_jit
+def advance_path(path: np.ndarray, speed_limit: float, nominal: float, accel: float, dt: float):
+    """The controller's path speed for one tick (:meth:`Gen3Controller.tick
+    <ttc_gym.sim.controller.Gen3Controller.tick>`): toward ``min(speed_limit, nominal)`` at the
+    bounded acceleration ``accel`` (m/s^2), and slow enough to stop at the segment's end.
+
+    Args:
+        path: ``[s, length, speed]``: distance travelled along the segment and its length (m),
+            and the path speed (m/s); ``s`` and ``speed`` are advanced in place.
+        speed_limit: the speed Algorithm 1 published, m/s.
+        nominal: the controller's nominal speed, m/s.
+        accel: the path's acceleration, m/s^2.
+        dt: the control period, s.
+
+    Written as Python's ``min`` and ``max`` compare (the first of equal values wins), so that
+    the numbers are those of the plain-float code it replaced, bit for bit.
+    """
+    s, length, speed = path[0], path[1], path[2]
+    remaining = length - s
+    if remaining < 0.0:
+        remaining = 0.0
+    target = speed_limit
+    if nominal < target:
+        target = nominal
+    brake = math.sqrt(2.0 * accel * remaining)
+    if brake < target:
+        target = brake
+    step = accel * dt
+    if target >= speed:
+        up = speed + step
+        speed = up if up < target else target
+    else:
+        down = speed - step
+        speed = down if down > target else target
+    moved = s + speed * dt
+    s = length if length < moved else moved
+    if length - s <= 1e-9 and speed < step:
+        speed = 0.0
+    path[0], path[2] = s, speed
+
+
+@_jit
+def tcp_state(
+    site_xpos: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    site: int,
+    body: int,
+    root: int,
+    out: np.ndarray,
+) -> None:
+    """A site's position and linear velocity (v + w x r of its body's spatial velocity about
+    the subtree's centre of mass, ``cvel`` and ``subtree_com`` as ``mj_step1`` leaves them),
+    written into ``out`` (6,): the TCP as :meth:`~ttc_gym.sim.sensing.Sensing.tcp` senses it."""
+    px, py, pz = site_xpos[site, 0], site_xpos[site, 1], site_xpos[site, 2]
+    r0, r1, r2 = px - subtree_com[root, 0], py - subtree_com[root, 1], pz - subtree_com[root, 2]
+    w0, w1, w2 = cvel[body, 0], cvel[body, 1], cvel[body, 2]
+    out[0], out[1], out[2] = px, py, pz
+    out[3] = cvel[body, 3] + w1 * r2 - w2 * r1
+    out[4] = cvel[body, 4] + w2 * r0 - w0 * r2
+    out[5] = cvel[body, 5] + w0 * r1 - w1 * r0
 
 
 @_jit
