@@ -15,8 +15,13 @@ its raw substeps. With both sets, it also prints each shield's whole-body tick a
 effector tick (goal: at most 1.3 times), and the whole-body tick with the shield's own NumPy
 decision instead of its compiled twin (:mod:`ttc_gym.sim.compiled_sets`); and the raw physics
 of the same run with no tokens in the feeders (what the resting, sleeping tokens still cost),
-and of the settling ticks after a reset, with and without them. Every configuration runs once
-in every round, in turn, so that the machine's slow spells fall on all of them alike.
+and of the settling ticks after a reset, with and without them. For TTC on the first set it
+also prints the tick with the cell's Python tick instead of its compiled physics half
+(:mod:`ttc_gym.sim.compiled_tick`), and that half's kernels alone: the same ticks' kernels
+replayed back to back with the hands and speeds the ticks had (the same states, bit for bit),
+no shield and no Python between them, against the raw physics (the floor of a tick compiled
+whole, with today's controller) and against the tick. Every configuration runs once in every
+round, in turn, so that the machine's slow spells fall on all of them alike.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import time
 import mujoco
 import numpy as np
 
+from ttc_gym.sim import compiled_tick
 from ttc_gym.sim.cell import Cell, SimConfig
 from ttc_gym.sim.scene import CellConfig
 from ttc_gym.utils.cli import Parser
@@ -47,16 +53,21 @@ def _settle(cell: Cell, record: bool = False) -> np.ndarray | None:
     return np.array(rows) if record else None
 
 
-def _run_ticks(cell: Cell, ticks: int, record: bool = False) -> np.ndarray | None:
+def _run_ticks(
+    cell: Cell, ticks: int, record: bool = False, published: list | None = None
+) -> np.ndarray | None:
     """From the settled start (:func:`_settle`), tick with a moving hand; optionally record
-    each tick's commands (ctrl and mocap poses) for the raw replay."""
+    each tick's commands (ctrl and mocap poses) for the raw replay, and into ``published``
+    each tick's hand and the speed Algorithm 1 published (for the kernels' replay)."""
     h, hand_v = HAND.copy(), HAND_VELOCITY
     rows = []
     for _ in range(ticks):
         h += hand_v * cell.sim_cfg.dt_s
-        cell.tick(h, hand_v)
+        t = cell.tick(h, hand_v)
         if record:
             rows.append(_commands(cell))
+        if published is not None:
+            published.append((h.tolist(), t.speed_mps))
     return np.array(rows) if record else None
 
 
@@ -81,21 +92,29 @@ class _Bench:
     same start: the same trajectory, contacts and solver work, nothing computed between steps.
 
     ``compiled=False`` makes the whole-body cell decide with the shield's own NumPy
-    ``decide_sets_one`` instead of its compiled twin (:mod:`ttc_gym.sim.compiled_sets`)."""
+    ``decide_sets_one`` instead of its compiled twin (:mod:`ttc_gym.sim.compiled_sets`);
+    ``python_tick=True`` makes the cell take its Python tick instead of its compiled physics
+    half (:mod:`ttc_gym.sim.compiled_tick`)."""
 
-    def __init__(self, shield, sphere_set, ticks, substeps, compiled=True, tokens=None):
+    def __init__(
+        self, shield, sphere_set, ticks, substeps, compiled=True, tokens=None, python_tick=False
+    ):
         cell = None if tokens is None else CellConfig(tokens_per_feeder=tokens)
         sim = SimConfig(sphere_set=sphere_set, substeps=substeps)
         self.cell = Cell(shield, cell=cell, sim=sim)
         self.ticks, self.substeps = ticks, substeps
         if not compiled:
             self.cell.sensing.compiled = False
+        if python_tick:
+            self.cell.compiled = False
         m = self.cell.model
         self.reset = mujoco.MjData(m)
         self.cell.reset()
         mujoco.mj_copyData(self.reset, m, self.cell.data)
         settle = _settle(self.cell, record=True)
-        commands = _run_ticks(self.cell, ticks, record=True)
+        self.published: list[tuple[list[float], float]] = []
+        commands = _run_ticks(self.cell, ticks, record=True, published=self.published)
+        self.end_qpos = self.cell.data.qpos.copy()
         self.ctrl, self.mocap_pos, self.mocap_quat = self._split(commands)
         self.settle = self._split(settle)
         _settle(self.cell)
@@ -103,7 +122,7 @@ class _Bench:
         mujoco.mj_copyData(self.start, m, self.cell.data)
         self.asleep = int(self.start.ntree_awake)  # the awake trees at the segment's start
         self.raw = mujoco.MjData(m)
-        self.step_s = self.tick_s = self.settle_s = float("inf")
+        self.step_s = self.tick_s = self.settle_s = self.kernels_s = float("inf")
 
     def _split(self, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         m, nu, n = self.cell.model, self.cell.model.nu, len(commands)
@@ -131,6 +150,47 @@ class _Bench:
         mujoco.mj_copyData(self.raw, self.cell.model, self.reset)
         self.settle_s = min(self.settle_s, self._replay(self.settle))
         return self.settle_s
+
+    def kernels(self) -> float:
+        """Time the cell's compiled kernels of the same ticks once, back to back (each tick's
+        :func:`~ttc_gym.sim.compiled_tick.tick_begin` and
+        :func:`~ttc_gym.sim.compiled_tick.tick_finish`, with the hand and the speed the ticks
+        had; no shield, no Python but this loop between them), from the settled start; keep
+        the best. The same states as the ticks', bit for bit (checked: a replay that drifts
+        raises). Seconds per tick."""
+        cell = self.cell
+        if not cell.compiled:
+            raise ValueError("the kernels' replay needs the cell's compiled tick")
+        _settle(cell)
+        m, d, ctl = cell.model, cell.data, cell.controller
+        ma, da = m._address, d._address
+        site_xpos, cvel, subtree_com = cell._kinematics
+        mocap, row, ids, tcp = cell._mocap, cell._hand_mocap, cell._tick_ids, cell._tcp_out
+        params, hand, seps = cell._tick_params, cell._hand_view, cell._separations
+        shoulder, pole, radii, reach = (
+            cell._shoulder,
+            cell._pole,
+            cell._person_radii,
+            cell._arm_reach,
+        )
+        begin, finish = compiled_tick.tick_begin, compiled_tick.tick_finish
+        t0 = time.perf_counter()
+        for (hx, hy, hz), speed in self.published:
+            body = begin(
+                ma, da, mocap, row, hx, hy, hz, True, site_xpos, cvel, subtree_com, ids, tcp
+            )
+            finish(
+                ma, da, self.substeps, speed, ctl._path, params, ctl._jac_full, ctl.site,
+                ctl._dof0, ctl._tcp_pos, ctl._tcp_mat, ctl._orientation_flat, ctl._line,
+                ctl._joints, ctl._q, ctl._qdot, ctl._ctrl, body, hand, shoulder, pole, radii,
+                reach, seps,
+            )  # fmt: skip
+        seconds = (time.perf_counter() - t0) / len(self.published)
+        if not np.array_equal(d.qpos, self.end_qpos):
+            raise RuntimeError("the kernels' replay left the ticks' trajectory")
+        cell._sync.stale = True
+        self.kernels_s = min(self.kernels_s, seconds)
+        return seconds
 
     def _replay(self, commands: tuple[np.ndarray, np.ndarray, np.ndarray]) -> float:
         """The raw physics of these ticks' commands from ``raw``'s state: seconds per step."""
@@ -199,12 +259,18 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     # the physics
     empty = _Bench("ttc", sets[0], args.ticks, sim.substeps, tokens=0)
     full_bench = benches[("ttc", sets[0], True)]
+    # the same cell with its Python tick, and its compiled kernels alone (where it has them)
+    python_bench = _Bench("ttc", sets[0], args.ticks, sim.substeps, python_tick=True)
+    has_kernels = full_bench.cell.compiled
     per_round = {shield: [] for shield in SHIELDS}
     for _ in range(args.repeat):
         ticks = {c: bench.round() for c, bench in benches.items()}
         empty.round()
         full_bench.settling()
         empty.settling()
+        python_bench.round()
+        if has_kernels:
+            full_bench.kernels()
         if len(sets) == 2:
             for shield in SHIELDS:
                 per_round[shield].append(
@@ -238,6 +304,26 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
         f"{SETTLE_TICKS} ticks, untimed above) {full_bench.settle_s * 1e6:.1f} us, with none "
         f"{empty.settle_s * 1e6:.1f} us"
     )
+    py = python_bench.result()
+    results["python_tick"] = py
+    if has_kernels:
+        kernels = full_bench.kernels_s
+        results["kernels"] = {
+            "kernels_s": kernels, "vs_raw": kernels / (sim.substeps * full["step_s"]),
+            "tick_vs_kernels": full["tick_s"] / kernels,
+        }  # fmt: skip
+        print(
+            f"ttc, {sets[0]}: the tick {full['tick_s'] * 1e6:.1f} us, with the cell's Python tick "
+            f"(TTC_GYM_COMPILED_TICK=0) {py['tick_s'] * 1e6:.1f} us: the compiled physics half "
+            f"{py['tick_s'] / full['tick_s']:.2f}x faster; its kernels alone, back to back (the "
+            f"physics, the TCP, the controller, the separations; no shield, no Python between "
+            f"them) {kernels * 1e6:.1f} us, {results['kernels']['vs_raw']:.2f}x the raw physics, "
+            f"and the tick {results['kernels']['tick_vs_kernels']:.2f}x them"
+        )
+    else:
+        print(
+            f"the cell's compiled physics half is not available here ({py['tick_s'] * 1e6:.1f} us)"
+        )
     if len(sets) == 2:  # the whole-body sets against the effector pair, tick for tick
         print(
             "whole-body tick / effector tick (goal <= 1.3): best against best; each round's, "

@@ -17,6 +17,8 @@ Prints, all measured in this process:
   leaving MuJoCo's data colder in the caches;
 - the same with ``substeps=5``, the 2 ms physics of the results recorded before the 5 ms and
   the 10 ms defaults, and the default's speed against it;
+- the env with the cell's compiled physics half (:mod:`ttc_gym.sim.compiled_tick`) against
+  the same env on the cell's Python tick, in alternating pairs of rounds;
 - Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
   ``mj_step`` calls (Gymnasium's own MuJoCo overhead, for scale);
 - the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1, 2 and 4 envs,
@@ -38,6 +40,7 @@ from ttc_gym.agents.scripted import RandomPlanner
 import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 from ttc_gym.envs.tray_collab import TrayCollabEnv
 from ttc_gym.sim import cell as cell_module
+from ttc_gym.sim import mjc
 from ttc_gym.sim.tick import SimConfig
 from ttc_gym.utils.cli import Parser
 
@@ -146,10 +149,13 @@ def env_vs_raw(
     """The env's tick against its raw physics, best of ``repeat`` rounds of ``decisions``
     decisions: round r from seed r (different stretches of episode), or every round from
     ``seed`` (the same stretch each time, so that the best round filters the machine's noise
-    only: for comparing two checkouts)."""
+    only: for comparing two checkouts). The timed rounds take the cell's tick as it is built
+    (its compiled physics half where available); the recorded round takes its Python tick."""
     env = _Recording(
         shield=shield, interaction="medium", sleep=sleep, human=human, substeps=substeps
     )
+    cell = env.cell
+    timed_path = cell.compiled
     timed = env.human_model = _TimedHuman(env.human_model)
     m = env.model
     best_env = best_raw = float("inf")
@@ -169,10 +175,14 @@ def env_vs_raw(
         env.record = True
         env.tape = []
         physics = cell_module.mujoco = _TimedPhysics()
+        # the compiled tick calls MuJoCo's C library itself, which no stand-in can time: the
+        # recorded round takes the Python path (the same states, bit for bit)
+        cell.compiled = False
         try:  # the same episode, recorded, its physics calls timed
             timed_decisions(env, RandomPlanner(r), decisions, r)
         finally:
             cell_module.mujoco = mujoco
+            cell.compiled = timed_path
         ticks = sum(entry[0] is not None for entry in env.tape)
         per_tick_env = wall / ticks
         raw = mujoco.MjData(m)
@@ -205,7 +215,35 @@ def env_vs_raw(
         "physics_in_env_ratio": float(np.median(in_env)),
         "substeps": substeps,
         "sim_s": sim_s,
+        "compiled": timed_path,
     }
+
+
+def compiled_against_python(
+    shield: str, decisions: int, pairs: int, seed: int | None = None
+) -> dict | None:
+    """The env's simulated seconds per wall second with the cell's compiled physics half
+    (:mod:`ttc_gym.sim.compiled_tick`) against its Python tick: ``pairs`` pairs of rounds of
+    ``decisions`` decisions on one env, the two paths alternating (which goes first alternates
+    too), each round from the same seed (the two paths give the same states, bit for bit, so
+    both time the same stretch of episode). Returns each pair's ratio and their median, or None
+    where the compiled half is not available."""
+    env = TrayCollabEnv(shield=shield, interaction="medium")
+    if not env.cell.compiled:
+        env.close()
+        return None
+    seed = 7 if seed is None else seed
+    timed_decisions(env, RandomPlanner(seed), 2, seed)  # warm: every kernel loaded
+    ratios = []
+    for k in range(pairs):
+        rate = {}
+        for compiled in (True, False) if k % 2 else (False, True):
+            env.cell.compiled = compiled
+            wall, sim, _ = timed_decisions(env, RandomPlanner(seed), decisions, seed)
+            rate[compiled] = sim / wall
+        ratios.append(rate[True] / rate[False])
+    env.close()
+    return {"ratios": ratios, "median": float(np.median(ratios))}
 
 
 def pusher_overhead(steps: int, repeat: int) -> float:
@@ -325,6 +363,7 @@ def main(argv: list[str] | None = None) -> dict:
     awake = env_vs_raw(args.shield, args.decisions, args.repeat, sleep=False, **run)
     blind = env_vs_raw(args.shield, args.decisions, args.repeat, human="coworker:blind", **run)
     fine = env_vs_raw(args.shield, args.decisions, args.repeat, substeps=OLD_SUBSTEPS, **run)
+    pairs = compiled_against_python(args.shield, args.decisions, 2 * args.repeat + 1, args.seed)
     pusher = pusher_overhead(2000, args.repeat)
     rows = (
         ("reactive co-worker (default)", r),
@@ -342,7 +381,8 @@ def main(argv: list[str] | None = None) -> dict:
             f"  100 Hz tick {x['tick_s'] * 1e6:.0f} us, "
             f"its raw physics {x['raw_tick_s'] * 1e6:.0f} us: "
             f"{x['ratio']:.2f}x (goal <= {GOAL_RATIO}); the same physics timed inside the "
-            f"env's ticks: {x['physics_in_env_ratio']:.2f}x the bare replay (median of rounds)"
+            f"env's ticks (the Python tick's calls): {x['physics_in_env_ratio']:.2f}x the bare "
+            "replay (median of rounds)"
         )
         print(
             f"  the human model: {x['human_frac'] * 100:.1f} % of the wall time (goal <= 10 %), "
@@ -359,8 +399,20 @@ def main(argv: list[str] | None = None) -> dict:
         f"{r['sim_s_per_wall_s'] / fine['sim_s_per_wall_s']:.2f}x the simulated seconds per "
         "wall second"
     )
+    if pairs:
+        print(
+            "the cell's compiled physics half against its Python tick (TTC_GYM_COMPILED_TICK=0), "
+            f"{len(pairs['ratios'])} alternating pairs of rounds on one env: "
+            f"{pairs['median']:.2f}x the simulated seconds per wall second (median; pairs "
+            f"{min(pairs['ratios']):.2f}-{max(pairs['ratios']):.2f}x)"
+        )
+    else:
+        print(f"the cell's compiled physics half is not available here: {mjc.UNAVAILABLE_REASON}")
     print(f"Pusher-v5 step / its raw physics: {pusher:.2f}x")
-    out = {**r, "pusher_ratio": pusher, "awake": awake, "blind": blind, "fine": fine}
+    out = {
+        **r, "pusher_ratio": pusher, "awake": awake, "blind": blind, "fine": fine,
+        "compiled_vs_python": pairs,
+    }  # fmt: skip
     if args.async_steps:
         (one, durations), (two, _) = (async_throughput(n, args.async_steps) for n in (1, 2))
         four, _ = async_throughput(4, args.async_steps)

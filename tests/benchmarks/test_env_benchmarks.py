@@ -21,6 +21,11 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     out = capsys.readouterr().out
     assert "Pusher-v5" in out and "the human model:" in out and "coworker:blind" in out
     assert f"the default {SimConfig().substeps} substeps against 5, same run:" in out
+    # the compiled physics half against the cell's Python tick, in alternating pairs of rounds
+    pairs = r["compiled_vs_python"]
+    assert r["compiled"] and len(pairs["ratios"]) == 3 and all(x > 0 for x in pairs["ratios"])
+    assert pairs["median"] == sorted(pairs["ratios"])[1]
+    assert "the cell's compiled physics half against its Python tick" in out
 
 
 def test_the_physics_timer_times_the_cells_calls_and_is_taken_away():
@@ -35,6 +40,7 @@ def test_the_physics_timer_times_the_cells_calls_and_is_taken_away():
     for timed in (False, True):
         timer = perf_env._TimedPhysics()
         c = Cell("ttc")
+        c.compiled = False  # the Python tick: its physics calls go through the module
         c.move_to([0.5, 0.1, 0.2])
         if timed:
             cell_module.mujoco = timer

@@ -12,6 +12,9 @@ from ttc_gym.sim.tick import SimConfig
 def test_reports_step_tick_and_ratio(capsys):
     results = perf_cell.main(["--ticks", "20", "--repeat", "1", "--sphere-set", "effector"])
     tokens = results.pop("tokens")
+    kernels, python_tick = results.pop("kernels"), results.pop("python_tick")
+    assert kernels["kernels_s"] > 0 and python_tick["tick_s"] > 0
+    assert kernels["tick_vs_kernels"] == results["ttc/effector"]["tick_s"] / kernels["kernels_s"]
     assert set(results) == {"ttc/effector", "iso/effector", "fuzzy_iso/effector"}
     assert tokens["share"] == 1.0 - tokens["empty_step_s"] / tokens["step_s"]
     assert tokens["awake_trees"] == 1  # the timed segment starts with the tokens asleep
@@ -25,13 +28,14 @@ def test_reports_step_tick_and_ratio(capsys):
     assert "raw mj_step with the 24 resting tokens asleep" in out
     assert "while they settle after a reset" in out
     assert f"{SimConfig().substeps} substeps per 10 ms tick" in out
+    assert "the compiled physics half" in out and "its kernels alone, back to back" in out
 
 
 def test_takes_the_substeps_and_names_a_bad_value(capsys):
     results = perf_cell.main(
         ["--ticks", "5", "--repeat", "1", "--sphere-set", "effector", "--substeps", "5"]
     )
-    assert {r["substeps"] for k, r in results.items() if k != "tokens"} == {5}
+    assert {r["substeps"] for k, r in results.items() if k not in ("tokens", "kernels")} == {5}
     assert "timestep 2 ms, 5 substeps" in capsys.readouterr().out
     with pytest.raises(SystemExit) as exc:
         perf_cell.main(["--substeps", "0"])
@@ -90,3 +94,17 @@ def test_the_settled_start_is_the_state_the_ticks_start_from():
     mujoco.mj_copyData(bench.raw, m, bench.start)
     bench._replay((bench.ctrl, bench.mocap_pos, bench.mocap_quat))
     assert np.array_equal(bench.raw.qpos, cell.data.qpos)
+
+
+def test_the_kernels_replay_is_the_ticks_trajectory_and_refuses_a_python_cell():
+    """Replaying the ticks' compiled kernels with the hands and speeds they had reaches the
+    ticks' end state bit for bit (kernels() raises otherwise), twice over; a cell on its Python
+    tick has no kernels to replay."""
+    bench = perf_cell._Bench("ttc", "effector", 25, 1)
+    assert len(bench.published) == 25 and any(s > 0 for _, s in bench.published)
+    assert bench.kernels() > 0 and bench.kernels() > 0
+    assert np.array_equal(bench.cell.data.qpos, bench.end_qpos)
+    python = perf_cell._Bench("ttc", "effector", 5, 1, python_tick=True)
+    assert not python.cell.compiled
+    with pytest.raises(ValueError, match="compiled tick"):
+        python.kernels()
