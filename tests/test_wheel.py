@@ -98,6 +98,8 @@ obs, info = env.reset(seed=0)
 action = int(np.flatnonzero(env.unwrapped.action_masks())[0])
 obs, reward, terminated, truncated, info = env.step(action)
 assert env.observation_space.contains(obs) and np.isfinite(reward)
+from ttc_gym.sim import mjc
+assert env.unwrapped.cell.compiled, mjc.UNAVAILABLE_REASON  # MuJoCo's C library found
 print("ok", ttc_gym.__file__)
 """
 
