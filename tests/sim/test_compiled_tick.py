@@ -178,3 +178,39 @@ def test_tcp_state_is_v_plus_w_cross_r():
     out = np.full(6, np.nan)
     tcp_state(site_xpos, cvel, com, 0, 0, 0, out)
     assert out.tolist() == [0.0, 1.0, 0.0, 0.0, 0.0, 0.0]
+
+
+_OVERFLOW = """
+import mujoco, numba
+from ttc_gym.sim import mjc
+body = '<body pos="0 0 {}"><freejoint/><geom size=".1"/></body>'
+bodies = "".join(body.format(k * 0.01) for k in range(20))
+xml = f'<mujoco><size memory="25K"/><worldbody>{bodies}</worldbody></mujoco>'
+m = mujoco.MjModel.from_xml_string(xml)
+try:
+    mujoco.mj_step(m, mujoco.MjData(m))
+except mujoco.FatalError as exc:
+    print("bindings raised FatalError", flush=True)
+@numba.njit
+def step(a, b):
+    mjc.mj_step(a, b)
+d = mujoco.MjData(m)  # held: an address does not keep its data alive
+step(*mjc.addresses(m, d))
+print("not reached", flush=True)
+"""
+
+
+def test_an_error_inside_mujoco_raises_through_the_bindings_and_ends_a_kernels_process():
+    """What ttc_gym.sim.mjc's docstring says of MuJoCo's errors (here a stack overflow of a
+    model given too little memory, which no valid cell reaches): the bindings raise
+    mujoco.FatalError; called from a kernel, MuJoCo prints its message and ends the process
+    with status 1, as in a C program."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-c", _OVERFLOW], capture_output=True, text=True, timeout=120
+    )
+    assert "bindings raised FatalError" in proc.stdout and "not reached" not in proc.stdout
+    assert proc.returncode == 1
+    assert "ERROR: mj_stackAlloc: out of memory" in proc.stdout + proc.stderr

@@ -89,5 +89,8 @@ mj_jacSite = types.ExternalFunction("mj_jacSite", types.void(_ptr, _ptr, _ptr, _
 
 
 def addresses(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[int, int]:
-    """The ``mjModel*`` and ``mjData*`` of a model and its data, as integers for a kernel."""
+    """The ``mjModel*`` and ``mjData*`` of a model and its data, as integers for a kernel.
+
+    An integer does not keep its object alive: the caller holds the model and the data for as
+    long as a kernel may use their addresses (the cell holds its own for its whole life)."""
     return int(model._address), int(data._address)
