@@ -77,6 +77,26 @@ imported, every ``ttc_gym`` module file it loaded, each round's simulated second
 second)."""
 
 
+def _extract_data(tar: tarfile.TarFile, into: Path) -> None:
+    """Unpack an archive of plain files, folders and links inside it into ``into``. Every member
+    is checked first, so that one that would land outside ``into`` (or is not a plain file, a
+    folder or such a link) is refused before anything is written; then Python's ``"data"``
+    filter is applied as well where this Python has it (3.12, and 3.8-3.11 from their 2023
+    security releases). ``git archive`` writes no such member, but the check costs nothing."""
+    root = into.resolve()
+    for member in tar.getmembers():
+        target = (root / member.name).resolve()
+        link = (target.parent / member.linkname).resolve() if member.issym() else root
+        if not (target.is_relative_to(root) and link.is_relative_to(root)) or not (
+            member.isfile() or member.isdir() or member.issym()
+        ):
+            raise tarfile.TarError(f"refusing to extract {member.name!r} outside {into}")
+    if hasattr(tarfile, "data_filter"):
+        tar.extractall(into, filter="data")
+    else:
+        tar.extractall(into)  # every member was checked above
+
+
 def extract(rev: str, into: Path) -> str:
     """``git archive rev`` of this checkout unpacked into ``into``; returns the commit's hash."""
     try:
@@ -95,7 +115,7 @@ def extract(rev: str, into: Path) -> str:
         ["git", "-C", str(ROOT), "archive", "--format=tar", sha], capture_output=True, check=True
     )
     with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
-        tar.extractall(into, filter="data")
+        _extract_data(tar, into)
     # the installed package maps ttc_gym.assets (and .agents, .benchmarks) to this checkout's
     # top-level folders; the revision's own, beside its package, come first on its path
     for name in ("assets", "agents", "benchmarks"):

@@ -61,3 +61,41 @@ def test_outside_a_git_checkout_it_says_so(tmp_path, monkeypatch, capsys):
         perf_against.main(["HEAD"])
     assert exit_.value.code == 2
     assert "needs a git checkout of ttc-gym" in capsys.readouterr().err
+
+
+def _tar(members: dict[str, bytes]) -> bytes:
+    import io
+    import tarfile
+
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w") as tar:
+        for name, data in members.items():
+            info = tarfile.TarInfo(name)
+            info.size = len(data)
+            tar.addfile(info, io.BytesIO(data))
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("has_filter", [True, False])
+def test_extracting_keeps_every_member_inside_with_or_without_pythons_data_filter(
+    has_filter, tmp_path, monkeypatch
+):
+    """Python before 3.11.4 (and 3.10 before 3.10.12) has no extraction filters: the same
+    archive unpacks the same, and a member that would land outside is refused, before
+    anything is written, either way."""
+    import io
+    import tarfile
+
+    if not has_filter:
+        monkeypatch.delattr(tarfile, "data_filter", raising=False)
+    elif not hasattr(tarfile, "data_filter"):
+        pytest.skip("this Python has no extraction filters")
+    good = _tar({"ttc_gym/__init__.py": b"x = 1\n", "README.md": b"hi\n"})
+    with tarfile.open(fileobj=io.BytesIO(good)) as tar:
+        perf_against._extract_data(tar, tmp_path / "ok")
+    assert (tmp_path / "ok" / "ttc_gym" / "__init__.py").read_text() == "x = 1\n"
+    for bad in ("../evil.py", "/tmp/evil.py"):
+        archive = _tar({"fine.py": b"", bad: b"evil"})
+        with tarfile.open(fileobj=io.BytesIO(archive)) as tar, pytest.raises(tarfile.TarError):
+            perf_against._extract_data(tar, tmp_path / "bad")
+        assert not (tmp_path / "evil.py").exists() and not (tmp_path / "bad" / "fine.py").exists()
