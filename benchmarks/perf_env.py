@@ -14,7 +14,9 @@ Prints, all measured in this process:
   and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick); and the same
   physics calls timed inside the env's ticks (a recorded round) against that bare replay: what
   the physics itself costs more inside the env, the interpreter's work between the calls
-  leaving MuJoCo's data colder in the caches;
+  leaving MuJoCo's data colder in the caches; and the cell's compiled half's kernels (the
+  physics, the TCP, the controller, the separations) timed inside the env's ticks against the
+  same bare replay;
 - the same with ``substeps=5``, the 2 ms physics of the results recorded before the 5 ms and
   the 10 ms defaults, and the default's speed against it;
 - the env with the cell's compiled physics half (:mod:`ttc_gym.sim.compiled_tick`) against
@@ -40,7 +42,7 @@ from ttc_gym.agents.scripted import RandomPlanner
 import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 from ttc_gym.envs.tray_collab import TrayCollabEnv
 from ttc_gym.sim import cell as cell_module
-from ttc_gym.sim import mjc
+from ttc_gym.sim import compiled_tick, mjc
 from ttc_gym.sim.tick import SimConfig
 from ttc_gym.utils.cli import Parser
 
@@ -97,6 +99,29 @@ class _TimedPhysics:
         self._timed(mujoco.mj_step, m, d, nstep=nstep)
 
 
+class _TimedKernels:
+    """Stands in for :mod:`ttc_gym.sim.compiled_tick` in :mod:`ttc_gym.sim.cell` while a round
+    is recorded on the compiled path: its two kernels (``tick_begin``, ``tick_finish``: the
+    physics, the TCP, the controller, the separations) are the module's own, timed."""
+
+    def __init__(self):
+        self.seconds = 0.0
+
+    def __getattr__(self, name):
+        return getattr(compiled_tick, name)
+
+    def tick_begin(self, *args):
+        t0 = time.perf_counter()
+        out = compiled_tick.tick_begin(*args)
+        self.seconds += time.perf_counter() - t0
+        return out
+
+    def tick_finish(self, *args):
+        t0 = time.perf_counter()
+        compiled_tick.tick_finish(*args)
+        self.seconds += time.perf_counter() - t0
+
+
 class _Recording(TrayCollabEnv):
     """The env, recording what each tick sent to the physics (for the raw replay)."""
 
@@ -150,7 +175,9 @@ def env_vs_raw(
     decisions: round r from seed r (different stretches of episode), or every round from
     ``seed`` (the same stretch each time, so that the best round filters the machine's noise
     only: for comparing two checkouts). The timed rounds take the cell's tick as it is built
-    (its compiled physics half where available); the recorded round takes its Python tick."""
+    (its compiled physics half where available). The round that records the commands for the
+    bare replay times that half's kernels inside the ticks (where compiled); a further round
+    on the Python tick times its physics calls (the same states, bit for bit)."""
     env = _Recording(
         shield=shield, interaction="medium", sleep=sleep, human=human, substeps=substeps
     )
@@ -161,6 +188,7 @@ def env_vs_raw(
     best_env = best_raw = float("inf")
     sim_s = wall_s = human_frac = 0.0
     in_env = []  # per round: the physics timed inside the env's ticks / the same ticks bare
+    kernels_in_env = []  # per round: the compiled half's kernels inside the ticks / bare physics
     for r in range(repeat):
         r = r if seed is None else seed
         # the env, recording; then the same ticks as bare physics from the same start
@@ -174,11 +202,17 @@ def env_vs_raw(
         in_human = timed.seconds
         env.record = True
         env.tape = []
+        kernels = cell_module.compiled_tick = _TimedKernels()
+        try:  # the same episode, recorded, the compiled half's kernels timed (where compiled)
+            timed_decisions(env, RandomPlanner(r), decisions, r)
+        finally:
+            cell_module.compiled_tick = compiled_tick
+        env.record = False
         physics = cell_module.mujoco = _TimedPhysics()
-        # the compiled tick calls MuJoCo's C library itself, which no stand-in can time: the
-        # recorded round takes the Python path (the same states, bit for bit)
+        # the compiled half calls MuJoCo's C library itself, which no stand-in can time: this
+        # round takes the Python tick (the same states, bit for bit)
         cell.compiled = False
-        try:  # the same episode, recorded, its physics calls timed
+        try:  # the same episode again, its physics calls timed
             timed_decisions(env, RandomPlanner(r), decisions, r)
         finally:
             cell_module.mujoco = mujoco
@@ -201,6 +235,7 @@ def env_vs_raw(
                 raw.qpos[:], raw.qvel[:] = teleport
         per_tick_raw = (time.perf_counter() - t0) / ticks
         in_env.append(physics.seconds / ticks / per_tick_raw)
+        kernels_in_env.append(kernels.seconds / ticks / per_tick_raw)
         if per_tick_env < best_env:
             best_env, sim_s, wall_s, human_frac = per_tick_env, sim, wall, in_human / wall
         best_raw = min(best_raw, per_tick_raw)
@@ -213,6 +248,7 @@ def env_vs_raw(
         "ratio": best_env / best_raw,
         "human_frac": human_frac,
         "physics_in_env_ratio": float(np.median(in_env)),
+        "kernels_in_env_ratio": float(np.median(kernels_in_env)) if timed_path else None,
         "substeps": substeps,
         "sim_s": sim_s,
         "compiled": timed_path,
@@ -384,6 +420,13 @@ def main(argv: list[str] | None = None) -> dict:
             f"env's ticks (the Python tick's calls): {x['physics_in_env_ratio']:.2f}x the bare "
             "replay (median of rounds)"
         )
+        if x["kernels_in_env_ratio"] is not None:
+            print(
+                "  the compiled half's kernels (the physics, the TCP, the controller, the "
+                "separations) timed inside the env's ticks: "
+                f"{x['kernels_in_env_ratio']:.2f}x the bare physics replay (median of rounds; "
+                "perf_cell replays them back to back)"
+            )
         print(
             f"  the human model: {x['human_frac'] * 100:.1f} % of the wall time (goal <= 10 %), "
             f"{x['human_frac'] * x['tick_s'] * 1e6:.1f} us a tick"

@@ -15,8 +15,9 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     assert r["ratio"] == r["tick_s"] / r["raw_tick_s"] and r["pusher_ratio"] > 0
     for x in (r, r["awake"], r["blind"], r["fine"]):  # the human model's share of the wall time
         assert 0 < x["human_frac"] < 1
-        # the physics timed inside the env's ticks, against the same ticks bare: of that order
-        assert 0.2 < x["physics_in_env_ratio"] < 10
+        # the physics timed inside the env's ticks, against the same ticks bare: of that order;
+        # the compiled half's kernels inside them too (they do the physics and a little more)
+        assert 0.2 < x["physics_in_env_ratio"] < 10 and 0.2 < x["kernels_in_env_ratio"] < 10
     assert r["substeps"] == SimConfig().substeps and r["fine"]["substeps"] == 5
     out = capsys.readouterr().out
     assert "Pusher-v5" in out and "the human model:" in out and "coworker:blind" in out
@@ -26,6 +27,7 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     assert r["compiled"] and len(pairs["ratios"]) == 3 and all(x > 0 for x in pairs["ratios"])
     assert pairs["median"] == sorted(pairs["ratios"])[1]
     assert "the cell's compiled physics half against its Python tick" in out
+    assert "the compiled half's kernels (the physics, the TCP, the controller" in out
 
 
 def test_the_physics_timer_times_the_cells_calls_and_is_taken_away():
@@ -53,7 +55,32 @@ def test_the_physics_timer_times_the_cells_calls_and_is_taken_away():
         assert (timer.seconds > 0) == timed
     assert (states[0] == states[1]).all()
     perf_env.env_vs_raw("ttc", 1, 1, seed=3)
-    assert cell_module.mujoco is mujoco
+    assert cell_module.mujoco is mujoco and cell_module.compiled_tick is perf_env.compiled_tick
+
+
+def test_the_kernel_timer_times_the_compiled_half_and_is_taken_away():
+    """The stand-in for ttc_gym.sim.compiled_tick hands every call to the module's own kernels
+    (the same state as without it), times them, and the cell has the module back afterwards."""
+    from ttc_gym.sim import cell as cell_module
+    from ttc_gym.sim import compiled_tick
+    from ttc_gym.sim.cell import Cell
+
+    states = []
+    for timed in (False, True):
+        timer = perf_env._TimedKernels()
+        c = Cell("ttc")
+        assert c.compiled
+        c.move_to([0.5, 0.1, 0.2])
+        if timed:
+            cell_module.compiled_tick = timer
+        try:
+            for _ in range(20):
+                c.tick([0.85, 0.22, 0.12], [0.0, 0.0, 0.0])
+        finally:
+            cell_module.compiled_tick = compiled_tick
+        states.append(c.data.qpos.copy())
+        assert (timer.seconds > 0) == timed
+    assert (states[0] == states[1]).all()
 
 
 def test_a_seed_runs_every_round_on_the_same_stretch_of_episode(capsys):
