@@ -30,57 +30,37 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     assert "the compiled half's kernels (the physics, the TCP, the controller" in out
 
 
-def test_the_physics_timer_times_the_cells_calls_and_is_taken_away():
-    """While a round is recorded the cell's physics calls go through the timer (MuJoCo's own
-    functions: the same state as without it), and the cell has MuJoCo back afterwards."""
-    import mujoco
-
+@pytest.mark.parametrize(
+    "stand_in, module_name, compiled",
+    [("_TimedPhysics", "mujoco", False), ("_TimedKernels", "compiled_tick", True)],
+)
+def test_a_timer_times_the_cells_calls_and_is_taken_away(stand_in, module_name, compiled):
+    """While a round is timed the cell's calls go through the stand-in for the module the cell
+    calls: MuJoCo's physics on the Python tick, the compiled half's kernels on the compiled
+    one. The stand-in hands every call to the module's own functions (the same state as
+    without it) and times them, and the cell has the module back afterwards."""
     from ttc_gym.sim import cell as cell_module
     from ttc_gym.sim.cell import Cell
 
+    module = getattr(cell_module, module_name)
     states = []
     for timed in (False, True):
-        timer = perf_env._TimedPhysics()
+        timer = getattr(perf_env, stand_in)()
         c = Cell("ttc")
-        c.compiled = False  # the Python tick: its physics calls go through the module
+        c.compiled = compiled
         c.move_to([0.5, 0.1, 0.2])
         if timed:
-            cell_module.mujoco = timer
+            setattr(cell_module, module_name, timer)
         try:
             for _ in range(20):
                 c.tick([0.85, 0.22, 0.12], [0.0, 0.0, 0.0])
         finally:
-            cell_module.mujoco = mujoco
+            setattr(cell_module, module_name, module)
         states.append(c.data.qpos.copy())
         assert (timer.seconds > 0) == timed
     assert (states[0] == states[1]).all()
     perf_env.env_vs_raw("ttc", 1, 1, seed=3)
-    assert cell_module.mujoco is mujoco and cell_module.compiled_tick is perf_env.compiled_tick
-
-
-def test_the_kernel_timer_times_the_compiled_half_and_is_taken_away():
-    """The stand-in for ttc_gym.sim.compiled_tick hands every call to the module's own kernels
-    (the same state as without it), times them, and the cell has the module back afterwards."""
-    from ttc_gym.sim import cell as cell_module
-    from ttc_gym.sim import compiled_tick
-    from ttc_gym.sim.cell import Cell
-
-    states = []
-    for timed in (False, True):
-        timer = perf_env._TimedKernels()
-        c = Cell("ttc")
-        assert c.compiled
-        c.move_to([0.5, 0.1, 0.2])
-        if timed:
-            cell_module.compiled_tick = timer
-        try:
-            for _ in range(20):
-                c.tick([0.85, 0.22, 0.12], [0.0, 0.0, 0.0])
-        finally:
-            cell_module.compiled_tick = compiled_tick
-        states.append(c.data.qpos.copy())
-        assert (timer.seconds > 0) == timed
-    assert (states[0] == states[1]).all()
+    assert getattr(cell_module, module_name) is module
 
 
 def test_a_seed_runs_every_round_on_the_same_stretch_of_episode(capsys):
