@@ -200,7 +200,7 @@ print("not reached", flush=True)
 """
 
 
-def test_an_error_inside_mujoco_raises_through_the_bindings_and_ends_a_kernels_process():
+def test_an_error_inside_mujoco_raises_through_the_bindings_and_ends_a_kernels_process(tmp_path):
     """What ttc_gym.sim.mjc's docstring says of MuJoCo's errors (here a stack overflow of a
     model given too little memory, which no valid cell reaches): the bindings raise
     mujoco.FatalError; called from a kernel, MuJoCo prints its message and ends the process
@@ -208,9 +208,12 @@ def test_an_error_inside_mujoco_raises_through_the_bindings_and_ends_a_kernels_p
     import subprocess
     import sys
 
+    # in a folder of its own: MuJoCo appends its errors to MUJOCO_LOG.TXT in the working folder
     proc = subprocess.run(
-        [sys.executable, "-c", _OVERFLOW], capture_output=True, text=True, timeout=120
-    )
+        [sys.executable, "-c", _OVERFLOW], capture_output=True, text=True, timeout=120,
+        cwd=tmp_path,
+    )  # fmt: skip
     assert "bindings raised FatalError" in proc.stdout and "not reached" not in proc.stdout
     assert proc.returncode == 1
     assert "ERROR: mj_stackAlloc: out of memory" in proc.stdout + proc.stderr
+    assert "mj_stackAlloc" in (tmp_path / "MUJOCO_LOG.TXT").read_text()
