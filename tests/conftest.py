@@ -8,12 +8,19 @@
   that use the local Ray cluster share one worker, and so one cluster.
 - The package's compiled kernels are compiled once, by the process that starts the run, before
   any worker or subprocess needs them (:func:`pytest_configure`).
+- The run fails if it leaves a file in the checkout that git sees (a new file, or a tracked one
+  changed; ignored ones such as caches aside): tests write under their ``tmp_path``
+  (:func:`pytest_sessionfinish`).
 """
 
 import atexit
 import os
 import shutil
+import subprocess
 import tempfile
+from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -35,11 +42,25 @@ def pytest_collection_modifyitems(config, items):
     """The Ray cluster's tests in one xdist group: one worker starts one head node for them."""
     if not config.pluginmanager.hasplugin("xdist"):
         return
-    import pytest
-
     for item in items:
         if "ray_cluster" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.xdist_group("ray"))
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def checkout_state(root: Path = ROOT) -> set[str] | None:
+    """What ``git status`` reports of the checkout at ``root`` (new files one by one, ignored
+    ones aside), or None where it is not a git checkout or git is missing."""
+    try:
+        proc = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=all"],
+            capture_output=True, text=True, timeout=60, check=False,
+        )  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return set(proc.stdout.splitlines()) if proc.returncode == 0 else None
 
 
 def pytest_configure(config):
@@ -51,6 +72,7 @@ def pytest_configure(config):
     next. With the cache filled this costs a second or two."""
     if hasattr(config, "workerinput"):
         return
+    config.stash[_BEFORE] = checkout_state()
     try:
         import gymnasium as gym
 
@@ -64,3 +86,27 @@ def pytest_configure(config):
                 env.close()
     except Exception:  # a broken env fails its own tests, with their own messages
         pass
+
+
+_BEFORE = pytest.StashKey[set | None]()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Fail the run (in the process that started it) if the checkout has files git sees now
+    that it did not have at the start: a test wrote into the checkout instead of its
+    ``tmp_path`` (MuJoCo, for one, appends its errors to ``MUJOCO_LOG.TXT`` in the working
+    folder)."""
+    config = session.config
+    if hasattr(config, "workerinput"):
+        return
+    before = config.stash.get(_BEFORE, None)
+    after = checkout_state()
+    if before is None or after is None:
+        return
+    left = sorted(after - before)
+    if left:
+        reporter = config.pluginmanager.get_plugin("terminalreporter")
+        message = "the tests left files in the checkout: " + "; ".join(left)
+        if reporter is not None:
+            reporter.write_line(message, red=True)
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
