@@ -31,7 +31,6 @@ import time
 import mujoco
 import numpy as np
 
-from ttc_gym.sim import compiled_tick
 from ttc_gym.sim.cell import Cell, SimConfig
 from ttc_gym.sim.scene import CellConfig
 from ttc_gym.utils.cli import Parser
@@ -153,40 +152,21 @@ class _Bench:
 
     def kernels(self) -> float:
         """Time the cell's compiled kernels of the same ticks once, back to back (each tick's
-        :func:`~ttc_gym.sim.compiled_tick.tick_begin` and
-        :func:`~ttc_gym.sim.compiled_tick.tick_finish`, with the hand and the speed the ticks
-        had; no shield, no Python but this loop between them), from the settled start; keep
-        the best. The same states as the ticks', bit for bit (checked: a replay that drifts
+        two physics halves as the cell binds them, :func:`~ttc_gym.sim.compiled_tick.tick_begin`
+        and :func:`~ttc_gym.sim.compiled_tick.tick_finish`, with the hand and the speed the
+        ticks had; no shield, no Python but this loop between them), from the settled start;
+        keep the best. The same states as the ticks', bit for bit (checked: a replay that drifts
         raises). Seconds per tick."""
         cell = self.cell
         if not cell.compiled:
             raise ValueError("the kernels' replay needs the cell's compiled tick")
         _settle(cell)
-        m, d, ctl = cell.model, cell.data, cell.controller
-        ma, da = m._address, d._address
-        site_xpos, cvel, subtree_com = cell._kinematics
-        mocap, row, ids, tcp = cell._mocap, cell._hand_mocap, cell._tick_ids, cell._tcp_out
-        params, hand, seps = cell._tick_params, cell._hand_view, cell._separations
-        shoulder, pole, radii, reach = (
-            cell._shoulder,
-            cell._pole,
-            cell._person_radii,
-            cell._arm_reach,
-        )
-        begin, finish = compiled_tick.tick_begin, compiled_tick.tick_finish
+        begin, finish, hand, reach = cell._begin, cell._finish, cell._hand_view, cell._arm_reach
         t0 = time.perf_counter()
         for (hx, hy, hz), speed in self.published:
-            body = begin(
-                ma, da, mocap, row, hx, hy, hz, True, site_xpos, cvel, subtree_com, ids, tcp
-            )
-            finish(
-                ma, da, self.substeps, speed, ctl._path, params, ctl._jac_full, ctl.site,
-                ctl._dof0, ctl._tcp_pos, ctl._tcp_mat, ctl._orientation_flat, ctl._line,
-                ctl._joints, ctl._q, ctl._qdot, ctl._ctrl, body, hand, shoulder, pole, radii,
-                reach, seps,
-            )  # fmt: skip
+            finish(speed, begin(hx, hy, hz, True)[0], hand, reach)
         seconds = (time.perf_counter() - t0) / len(self.published)
-        if not np.array_equal(d.qpos, self.end_qpos):
+        if not np.array_equal(cell.data.qpos, self.end_qpos):
             raise RuntimeError("the kernels' replay left the ticks' trajectory")
         cell._sync.stale = True
         self.kernels_s = min(self.kernels_s, seconds)

@@ -42,7 +42,7 @@ from ttc_gym.agents.scripted import RandomPlanner
 import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 from ttc_gym.envs.tray_collab import TrayCollabEnv
 from ttc_gym.sim import cell as cell_module
-from ttc_gym.sim import compiled_tick, mjc
+from ttc_gym.sim import mjc
 from ttc_gym.sim.tick import SimConfig
 from ttc_gym.utils.cli import Parser
 
@@ -71,55 +71,48 @@ class _TimedHuman:
         return out
 
 
-class _TimedPhysics:
-    """Stands in for the ``mujoco`` module in :mod:`ttc_gym.sim.cell` while a round is recorded:
-    the cell's physics calls (``mj_step1``, ``mj_step2``, ``mj_step``) are MuJoCo's own, timed;
-    every other name is MuJoCo's. What the same physics costs inside the env's ticks, against
-    the same ticks replayed bare (the interpreter's work between the calls leaves MuJoCo's data
-    colder in the caches than a bare loop does)."""
+class _Timed:
+    """Stands in for ``target`` (a module, or an object whose calls are to be timed): the calls
+    named are the target's own, their wall time added up in ``seconds``; every other name is
+    the target's.
 
-    def __init__(self):
+    Two uses while a round is recorded: for the ``mujoco`` module in :mod:`ttc_gym.sim.cell`,
+    timing the Python tick's physics calls (``mj_step1``, ``mj_step2``, ``mj_step``); and for
+    a cell's two compiled physics halves (``_begin``, ``_finish``: the physics, the TCP, the
+    controller, the separations), put in the cell's place by :func:`_timing_kernels`. What the
+    same physics costs inside the env's ticks, against the same ticks replayed bare (the
+    interpreter's work between the calls leaves MuJoCo's data colder in the caches than a bare
+    loop does)."""
+
+    def __init__(self, target, names: tuple[str, ...]):
         self.seconds = 0.0
+        self._target = target
+        for name in names:
+            setattr(self, name, self._timer(getattr(target, name)))
+
+    def _timer(self, fn):
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            self.seconds += time.perf_counter() - t0
+            return out
+
+        return timed
 
     def __getattr__(self, name):
-        return getattr(mujoco, name)
-
-    def _timed(self, fn, *args, **kwargs):
-        t0 = time.perf_counter()
-        fn(*args, **kwargs)
-        self.seconds += time.perf_counter() - t0
-
-    def mj_step1(self, m, d):
-        self._timed(mujoco.mj_step1, m, d)
-
-    def mj_step2(self, m, d):
-        self._timed(mujoco.mj_step2, m, d)
-
-    def mj_step(self, m, d, nstep=1):
-        self._timed(mujoco.mj_step, m, d, nstep=nstep)
+        return getattr(self._target, name)
 
 
-class _TimedKernels:
-    """Stands in for :mod:`ttc_gym.sim.compiled_tick` in :mod:`ttc_gym.sim.cell` while a round
-    is recorded on the compiled path: its two kernels (``tick_begin``, ``tick_finish``: the
-    physics, the TCP, the controller, the separations) are the module's own, timed."""
+PHYSICS_CALLS = ("mj_step1", "mj_step2", "mj_step")
+KERNEL_CALLS = ("_begin", "_finish")
 
-    def __init__(self):
-        self.seconds = 0.0
 
-    def __getattr__(self, name):
-        return getattr(compiled_tick, name)
-
-    def tick_begin(self, *args):
-        t0 = time.perf_counter()
-        out = compiled_tick.tick_begin(*args)
-        self.seconds += time.perf_counter() - t0
-        return out
-
-    def tick_finish(self, *args):
-        t0 = time.perf_counter()
-        compiled_tick.tick_finish(*args)
-        self.seconds += time.perf_counter() - t0
+def _timing_kernels(cell) -> _Timed:
+    """Time a compiled cell's two physics halves until its halves are bound again
+    (``cell._link()``)."""
+    timer = _Timed(cell, KERNEL_CALLS)
+    cell._begin, cell._finish = timer._begin, timer._finish
+    return timer
 
 
 class _Recording(TrayCollabEnv):
@@ -202,13 +195,13 @@ def env_vs_raw(
         in_human = timed.seconds
         env.record = True
         env.tape = []
-        kernels = cell_module.compiled_tick = _TimedKernels()
-        try:  # the same episode, recorded, the compiled half's kernels timed (where compiled)
+        kernels = _timing_kernels(cell)
+        try:  # the same episode, recorded, the physics halves timed (compiled where available)
             timed_decisions(env, RandomPlanner(r), decisions, r)
         finally:
-            cell_module.compiled_tick = compiled_tick
+            cell._link()
         env.record = False
-        physics = cell_module.mujoco = _TimedPhysics()
+        physics = cell_module.mujoco = _Timed(mujoco, PHYSICS_CALLS)
         # the compiled half calls MuJoCo's C library itself, which no stand-in can time: this
         # round takes the Python tick (the same states, bit for bit)
         cell.compiled = False

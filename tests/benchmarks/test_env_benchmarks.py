@@ -30,37 +30,45 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     assert "the compiled half's kernels (the physics, the TCP, the controller" in out
 
 
-@pytest.mark.parametrize(
-    "stand_in, module_name, compiled",
-    [("_TimedPhysics", "mujoco", False), ("_TimedKernels", "compiled_tick", True)],
-)
-def test_a_timer_times_the_cells_calls_and_is_taken_away(stand_in, module_name, compiled):
-    """While a round is timed the cell's calls go through the stand-in for the module the cell
-    calls: MuJoCo's physics on the Python tick, the compiled half's kernels on the compiled
-    one. The stand-in hands every call to the module's own functions (the same state as
-    without it) and times them, and the cell has the module back afterwards."""
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_timer_times_the_cells_calls_and_is_taken_away(compiled):
+    """While a round is timed the cell's calls go through the stand-in: MuJoCo's physics calls
+    on the Python tick (the stand-in for the module the cell calls), the two compiled physics
+    halves on the compiled one (the stand-in for the cell's own). The stand-in hands every call
+    to the target's own functions (the same state as without it) and times them, and the cell
+    has its module and its halves back afterwards."""
+    import mujoco
+
     from ttc_gym.sim import cell as cell_module
     from ttc_gym.sim.cell import Cell
 
-    module = getattr(cell_module, module_name)
     states = []
     for timed in (False, True):
-        timer = getattr(perf_env, stand_in)()
         c = Cell("ttc")
         c.compiled = compiled
         c.move_to([0.5, 0.1, 0.2])
-        if timed:
-            setattr(cell_module, module_name, timer)
+        own = (c._begin, c._finish)
+        if not timed:
+            timer = perf_env._Timed(mujoco, perf_env.PHYSICS_CALLS)  # not put in place
+        elif compiled:
+            timer = perf_env._timing_kernels(c)
+        else:
+            timer = cell_module.mujoco = perf_env._Timed(mujoco, perf_env.PHYSICS_CALLS)
         try:
             for _ in range(20):
                 c.tick([0.85, 0.22, 0.12], [0.0, 0.0, 0.0])
         finally:
-            setattr(cell_module, module_name, module)
+            cell_module.mujoco = mujoco
+            c._link()
         states.append(c.data.qpos.copy())
         assert (timer.seconds > 0) == timed
+        # the halves bound again: the same functions (a compiled one is a partial of its kernel)
+        assert [getattr(f, "func", f) for f in (c._begin, c._finish)] == [
+            getattr(f, "func", f) for f in own
+        ]
     assert (states[0] == states[1]).all()
     perf_env.env_vs_raw("ttc", 1, 1, seed=3)
-    assert getattr(cell_module, module_name) is module
+    assert cell_module.mujoco is mujoco
 
 
 def test_a_seed_runs_every_round_on_the_same_stretch_of_episode(capsys):

@@ -48,16 +48,15 @@ def test_the_kernels_step_the_data_the_bindings_step():
     twin = mujoco.MjData(m)
     mujoco.mj_copyData(twin, m, c.data)
     mujoco.mj_step1(m, twin)
-    out = np.zeros(6)
-    body = compiled_tick.tick_begin(
-        *mjc.addresses(m, c.data), c.data.mocap_pos, c._hand_mocap, 0.0, 0.0, 0.0, False,
-        c.data.site_xpos, c.data.cvel, c.data.subtree_com, c._tick_ids, out,
+    body, *state = compiled_tick.tick_begin(
+        *mjc.addresses(m, c.data), c.data.mocap_pos, c._hand_mocap, c.data.site_xpos,
+        c.data.cvel, c.data.subtree_com, c._tick_ids, out := np.zeros(6), 0.0, 0.0, 0.0, False,
     )  # fmt: skip
     assert np.array_equal(c.data.site_xpos, twin.site_xpos)
     assert np.array_equal(c.data.cvel, twin.cvel)
     assert np.array_equal(body, twin.site_xpos[c._body_sites])
     p, v = c.sensing.tcp_floats()
-    assert out.tolist() == p + v
+    assert out.tolist() == p + v == state
     assert np.linalg.norm(v) > 1e-3  # the arm was moving: the velocity is not a trivial zero
 
 

@@ -34,13 +34,14 @@ from __future__ import annotations
 __all__ = ["LAMP_COLOURS", "Cell", "SimConfig", "Tick"]
 
 import math
+from functools import partial
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ttc_gym.safety import SafetyMonitor, Shield, ShieldDecision, _checks, make_shield
-from ttc_gym.sim import compiled_tick
+from ttc_gym.sim import compiled_tick, mjc
 from ttc_gym.sim.controller import (
     GRIPPER_OPEN_M,
     ControllerConfig,
@@ -146,10 +147,6 @@ class Cell(LinkedViews):
         self._pole = np.array(POLE)
         self._hand_arr = np.zeros(3)
         self._separations = np.zeros(2)  # written by the compiled kernel each tick
-        # the compiled physics half of the tick (module ttc_gym.sim.compiled_tick), chosen once
-        self.compiled = compiled_tick.enabled()
-        """Whether the tick's physics half runs compiled (True where MuJoCo's C library loads
-        for Numba; the Python path gives the same states bit for bit)."""
         se, ctl = self.sensing, self.controller
         tcp_ids = [se.site_ids[0], se.body_ids[0], se.root_ids[0]]
         self._tick_ids = np.array(tcp_ids + self._body_sites.tolist(), dtype=np.int64)
@@ -158,17 +155,51 @@ class Cell(LinkedViews):
         self._tick_params = np.array(
             [nominal, ctl._accel, ctl.dt_s, *ctl._gains, UPPER_ARM_M, FOREARM_M]
         )
+        # the compiled physics half of the tick (module ttc_gym.sim.compiled_tick), chosen once
+        self._compiled = compiled_tick.enabled()
         self._link()
         self.reset()
 
     def _link(self) -> None:
-        """The data's arrays the compiled tick reads and writes, taken once (LinkedViews)."""
-        d = self.data
-        self._mocap = d.mocap_pos
-        self._hand_view = self._mocap[self._hand_mocap]
-        self._kinematics = (d.site_xpos, d.cvel, d.subtree_com)
+        """The tick's two physics halves, bound once (LinkedViews: a copy binds its own): with
+        :attr:`compiled`, the kernels of :mod:`ttc_gym.sim.compiled_tick` with every argument
+        that stays the same for the life of the cell (the data's addresses and arrays, the
+        controller's state, which it writes in place); otherwise :meth:`_physics_begin` and
+        :meth:`_physics_finish`, the same steps through MuJoCo's bindings."""
+        d, ctl = self.data, self.controller
+        self._hand_view = d.mocap_pos[self._hand_mocap]
+        if not self._compiled:
+            self._begin, self._finish = self._physics_begin, self._physics_finish
+            return
+        m_addr, d_addr = mjc.addresses(self.model, d)
+        self._begin = partial(
+            compiled_tick.tick_begin, m_addr, d_addr, d.mocap_pos, self._hand_mocap,
+            d.site_xpos, d.cvel, d.subtree_com, self._tick_ids, self._tcp_out,
+        )  # fmt: skip
+        self._finish = partial(
+            compiled_tick.tick_finish, m_addr, d_addr, self.sim_cfg.substeps, ctl._path,
+            self._tick_params, ctl._jac_full, ctl.site, ctl._dof0, ctl._tcp_pos, ctl._tcp_mat,
+            ctl._orientation_flat, ctl._line, ctl._joints, ctl._q, ctl._qdot, ctl._ctrl,
+            self._shoulder, self._pole, self._person_radii, self._separations,
+        )  # fmt: skip
 
-    _VIEWS = ("_mocap", "_hand_view", "_kinematics")
+    _VIEWS = ("_hand_view", "_begin", "_finish")
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the tick's physics half runs compiled (by default where MuJoCo's C library
+        loads for Numba; the Python path gives the same states bit for bit). Settable."""
+        return self._compiled
+
+    @compiled.setter
+    def compiled(self, value: bool) -> None:
+        _checks.boolean("compiled", value)
+        if value and not mjc.AVAILABLE:
+            raise ValueError(
+                f"compiled=True needs MuJoCo's C library for Numba: {mjc.UNAVAILABLE_REASON}"
+            )
+        self._compiled = value
+        self._link()
 
     # ------------------------------------------------------------------ state
     @property
@@ -296,7 +327,6 @@ class Cell(LinkedViews):
         ``sensed_hand_m`` / ``sensed_hand_velocity_mps``, when given, are what the shield sees
         instead (a tracker's noise and latency); the arm is drawn, and contacts measured, at the
         true hand."""
-        m, d, sim = self.model, self.data, self.sim_cfg
         # 3-vectors as lists of floats: at a few floats each, plain Python arithmetic is several
         # times faster than NumPy's per-call overhead on this 100 Hz path
         hand = _floats3("hand_m", hand_m)
@@ -313,54 +343,36 @@ class Cell(LinkedViews):
             else _floats3("sensed_hand_velocity_mps", sensed_hand_velocity_mps)
         )
         valid = math.isfinite(hand[0] + hand[1] + hand[2])
-        if self.compiled:
-            return self._tick_compiled(hand, hand_v, seen, seen_v, valid)
         if valid:  # an invalid reading moves nothing; the shield sees it and stops
-            # the hand's mocap body every tick (a token may be welded to it); the arm, which
-            # touches nothing, only when a picture is taken (sync_human)
-            mocap = d.mocap_pos
-            mocap[self._hand_mocap] = hand
-            hand_arr = mocap[self._hand_mocap]  # a view: the separations' kernel reads it
+            # the hand's mocap body every tick (a token may be welded to it, and the first
+            # physics half writes it); the arm, which touches nothing, only when a picture is
+            # taken (sync_human)
+            hand_arr = self._hand_view  # a view: the separations' kernel reads it
             self._hand_list = hand
             self._arm_stale = True
         else:
             hand_arr = self._hand_arr
             hand_arr[:] = hand
-        # the kinematics and velocities of the current state (the mocap hand's included), the
-        # first half of the physics step; mj_step2 goes on from them
-        mujoco.mj_step1(m, d)
+        t = float(self.data.time)  # the first half (mj_step1) does not advance the time
+        # the hand placed, then the kinematics and velocities of the current state (the mocap
+        # hand's included), the first half of the physics step (mj_step1; mj_step2 goes on
+        # from them); the TCP as sensed and a copy of the robot's spheres, as of now
+        body_xpos, px, py, pz, vx, vy, vz = self._begin(hand[0], hand[1], hand[2], valid)
         self._sync.stale = False  # a read within the tick (a bad hand's sets) computes nothing
-        t = float(d.time)
-        tp, tv = self.sensing.tcp_floats()
-        # a copy, as of now (take: a quarter of a fancy index's time, the same numbers)
-        body_xpos = d.site_xpos.take(self._body_sites, axis=0)
+        tp, tv = [px, py, pz], [vx, vy, vz]
         # a speed-scaling shield scales the TCP's velocity at nominal speed, not the slowed one
         v_shield = self.controller.nominal_velocity() if self._scales else tv
         out = self.sensing.decide(self.monitor, (tp, v_shield), seen, seen_v, valid)
         speed, stopped, event, decision = out
         self._set_lamp(self._lamp_state(stopped, decision))
-        self.controller.tick(speed)
-        mujoco.mj_step2(m, d)
-        if sim.substeps > 1:
-            mujoco.mj_step(m, d, nstep=sim.substeps - 1)
+        # the controller at the published speed, the rest of the physics, and the hand's and
+        # the arm's five spheres against the robot's twelve (a hand that is not finite has a
+        # separation of NaN or inf, and no arm is placed)
+        self._finish(speed, body_xpos, hand_arr, self._arm_reach if valid else -math.inf)
         # the data's kinematics are of the tick's start now, as after mj_step
         self._sync.stale = True
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
-        # the hand's and the arm's five spheres against the robot's twelve, compiled; a hand
-        # that is not finite has a separation of NaN or inf, and no arm is placed
-        seps = self._separations
-        person_separation(
-            body_xpos,
-            hand_arr,
-            self._shoulder,
-            self._pole,
-            UPPER_ARM_M,
-            FOREARM_M,
-            self._person_radii,
-            self._arm_reach if valid else -math.inf,
-            seps,
-        )
-        separation, arm_sep = seps.tolist()
+        separation, arm_sep = self._separations.tolist()
         # the fields in Tick's order, built with tuple.__new__: a NamedTuple's own constructor
         # is Python code that takes four times as long with these fourteen keywords
         return _new_tuple(
@@ -383,51 +395,29 @@ class Cell(LinkedViews):
             ),
         )
 
-    def _tick_compiled(self, hand, hand_v, seen, seen_v, valid: bool) -> Tick:
-        """:meth:`tick` from its checked inputs, with the physics half compiled (module
-        :mod:`ttc_gym.sim.compiled_tick`): the same steps in the same order as the Python path
-        in :meth:`tick`, which the comments there explain."""
-        m, d, ctl = self.model, self.data, self.controller
-        ma, da = m._address, d._address
-        t = float(d.time)  # mj_step1 does not advance the time
+    def _physics_begin(self, hx: float, hy: float, hz: float, valid: bool) -> tuple:
+        """:func:`~ttc_gym.sim.compiled_tick.tick_begin` through MuJoCo's bindings (the Python
+        tick): the same steps, the same numbers."""
+        d = self.data
         if valid:
-            hand_arr = self._hand_view
-            self._hand_list = hand
-            self._arm_stale = True
-        else:
-            hand_arr = self._hand_arr
-            hand_arr[:] = hand
-        site_xpos, cvel, subtree_com = self._kinematics
-        body_xpos = compiled_tick.tick_begin(
-            ma, da, self._mocap, self._hand_mocap, hand[0], hand[1], hand[2], valid,
-            site_xpos, cvel, subtree_com, self._tick_ids, self._tcp_out,
-        )  # fmt: skip
-        self._sync.stale = False
-        state = self._tcp_out.tolist()
-        tp, tv = state[:3], state[3:]
-        v_shield = ctl.nominal_velocity() if self._scales else tv
-        speed, stopped, event, decision = self.sensing.decide(
-            self.monitor, (tp, v_shield), seen, seen_v, valid
-        )
-        self._set_lamp(self._lamp_state(stopped, decision))
-        seps = self._separations
-        compiled_tick.tick_finish(
-            ma, da, self.sim_cfg.substeps, speed, ctl._path, self._tick_params, ctl._jac_full,
-            ctl.site, ctl._dof0, ctl._tcp_pos, ctl._tcp_mat, ctl._orientation_flat, ctl._line,
-            ctl._joints, ctl._q, ctl._qdot, ctl._ctrl, body_xpos, hand_arr, self._shoulder,
-            self._pole, self._person_radii, self._arm_reach if valid else -math.inf, seps,
-        )  # fmt: skip
-        self._sync.stale = True
-        separation, arm_sep = seps.tolist()
-        dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
-        return _new_tuple(
-            Tick,
-            (
-                t, speed, stopped, event, decision, self.lamp, np.array(tp), np.array(tv),
-                np.array(hand), math.sqrt(dx * dx + dy * dy + dz * dz) - self._radius_sum,
-                separation, math.sqrt(tv[0] * tv[0] + tv[1] * tv[1] + tv[2] * tv[2]),
-                body_xpos, arm_sep,
-            ),
+            self._hand_view[:] = (hx, hy, hz)
+        mujoco.mj_step1(self.model, d)
+        tp, tv = self.sensing.tcp_floats()
+        # a copy, as of now (take: a quarter of a fancy index's time, the same numbers)
+        body = d.site_xpos.take(self._body_sites, axis=0)
+        return body, tp[0], tp[1], tp[2], tv[0], tv[1], tv[2]
+
+    def _physics_finish(self, speed, body, hand_arr, arm_reach: float) -> None:
+        """:func:`~ttc_gym.sim.compiled_tick.tick_finish` through MuJoCo's bindings (the Python
+        tick): the same steps, the same numbers."""
+        m, d, substeps = self.model, self.data, self.sim_cfg.substeps
+        self.controller.tick(speed)
+        mujoco.mj_step2(m, d)
+        if substeps > 1:
+            mujoco.mj_step(m, d, nstep=substeps - 1)
+        person_separation(
+            body, hand_arr, self._shoulder, self._pole, UPPER_ARM_M, FOREARM_M,
+            self._person_radii, arm_reach, self._separations,
         )  # fmt: skip
 
     def _lamp_state(self, stopped: bool, decision: ShieldDecision) -> str:

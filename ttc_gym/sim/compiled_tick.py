@@ -44,32 +44,35 @@ def tick_begin(
     d: int,
     mocap_pos: np.ndarray,
     hand_row: int,
-    hx: float,
-    hy: float,
-    hz: float,
-    valid: bool,
     site_xpos: np.ndarray,
     cvel: np.ndarray,
     subtree_com: np.ndarray,
     ids: np.ndarray,
-    tcp_out: np.ndarray,
-) -> np.ndarray:
+    tcp: np.ndarray,
+    hx: float,
+    hy: float,
+    hz: float,
+    valid: bool,
+):
     """The tick up to the shield: the hand's mocap body to ``(hx, hy, hz)`` when ``valid``,
-    ``mj_step1``, the TCP's position and velocity into ``tcp_out`` (6,), and a copy of the
-    robot's sphere centres, returned (n, 3).
+    ``mj_step1``, then the TCP's position and velocity (into ``tcp``, (6,)) and a copy of the
+    robot's sphere centres. Returns ``(spheres (n, 3), px, py, pz, vx, vy, vz)``.
 
     Args:
         m, d: the ``mjModel*`` and ``mjData*`` (:func:`ttc_gym.sim.mjc.addresses`).
         mocap_pos: ``data.mocap_pos``; ``hand_row`` the hand's mocap row.
         site_xpos, cvel, subtree_com: ``data``'s arrays of the same names.
         ids: the TCP's site, body and subtree root, then the robot spheres' sites, (3 + n,).
+
+    The arguments before ``hx`` stay the same for the life of a cell, which binds them once
+    (:class:`~ttc_gym.sim.cell.Cell`).
     """
     if valid:
         mocap_pos[hand_row, 0] = hx
         mocap_pos[hand_row, 1] = hy
         mocap_pos[hand_row, 2] = hz
     mj_step1(m, d)
-    tcp_state(site_xpos, cvel, subtree_com, ids[0], ids[1], ids[2], tcp_out)
+    tcp_state(site_xpos, cvel, subtree_com, ids[0], ids[1], ids[2], tcp)
     n = ids.shape[0] - 3
     body = np.empty((n, 3))
     for k in range(n):
@@ -77,7 +80,7 @@ def tick_begin(
         body[k, 0] = site_xpos[site, 0]
         body[k, 1] = site_xpos[site, 1]
         body[k, 2] = site_xpos[site, 2]
-    return body
+    return body, tcp[0], tcp[1], tcp[2], tcp[3], tcp[4], tcp[5]
 
 
 @_jit
@@ -85,7 +88,6 @@ def tick_finish(
     m: int,
     d: int,
     substeps: int,
-    speed_limit: float,
     path: np.ndarray,
     params: np.ndarray,
     jac: np.ndarray,
@@ -99,13 +101,14 @@ def tick_finish(
     q: np.ndarray,
     qdot: np.ndarray,
     ctrl: np.ndarray,
-    body: np.ndarray,
-    hand: np.ndarray,
     shoulder: np.ndarray,
     pole: np.ndarray,
     radii: np.ndarray,
-    arm_reach: float,
     seps: np.ndarray,
+    speed_limit: float,
+    body: np.ndarray,
+    hand: np.ndarray,
+    arm_reach: float,
 ) -> None:
     """The tick after the shield: the controller's path at up to ``speed_limit``, the TCP's
     Jacobian and the solve to the servos, ``mj_step2`` and ``substeps - 1`` whole steps, and
@@ -118,8 +121,11 @@ def tick_finish(
             orientation gain and damping squared, then the arm's upper and fore lengths, (8,).
         jac .. ctrl: as :func:`~ttc_gym.sim.kernels.dls_track` takes them (``jac`` written
             here by ``mj_jacSite`` of ``site``, translation rows over rotation rows).
-        hand, shoulder, pole, radii, arm_reach: as
+        shoulder, pole, radii, hand, arm_reach: as
             :func:`~ttc_gym.sim.kernels.person_separation` takes them.
+
+    The arguments before ``speed_limit`` stay the same for the life of a cell, which binds
+    them once (:class:`~ttc_gym.sim.cell.Cell`).
     """
     dt = params[2]
     advance_path(path, speed_limit, params[0], params[1], dt)

@@ -133,6 +133,13 @@ class Gen3Controller(LinkedViews):
         # the path's acceleration and the kernel's gains, once: the config is frozen
         self._accel = cfg.max_accel_mps2
         self._gains = (cfg.position_gain, 0.5 * cfg.orientation_gain, cfg.damping_m**2)
+        # the state the tick's kernels read and advance, in arrays allocated once and written
+        # in place (reset, move_to), so that the cell's compiled tick can hold them: the
+        # commanded joints and their rates; the path's distance travelled along the segment
+        # (m), its length (m) and speed (m/s); the segment's start and unit direction; the
+        # commanded TCP rotation, row-major
+        self._q, self._qdot = np.zeros(7), np.zeros(7)
+        self._path, self._line, self._orientation_flat = np.zeros(3), np.zeros(6), np.zeros(9)
         self._link()
         self.reset()
 
@@ -150,21 +157,19 @@ class Gen3Controller(LinkedViews):
 
     def reset(self, orientation: NDArray | None = None) -> None:
         """Hold the current pose: the commanded joints are the measured ones, no segment."""
-        self._q = self.data.qpos[self.qadr].astype(np.float64)
-        self._qdot = np.zeros(7)
-        self.start = self.data.site_xpos[self.site].copy()
-        self.goal = self.start.copy()
-        # the path's state in one array, which the tick's kernels advance in place: the
-        # distance travelled along the segment (m), its length (m) and the path speed (m/s)
-        self._path = np.zeros(3)
-        self._dir = np.zeros(3)
-        self._line = np.concatenate([self.start, self._dir])  # start, unit direction
-        self._dir_f = (0.0, 0.0, 0.0)
         rot = DOWN.copy() if orientation is None else np.asarray(orientation, dtype=np.float64)
         if rot.shape != (3, 3) or not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6):
             raise ValueError(f"orientation must be a 3 x 3 rotation matrix, got {orientation!r}")
+        self._q[:] = self.data.qpos[self.qadr]
+        self._qdot[:] = 0.0
+        self.start = self.data.site_xpos[self.site].copy()
+        self.goal = self.start.copy()
+        self._path[:] = 0.0
+        self._dir = np.zeros(3)
+        self._line[:3], self._line[3:] = self.start, 0.0
+        self._dir_f = (0.0, 0.0, 0.0)
         self.orientation = rot
-        self._orientation_flat = np.ascontiguousarray(rot, dtype=np.float64).ravel()
+        self._orientation_flat[:] = rot.ravel()
 
     def move_to(self, goal: ArrayLike) -> None:
         """Start a straight segment from the current path point to ``goal`` (m, world frame).
@@ -177,7 +182,7 @@ class Gen3Controller(LinkedViews):
         length = float(np.linalg.norm(goal - here))
         self._path[0], self._path[1] = 0.0, length
         self._dir = (goal - here) / length if length > 0 else np.zeros(3)
-        self._line = np.concatenate([here, self._dir])
+        self._line[:3], self._line[3:] = here, self._dir
         self._dir_f = tuple(self._dir.tolist())
 
     @property
