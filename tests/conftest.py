@@ -63,13 +63,18 @@ def checkout_state(root: Path = ROOT) -> set[str] | None:
     return set(proc.stdout.splitlines()) if proc.returncode == 0 else None
 
 
+_BEFORE = pytest.StashKey[set | None]()
+"""The checkout's state when the run started (:func:`checkout_state`)."""
+
+
 def pytest_configure(config):
     """Compile the package's Numba kernels into their cache once, in the process that starts
     the run (not in an xdist worker), before the workers and the subprocesses they start (pools,
     Ray workers) need them. In a clean clone the cache is empty, and each process that steps an
     env would otherwise compile them itself, several at once: about 16 s of CPU each, where
     loading the cache takes about 0.3 s; the suite's first run took 540 s against 300 s for the
-    next. With the cache filled this costs a second or two."""
+    next. With the cache filled this costs a second or two. Also records the checkout's state
+    for :func:`pytest_sessionfinish`."""
     if hasattr(config, "workerinput"):
         return
     config.stash[_BEFORE] = checkout_state()
@@ -86,9 +91,6 @@ def pytest_configure(config):
                 env.close()
     except Exception:  # a broken env fails its own tests, with their own messages
         pass
-
-
-_BEFORE = pytest.StashKey[set | None]()
 
 
 def pytest_sessionfinish(session, exitstatus):
