@@ -6,12 +6,14 @@ through :mod:`ttc_gym.sim.mjc`).
 controller's path, MuJoCo's Jacobian, the controller's solve, ``mj_step2`` (and further
 substeps), and measure the person's separation from the robot. The shield is Python; everything
 before it is :func:`tick_begin`, everything after it :func:`tick_finish`. They call the same
-kernels as the Python path (:func:`~ttc_gym.sim.kernels.tcp_state`,
+kernels as the Python path (:func:`~ttc_gym.sim.kernels.tcp_state`, through
+:meth:`Sensing.tcp_floats <ttc_gym.sim.sensing.Sensing.tcp_floats>` there,
 :func:`~ttc_gym.sim.kernels.advance_path`, :func:`~ttc_gym.sim.kernels.dls_track`,
 :func:`~ttc_gym.sim.kernels.person_separation`) and the same MuJoCo functions, in the same
 order, so the two paths give the same states bit for bit (``tests/sim/test_compiled_tick.py``).
-Measured side by side, the compiled calls save about 12 us of a cell tick's 50
-(``python -m ttc_gym.benchmarks.perf_env`` reports the env's gain).
+Measured side by side, they make the cell's tick 0.99-1.16x as fast as the Python path
+(``python -m ttc_gym.benchmarks.perf_cell``) and the env about 1.05x
+(``python -m ttc_gym.benchmarks.perf_env``).
 
 The cell takes this path when :func:`enabled`: where :data:`ttc_gym.sim.mjc.AVAILABLE` and the
 environment variable ``TTC_GYM_COMPILED_TICK`` is not ``0`` (set it to ``0`` for the Python

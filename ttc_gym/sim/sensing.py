@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from ttc_gym.safety import SafetyMonitor, SphereSet, _checks
 from ttc_gym.sim.compiled_sets import CompiledSets
 from ttc_gym.sim.human_body import FOREARM_M, POLE, UPPER_ARM_M, HumanBody
-from ttc_gym.sim.kernels import whole_body_sets
+from ttc_gym.sim.kernels import tcp_state, whole_body_sets
 from ttc_gym.sim.views import LinkedViews
 
 SPHERE_SETS = ("effector", "whole_body")
@@ -115,6 +115,7 @@ class Sensing(LinkedViews):
         self._tcp = self.site_ids[0]
         self._tcp_body = self.body_ids[0]
         self._tcp_root = self.root_ids[0]
+        self._tcp_out = np.zeros(6)  # written by tcp_state
         Sensing._link(self)  # the base's views (a subclass takes its own once its arrays exist)
 
     def _link(self) -> None:
@@ -137,14 +138,13 @@ class Sensing(LinkedViews):
         return np.array(p), np.array(v)
 
     def tcp_floats(self) -> tuple[list[float], list[float]]:
-        """:meth:`tcp` as lists of floats (the per-tick path: no small NumPy arrays)."""
+        """:meth:`tcp` as lists of floats (the per-tick path: no small NumPy arrays), by the
+        compiled :func:`~ttc_gym.sim.kernels.tcp_state` that the cell's compiled tick calls."""
         site_xpos, cvel, subtree_com = self._kinematics
-        p = site_xpos[self._tcp].tolist()
-        w0, w1, w2, v0, v1, v2 = cvel[self._tcp_body].tolist()
-        c0, c1, c2 = subtree_com[self._tcp_root].tolist()
-        r0, r1, r2 = p[0] - c0, p[1] - c1, p[2] - c2
-        # v + w x r (np.cross costs ~10 us a call)
-        return p, [v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0]
+        out = self._tcp_out
+        tcp_state(site_xpos, cvel, subtree_com, self._tcp, self._tcp_body, self._tcp_root, out)
+        state = out.tolist()
+        return state[:3], state[3:]
 
     def robot(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """All robot spheres of the set: centres (n, 3) m and velocities (n, 3) m/s."""
