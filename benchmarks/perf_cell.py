@@ -16,12 +16,14 @@ effector tick (goal: at most 1.3 times), and the whole-body tick with the shield
 decision instead of its compiled twin (:mod:`ttc_gym.sim.compiled_sets`); and the raw physics
 of the same run with no tokens in the feeders (what the resting, sleeping tokens still cost),
 and of the settling ticks after a reset, with and without them. For TTC on the first set it
-also prints the tick with the cell's Python tick instead of its compiled physics half
-(:mod:`ttc_gym.sim.compiled_tick`), and that half's kernels alone: the same ticks' kernels
-replayed back to back with the hands and speeds the ticks had (the same states, bit for bit),
-no shield and no Python between them, against the raw physics (the floor of a tick compiled
-whole, with today's controller) and against the tick. Every configuration runs once in every
-round, in turn, so that the machine's slow spells fall on all of them alike.
+also prints the tick with the cell's Python tick instead of its compiled one
+(:mod:`ttc_gym.sim.compiled_tick`), and with the shield and Algorithm 1 in Python between its
+two compiled physics halves instead of inside its one compiled call, and the physics kernels
+alone: the same ticks' two halves replayed back to back with the hands and speeds the ticks
+had (the same states, bit for bit), no shield and no Python between them, against the raw
+physics (the floor of a tick, with today's controller) and against the tick. Every
+configuration runs once in every round, in turn, so that the machine's slow spells fall on all
+of them alike.
 """
 
 from __future__ import annotations
@@ -92,12 +94,15 @@ class _Bench:
 
     ``compiled=False`` makes the whole-body cell decide with the shield's own NumPy
     ``decide_sets_one`` instead of its compiled twin (:mod:`ttc_gym.sim.compiled_sets`);
-    ``python_tick=True`` makes the cell take its Python tick instead of its compiled physics
-    half (:mod:`ttc_gym.sim.compiled_tick`)."""
+    ``python_tick=True`` makes the cell take its Python tick instead of its compiled one
+    (:mod:`ttc_gym.sim.compiled_tick`); ``halves=True`` its two compiled physics halves with
+    the shield and Algorithm 1 in Python between them (``Cell.compiled_shield`` off) instead
+    of its one compiled call."""
 
     def __init__(
-        self, shield, sphere_set, ticks, substeps, compiled=True, tokens=None, python_tick=False
-    ):
+        self, shield, sphere_set, ticks, substeps, compiled=True, tokens=None, python_tick=False,
+        halves=False,
+    ):  # fmt: skip
         cell = None if tokens is None else CellConfig(tokens_per_feeder=tokens)
         sim = SimConfig(sphere_set=sphere_set, substeps=substeps)
         self.cell = Cell(shield, cell=cell, sim=sim)
@@ -106,6 +111,8 @@ class _Bench:
             self.cell.sensing.compiled = False
         if python_tick:
             self.cell.compiled = False
+        if halves:
+            self.cell.compiled_shield = False
         m = self.cell.model
         self.reset = mujoco.MjData(m)
         self.cell.reset()
@@ -152,8 +159,8 @@ class _Bench:
 
     def kernels(self) -> float:
         """Time the cell's compiled kernels of the same ticks once, back to back (each tick's
-        two physics halves as the cell binds them, :func:`~ttc_gym.sim.compiled_tick.tick_begin`
-        and :func:`~ttc_gym.sim.compiled_tick.tick_finish`, with the hand and the speed the
+        two physics halves as the cell binds them, :func:`~ttc_gym.sim.compiled_tick.begin`
+        and :func:`~ttc_gym.sim.compiled_tick.finish`, with the hand and the speed the
         ticks had; no shield, no Python but this loop between them), from the settled start;
         keep the best. The same states as the ticks', bit for bit (checked: a replay that drifts
         raises). Seconds per tick."""
@@ -161,10 +168,10 @@ class _Bench:
         if not cell.compiled:
             raise ValueError("the kernels' replay needs the cell's compiled tick")
         _settle(cell)
-        begin, finish, hand, reach = cell._begin, cell._finish, cell._hand_view, cell._arm_reach
+        begin, finish, reach = cell._begin, cell._finish, cell._arm_reach
         t0 = time.perf_counter()
         for (hx, hy, hz), speed in self.published:
-            finish(speed, begin(hx, hy, hz, True)[0], hand, reach)
+            finish(speed, begin(hx, hy, hz, True)[0], True, reach)
         seconds = (time.perf_counter() - t0) / len(self.published)
         if not np.array_equal(cell.data.qpos, self.end_qpos):
             raise RuntimeError("the kernels' replay left the ticks' trajectory")
@@ -242,6 +249,8 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     # the same cell with its Python tick, and its compiled kernels alone (where it has them)
     python_bench = _Bench("ttc", sets[0], args.ticks, sim.substeps, python_tick=True)
     has_kernels = full_bench.cell.compiled
+    # and with the shield in Python between its two compiled halves
+    halves_bench = _Bench("ttc", sets[0], args.ticks, sim.substeps, halves=True)
     per_round = {shield: [] for shield in SHIELDS}
     for _ in range(args.repeat):
         ticks = {c: bench.round() for c, bench in benches.items()}
@@ -250,6 +259,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
         empty.settling()
         python_bench.round()
         if has_kernels:
+            halves_bench.round()
             full_bench.kernels()
         if len(sets) == 2:
             for shield in SHIELDS:
@@ -288,17 +298,23 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     results["python_tick"] = py
     if has_kernels:
         kernels = full_bench.kernels_s
+        halves = results["halves"] = halves_bench.result()
         results["kernels"] = {
             "kernels_s": kernels, "vs_raw": kernels / (sim.substeps * full["step_s"]),
             "tick_vs_kernels": full["tick_s"] / kernels,
         }  # fmt: skip
+        whole = full_bench.cell._whole is not None
         print(
-            f"ttc, {sets[0]}: the tick {full['tick_s'] * 1e6:.1f} us, with the cell's Python tick "
-            f"(TTC_GYM_COMPILED_TICK=0) {py['tick_s'] * 1e6:.1f} us: the compiled physics half "
-            f"{py['tick_s'] / full['tick_s']:.2f}x faster; its kernels alone, back to back (the "
-            f"physics, the TCP, the controller, the separations; no shield, no Python between "
-            f"them) {kernels * 1e6:.1f} us, {results['kernels']['vs_raw']:.2f}x the raw physics, "
-            f"and the tick {results['kernels']['tick_vs_kernels']:.2f}x them"
+            f"ttc, {sets[0]}: the tick {full['tick_s'] * 1e6:.1f} us "
+            f"({'one compiled call' if whole else 'two compiled halves'}); with the shield "
+            f"and Algorithm 1 in Python between its two compiled halves "
+            f"{halves['tick_s'] * 1e6:.1f} us ({halves['tick_s'] / full['tick_s']:.2f}x the "
+            f"tick); with the cell's Python tick (TTC_GYM_COMPILED_TICK=0) "
+            f"{py['tick_s'] * 1e6:.1f} us ({py['tick_s'] / full['tick_s']:.2f}x); its physics "
+            f"kernels alone, back to back (the physics, the TCP, the controller, the "
+            f"separations; no shield, no Python between them) {kernels * 1e6:.1f} us, "
+            f"{results['kernels']['vs_raw']:.2f}x the raw physics, and the tick "
+            f"{results['kernels']['tick_vs_kernels']:.2f}x them"
         )
     else:
         print(

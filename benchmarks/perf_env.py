@@ -104,14 +104,18 @@ class _Timed:
 
 
 PHYSICS_CALLS = ("mj_step1", "mj_step2", "mj_step")
-KERNEL_CALLS = ("_begin", "_finish")
+KERNEL_CALLS = ("_begin", "_finish", "_whole")
 
 
 def _timing_kernels(cell) -> _Timed:
-    """Time a compiled cell's two physics halves until its halves are bound again
-    (``cell._link()``)."""
+    """Time a compiled cell's compiled calls (its whole tick, where its shield's decision is
+    compiled too, else its two physics halves) until they are bound again (``cell._link()``,
+    or a change of the shield's parameters)."""
+    cell._whole_tick(cell.monitor)  # bound now, for the shield as it is
     timer = _Timed(cell, KERNEL_CALLS)
     cell._begin, cell._finish = timer._begin, timer._finish
+    if cell._whole is not None:
+        cell._whole = timer._whole
     return timer
 
 

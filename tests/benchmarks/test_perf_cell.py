@@ -13,7 +13,8 @@ def test_reports_step_tick_and_ratio(capsys):
     results = perf_cell.main(["--ticks", "20", "--repeat", "1", "--sphere-set", "effector"])
     tokens = results.pop("tokens")
     kernels, python_tick = results.pop("kernels"), results.pop("python_tick")
-    assert kernels["kernels_s"] > 0 and python_tick["tick_s"] > 0
+    halves = results.pop("halves")
+    assert kernels["kernels_s"] > 0 and python_tick["tick_s"] > 0 and halves["tick_s"] > 0
     assert kernels["tick_vs_kernels"] == results["ttc/effector"]["tick_s"] / kernels["kernels_s"]
     assert set(results) == {"ttc/effector", "iso/effector", "fuzzy_iso/effector"}
     assert tokens["share"] == 1.0 - tokens["empty_step_s"] / tokens["step_s"]
@@ -28,7 +29,8 @@ def test_reports_step_tick_and_ratio(capsys):
     assert "raw mj_step with the 24 resting tokens asleep" in out
     assert "while they settle after a reset" in out
     assert f"{SimConfig().substeps} substeps per 10 ms tick" in out
-    assert "the compiled physics half" in out and "its kernels alone, back to back" in out
+    assert "(one compiled call); with the shield and Algorithm 1 in Python between" in out
+    assert "its physics kernels alone, back to back" in out
 
 
 def test_takes_the_substeps_and_names_a_bad_value(capsys):
@@ -66,11 +68,14 @@ def test_the_numpy_row_decides_without_the_twin_and_the_same(monkeypatch):
     decide = CompiledSets.decide
     monkeypatch.setattr(CompiledSets, "decide", lambda *a: calls.append(1) or decide(*a))
     twin = perf_cell._Bench("iso", "whole_body", 30, 2, compiled=True)
-    assert calls  # the recording pass decided with the twin
+    assert not calls and twin.cell._whole is not None  # decided inside the compiled tick
+    halves = perf_cell._Bench("iso", "whole_body", 30, 2, compiled=True, halves=True)
+    assert calls and halves.cell._whole is None  # the twin, called between the two halves
     calls.clear()
     numpy = perf_cell._Bench("iso", "whole_body", 30, 2, compiled=False)
-    assert not calls
-    assert np.array_equal(twin.ctrl, numpy.ctrl)  # the same commands, tick for tick
+    assert not calls and numpy.cell._whole is None
+    # the same commands, tick for tick
+    assert np.array_equal(twin.ctrl, numpy.ctrl) and np.array_equal(halves.ctrl, numpy.ctrl)
 
 
 def test_the_empty_cell_has_no_tokens_and_records_its_own_commands():

@@ -195,11 +195,13 @@ def test_the_dot_product_is_added_in_the_order_the_twin_adds_it():
 @pytest.mark.parametrize("shield", ["ttc", "iso", "fuzzy_iso"])
 def test_a_whole_body_cell_ticks_the_same_with_and_without_the_twin(shield, monkeypatch):
     """The hand walks into the moving arm: clear ticks, warnings and a latched stop, with the
-    compiled decision and with the shield's own, tick for tick."""
+    compiled decision inside the cell's compiled tick, with the twin called from the Python
+    between its two halves, and with the shield's own, tick for tick."""
 
-    def run(compiled):
+    def run(compiled, whole=False):
         cell = Cell(shield, sim=SimConfig(sphere_set="whole_body"))
         cell.sensing.compiled = compiled
+        cell.compiled_shield = whole
         cell.reset()
         cell.move_to((0.20, 0.30, 0.20))
         hand, velocity = np.array([0.75, 0.1, 0.25]), np.array([-0.25, 0.05, 0.0])
@@ -217,7 +219,9 @@ def test_a_whole_body_cell_ticks_the_same_with_and_without_the_twin(shield, monk
     assert len(calls) == 160
     without = run(False)
     assert len(calls) == 160
-    assert with_twin == without
+    inside = run(True, whole=True)
+    assert len(calls) == 160  # the compiled tick decided by itself
+    assert with_twin == without == inside
     assert any(d.stop for d, *_ in with_twin) and not with_twin[0][0].stop
 
 
@@ -321,16 +325,21 @@ def test_a_shield_with_its_own_fuzzy_system_is_twinned_to_the_bit(fuzzy):
     _agree_on_scenes(shield, twin, rng, 50)
 
 
-def test_a_fuzzy_system_of_more_than_six_output_terms_uses_the_shields_own_engine():
-    """Its level tables are built on first use, so it has no flat form: the twin's grid with
-    the shield's own branch and bound decides, to the bit as well."""
+def eight_output_terms() -> MamdaniSystem:
+    """A system of eight output terms (more than six: no flat form), three of which fire."""
     x = FuzzyVariable("x", {"any": Trapezoid(-math.inf, -math.inf, math.inf, math.inf)})
     out = FuzzyVariable(
         "alpha", {f"o{j}": Trapezoid(0.1 * j, 0.1 * j + 0.05, 0.1 * j + 0.05, 0.1 * j + 0.1)
                   for j in range(8)},
     )  # fmt: skip
     rules = tuple(FuzzyRule(("any", None), f"o{j}") for j in (2, 5, 7))
-    fuzzy = MamdaniSystem((x, FuzzyVariable("v", {"any": x.terms["any"]})), out, rules)
+    return MamdaniSystem((x, FuzzyVariable("v", {"any": x.terms["any"]})), out, rules)
+
+
+def test_a_fuzzy_system_of_more_than_six_output_terms_uses_the_shields_own_engine():
+    """Its level tables are built on first use, so it has no flat form: the twin's grid with
+    the shield's own branch and bound decides, to the bit as well."""
+    fuzzy = eight_output_terms()
     assert fuzzy.flat() is None
     shield, twin = make_shield("fuzzy_iso", fuzzy=fuzzy), CompiledSets(R_R, R_H)
     _agree_on_scenes(shield, twin, np.random.default_rng(17), 50)

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
+from ttc_gym.safety import make_shield
 from ttc_gym.sim import compiled_tick, mjc
 from ttc_gym.sim.cell import Cell
 from ttc_gym.sim.kernels import advance_path, tcp_state
@@ -60,12 +61,14 @@ def test_the_kernels_step_the_data_the_bindings_step():
     assert np.linalg.norm(v) > 1e-3  # the arm was moving: the velocity is not a trivial zero
 
 
-def _episode(shield, sphere_set, compiled, monkeypatch, decisions=12, seed=5, **kwargs):
+def _episode(shield, sphere_set, compiled, monkeypatch, decisions=12, seed=5, whole=True, **kwargs):
     monkeypatch.setenv(compiled_tick.ENV_VAR, "1" if compiled else "0")
     env = gym.make(
         "TrayCollab-v0", shield=shield, sphere_set=sphere_set, interaction="high", **kwargs
     )
-    assert env.unwrapped.cell.compiled == compiled
+    cell = env.unwrapped.cell
+    assert cell.compiled == compiled
+    cell.compiled_shield = whole
     obs, info = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     trace = [obs, info["action_mask"]]
@@ -77,27 +80,41 @@ def _episode(shield, sphere_set, compiled, monkeypatch, decisions=12, seed=5, **
             break
     d = env.unwrapped.data
     trace += [d.qpos, d.qvel, d.ctrl, np.array([d.time])]
+    # the path the ticks took: one compiled call, or the shield in Python
+    trace.append(np.array([cell._whole is not None]))
     env.close()
     return [np.asarray(x, dtype=np.float64).copy() for x in trace]
 
 
 @pytest.mark.parametrize(
-    "shield, sphere_set, kwargs",
+    "shield, sphere_set, whole, kwargs",
     [
-        ("ttc", "effector", {}),
-        ("iso", "whole_body", {}),
-        ("fuzzy_iso", "effector", {"substeps": 2}),
-        ("ttc_scaled", "effector", {}),
-        ("none", "effector", {}),
+        ("ttc", "effector", True, {}),
+        ("ttc", "effector", False, {}),
+        ("iso", "whole_body", True, {}),
+        ("fuzzy_iso", "whole_body", True, {"shield_params": {"surface_distance": False}}),
+        ("ttc", "whole_body", False, {}),
+        ("iso", "effector", True, {"speed_mode": "magnitude"}),
+        ("fuzzy_iso", "effector", True, {"substeps": 2}),
+        ("fuzzy_iso", "effector", False, {}),
+        ("ttc_scaled", "effector", False, {}),
+        ("none", "effector", True, {}),
     ],
 )
 def test_the_compiled_and_python_ticks_give_the_same_episode_bit_for_bit(
-    shield, sphere_set, kwargs, monkeypatch
+    shield, sphere_set, whole, kwargs, monkeypatch
 ):
-    fast = _episode(shield, sphere_set, True, monkeypatch, **kwargs)
-    slow = _episode(shield, sphere_set, False, monkeypatch, **kwargs)
+    """The compiled tick in one call (the shield's decision and Algorithm 1 inside: ``whole``),
+    or in two halves around the shield in Python (whole-body sets, a speed-scaling shield, or
+    ``compiled_shield`` off), against the Python tick."""
+    kw = dict(kwargs)
+    if "speed_mode" in kw:
+        kw["shield_params"] = {"speed_mode": kw.pop("speed_mode")}
+    fast = _episode(shield, sphere_set, True, monkeypatch, whole=whole, **kw)
+    slow = _episode(shield, sphere_set, False, monkeypatch, **kw)
+    assert fast[-1].tolist() == [whole] and slow[-1].tolist() == [False]
     assert len(fast) == len(slow) > 10
-    for a, b in zip(fast, slow, strict=True):
+    for a, b in zip(fast[:-1], slow[:-1], strict=True):
         assert np.array_equal(a, b, equal_nan=True)
 
 
@@ -216,3 +233,208 @@ def test_an_error_inside_mujoco_raises_through_the_bindings_and_ends_a_kernels_p
     assert proc.returncode == 1
     assert "ERROR: mj_stackAlloc: out of memory" in proc.stdout + proc.stderr
     assert "mj_stackAlloc" in (tmp_path / "MUJOCO_LOG.TXT").read_text()
+
+
+# -- the shield's decision and Algorithm 1 inside the compiled tick ---------------------------
+
+_SHIELDS = {
+    "ttc": lambda: make_shield("ttc"),
+    "ttc_1s_wide": lambda: make_shield("ttc", ttstop_s=1.0, robot_radius_m=0.08),
+    "iso": lambda: make_shield("iso"),
+    "iso_centres_clamped": lambda: make_shield(
+        "iso", surface_distance=False, speed_mode="directed_clamped", intrusion_m=0.05
+    ),
+    "iso_magnitude_vs": lambda: make_shield("iso", speed_mode="magnitude", stopping_speed_mps=0.3),
+    "fuzzy_iso": lambda: make_shield("fuzzy_iso"),
+    "fuzzy_iso_centres": lambda: make_shield("fuzzy_iso", surface_distance=False),
+    "none": lambda: make_shield("none"),
+}
+_x = st.one_of(
+    st.floats(-1.0, 1.0, allow_nan=False),
+    st.sampled_from([0.0, -0.0, 0.05, 1e-300, 1e200, -1e200, math.inf, -math.inf, math.nan]),
+)
+
+
+def _decide_compiled(shield, pair):
+    args = compiled_tick.shield_args(shield)
+    return compiled_tick.pair_decision(args[0], args[1], np.array(pair, dtype=float), *args[2:])
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    name=st.sampled_from(sorted(_SHIELDS)),
+    pair=st.lists(st.lists(_x, min_size=3, max_size=3), min_size=4, max_size=4),
+    near=st.booleans(),
+)
+def test_the_compiled_pair_decision_is_the_shields_decide_bit_for_bit(name, pair, near):
+    """On random pairs (near: the hand within a few cm of the TCP, where the criteria fire),
+    with zeros, tiny, huge and non-finite readings mixed in: where the kernel decides, value
+    and threshold are the single-pair ``decide``'s to the bit, and so the stop; it leaves to
+    the shield's own path only readings that are not finite or so large that an intermediate
+    could overflow, never ordinary ones."""
+    shield = _SHIELDS[name]()
+    if near:
+        pair[2] = [pair[0][k] + 0.03 * pair[2][k] for k in range(3)]
+    ok, value, threshold = _decide_compiled(shield, pair)
+    d = shield.decide(*pair)
+    if ok:
+        assert np.array_equal([value, threshold], [d.value, d.threshold], equal_nan=True)
+        if shield.enforcing:
+            assert d.stop == (not value - threshold > 0.0)
+    else:
+        assert shield.enforcing
+        flat = [abs(x) for row in pair for x in row]
+        assert not all(math.isfinite(x) and x < 1e100 for x in flat), (pair, d)
+
+
+def test_the_compiled_pair_decision_by_hand():
+    """TTC: the hand 0.3 m ahead of the TCP, closing at 0.5 m/s, radii 0.05 + 0.05: contact
+    when the gap of 0.2 m is closed, after 0.4 s, below tt_stop = 0.5 s (a stop). ISO, the
+    same scene: distance 0.2 m against S = (v_h + v_r) T_b = 0.5 m/s x 0.5 s = 0.25 m (a
+    stop); the hand still: S = 0.125 m, clear."""
+    pair = [[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    ok, value, threshold = _decide_compiled(make_shield("ttc"), pair)
+    assert ok and value == pytest.approx(0.4) and threshold == 0.5
+    ok, value, threshold = _decide_compiled(make_shield("iso"), pair)
+    assert ok and value == pytest.approx(0.2) and threshold == pytest.approx(0.25)
+    pair[1] = [0.25, 0.0, 0.0]
+    ok, value, threshold = _decide_compiled(make_shield("iso"), pair)
+    assert ok and threshold == pytest.approx(0.125) and value - threshold > 0
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    steps=st.lists(st.tuples(st.booleans(), st.booleans()), min_size=1, max_size=40),
+    automatic=st.booleans(),
+)
+def test_the_compiled_monitor_is_algorithm_1_of_the_safety_monitor(steps, automatic):
+    """Random decisions (stop or clear) and resume commands: the kernel's latch, pending
+    command and event follow SafetyMonitor.advance's, tick for tick, in both resume modes."""
+    from ttc_gym.safety import MonitorEvent, SafetyMonitor
+
+    mon = SafetyMonitor("ttc", resume="automatic" if automatic else "command")
+    events = list(MonitorEvent)
+    stopped, pending = False, False
+    for stop, resume in steps:
+        if resume:
+            mon.request_resume()
+            pending = stopped
+        decision = mon.shield.decide([0, 0, 0], [0, 0, 0], [0.0 if stop else 1.0, 0, 0], [0, 0, 0])
+        assert decision.stop == stop
+        out = mon.advance(decision)
+        stopped, pending, event = compiled_tick.monitor_advance(stopped, pending, automatic, stop)
+        assert (stopped, pending) == (mon.stopped, mon._resume_pending)
+        assert events[event] is out.event
+
+
+def _ticks(cell, n, hand, hand_v):
+    return [cell.tick(hand, hand_v) for _ in range(n)]
+
+
+def _twin_cells(shield_name, monkeypatch, sphere_set="effector"):
+    from ttc_gym.sim.tick import SimConfig
+
+    cells = []
+    for compiled in (True, False):
+        monkeypatch.setenv(compiled_tick.ENV_VAR, "1" if compiled else "0")
+        c = Cell(shield_name, sim=SimConfig(sphere_set=sphere_set))
+        c.move_to([0.5, 0.1, 0.25])
+        cells.append(c)
+    return cells
+
+
+def _equal(f, g) -> bool:
+    """Equal to the bit, NaN equal to NaN, field by field."""
+    if isinstance(f, np.ndarray):
+        return np.array_equal(f, g, equal_nan=True)
+    if isinstance(f, tuple):
+        return len(f) == len(g) and all(_equal(a, b) for a, b in zip(f, g, strict=True))
+    if isinstance(f, float):
+        return f == g or (f != f and g != g)
+    return f == g
+
+
+def _same(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        assert _equal(x, y), (x, y)
+
+
+def test_the_compiled_tick_follows_a_shield_changed_between_ticks(monkeypatch):
+    """A shield is a plain object: its tt_stop changed, or the monitor's shield replaced, or
+    the monitor replaced by one that resumes by itself, the next tick decides by it (the
+    whole tick bound again), as the Python tick does."""
+    from ttc_gym.safety import SafetyMonitor
+
+    fast, slow = _twin_cells("ttc", monkeypatch)
+    runs = []
+    for c in (fast, slow):
+        # 0.37 m above the TCP, closing at 0.3 m/s: contact in about 0.9 s
+        hand, v = [0.577, 0.0, 0.8], [0.0, 0.0, -0.3]
+        ticks = _ticks(c, 5, hand, v)
+        c.shield.ttstop_s = 3.0  # a long horizon: the approaching hand stops the robot
+        ticks += _ticks(c, 5, hand, v)
+        c.monitor.shield = make_shield("iso", speed_mode="magnitude")
+        c.request_resume()
+        ticks += _ticks(c, 5, [0.9, 0.3, 0.3], [0.0, 0.0, 0.0])
+        c.monitor = SafetyMonitor("ttc", c.monitor.nominal_speed_mps, resume="automatic")
+        ticks += _ticks(c, 3, hand, [0.0, 0.0, -3.0]) + _ticks(c, 5, [0.9, 0.3, 0.3], [0, 0, 0])
+        runs.append(ticks)
+        assert c.shield.name == "ttc"
+    assert fast._whole is not None and slow._whole is None
+    _same(*runs)
+    thresholds = [t.decision.threshold for t in runs[0]]
+    assert thresholds[4] == 0.5 and thresholds[5] == 3.0
+    events = [t.event.value for t in runs[0]]
+    assert "stop_issued" in events[5:10] and "resumed" in events[10:15]
+    assert events[15:].count("stop_issued") == 1 and events[15:].count("resumed") == 1
+
+
+def test_a_fuzzy_system_without_flat_arrays_is_decided_by_the_shield_in_python(monkeypatch):
+    """A system of more than six output terms has no arrays of its single path: the cell
+    keeps its two compiled halves around the shield's own decision, the same ticks."""
+    from tests.sim.test_compiled_sets import eight_output_terms
+
+    fuzzy = eight_output_terms()
+    assert compiled_tick.shield_args(make_shield("fuzzy_iso", fuzzy=fuzzy)) is None
+    fast, slow = _twin_cells("ttc", monkeypatch)
+    runs = []
+    for c in (fast, slow):
+        c.monitor.shield = make_shield("fuzzy_iso", fuzzy=fuzzy)
+        runs.append(_ticks(c, 12, [0.62, 0.12, 0.22], [-0.3, 0.0, 0.0]))
+    assert fast._whole is None
+    _same(*runs)
+
+
+@pytest.mark.parametrize("sphere_set", ["effector", "whole_body"])
+def test_readings_the_compiled_tick_leaves_to_the_shield_tick_as_the_python_tick(
+    sphere_set, monkeypatch
+):
+    """A hand that is not finite (the tick only begun: the shield's own path decides), and a
+    finite hand whose velocity is not (on the whole body the kernel has made the sets, and
+    the shield decides on them), between ordinary ticks: the same ticks as the Python tick's,
+    the robot stopped, a resume refused, then one accepted."""
+    from ttc_gym.sim.sensing import WholeBodySensing
+
+    fast, slow = _twin_cells("iso", monkeypatch, sphere_set)
+    on_sets = []
+    own = WholeBodySensing.decide_on_sets
+    monkeypatch.setattr(WholeBodySensing, "decide_on_sets", lambda *a: on_sets.append(1) or own(*a))
+    runs = []
+    for c in (fast, slow):
+        ticks = _ticks(c, 4, [0.9, 0.3, 0.3], [0.0, 0.0, 0.0])
+        ticks += _ticks(c, 2, [math.nan, 0.3, 0.3], [0.0, 0.0, 0.0])
+        c.request_resume()
+        ticks += _ticks(c, 2, [0.9, 0.3, 0.3], [math.inf, 0.0, 0.0])
+        c.request_resume()
+        ticks += _ticks(c, 4, [0.9, 0.3, 0.3], [0.0, 0.0, 0.0])
+        runs.append(ticks)
+        if c is fast:  # the compiled tick left the shield the sets of the two bad velocities
+            assert len(on_sets) == (2 if sphere_set == "whole_body" else 0)
+    assert fast._whole is not None
+    _same(*runs)
+    reasons = [t.decision.reason for t in runs[0]]
+    assert reasons[4:8] == ["invalid_input"] * 4 and reasons[8:] == ["clear"] * 4
+    assert [t.stopped for t in runs[0]] == [False] * 4 + [True] * 4 + [False] * 4
+    events = [t.event.value for t in runs[0]]
+    assert events[4] == "stop_issued" and events[6] == "resume_refused" and events[8] == "resumed"

@@ -13,9 +13,11 @@ One :meth:`Cell.tick` is one 100 Hz control period of Algorithm 1 on the simulat
 5. ``mj_step2`` finishes the step from there (forces, constraints, integration), and further
    substeps, if any, are whole ``mj_step`` calls.
 
-Where MuJoCo's C library loads for Numba (:mod:`ttc_gym.sim.mjc`), everything but the shield
-runs as two compiled calls, one on each side of it (:mod:`ttc_gym.sim.compiled_tick`; the
-same states as the Python path, bit for bit; :attr:`Cell.compiled`).
+Where MuJoCo's C library loads for Numba (:mod:`ttc_gym.sim.mjc`), the whole tick is one
+compiled call, the built-in stop shields' decisions and Algorithm 1 included; other shields
+decide in Python between two compiled halves (:mod:`ttc_gym.sim.compiled_tick`; the same
+states and decisions as the Python path, bit for bit; :attr:`Cell.compiled`,
+:attr:`Cell.compiled_shield`).
 
 The step leaves the data's kinematics as ``mj_step`` does, of the state it started from: the
 cell's readers between ticks (:meth:`Cell.tcp`, :meth:`Cell.robot_spheres`, the tokens'
@@ -40,7 +42,15 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ttc_gym.safety import SafetyMonitor, Shield, ShieldDecision, _checks, make_shield
+from ttc_gym.safety import (
+    MonitorEvent,
+    SafetyMonitor,
+    Shield,
+    ShieldDecision,
+    _checks,
+    make_shield,
+)
+from ttc_gym.safety.base import DISABLED, verdict
 from ttc_gym.sim import compiled_tick, mjc
 from ttc_gym.sim.controller import (
     GRIPPER_OPEN_M,
@@ -59,8 +69,16 @@ from ttc_gym.sim.sensing import (
 from ttc_gym.sim.tick import HAND_REST, LAMP_COLOURS, KinematicsSync, SimConfig, Tick
 from ttc_gym.sim.tokens import Tokens
 from ttc_gym.sim.views import LinkedViews
+from ttc_gym.utils.jit import array_table
 
 _new_tuple = tuple.__new__
+_LAMPS = ("clear", "warning", "stopped")  # by compiled_tick.whole's lamp codes
+_EVENTS = (
+    MonitorEvent.NONE,
+    MonitorEvent.STOP_ISSUED,
+    MonitorEvent.RESUMED,
+    MonitorEvent.RESUME_REFUSED,
+)  # by compiled_tick's EVENT_* codes
 
 JOINT_FRICTION_NM = (0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05)
 """The arm's joint friction with :attr:`SimConfig.joint_friction`, N m (joints 1-7)."""
@@ -157,6 +175,13 @@ class Cell(LinkedViews):
         )
         # the compiled physics half of the tick (module ttc_gym.sim.compiled_tick), chosen once
         self._compiled = compiled_tick.enabled()
+        # the effector pair's decision and Algorithm 1 inside the compiled tick, for the shields
+        # compiled_tick.pair_decision decides for (bound for the shield and parameters of
+        # _whole_key, taken again when they change)
+        self._effector = sim.sphere_set == "effector"
+        self._n_human = len(self.sensing.human_radii)  # a deciding pair's flat index: divmod
+        self._compiled_shield = True
+        self._pair = np.zeros((4, 3))  # the TCP and the sensed hand, written by the kernel
         self._link()
         self.reset()
 
@@ -164,26 +189,90 @@ class Cell(LinkedViews):
         """The tick's two physics halves, bound once (LinkedViews: a copy binds its own): with
         :attr:`compiled`, the kernels of :mod:`ttc_gym.sim.compiled_tick` with every argument
         that stays the same for the life of the cell (the data's addresses and arrays, the
-        controller's state, which it writes in place); otherwise :meth:`_physics_begin` and
-        :meth:`_physics_finish`, the same steps through MuJoCo's bindings."""
+        controller's state, which it writes in place) in one array table
+        (:func:`~ttc_gym.utils.jit.array_table`: one argument instead of forty); otherwise
+        :meth:`_physics_begin` and :meth:`_physics_finish`, the same steps through MuJoCo's
+        bindings."""
         d, ctl = self.data, self.controller
         self._hand_view = d.mocap_pos[self._hand_mocap]
+        # bound at the first tick (_whole_tick)
+        self._whole, self._whole_keep = None, None
+        self._whole_seen, self._whole_state = None, None
         if not self._compiled:
             self._begin, self._finish = self._physics_begin, self._physics_finish
+            self._arrays, self._ints = (), ()
             return
-        m_addr, d_addr = mjc.addresses(self.model, d)
-        self._begin = partial(
-            compiled_tick.tick_begin, m_addr, d_addr, d.mocap_pos, self._hand_mocap,
-            d.site_xpos, d.cvel, d.subtree_com, self._tick_ids, self._tcp_out,
-        )  # fmt: skip
-        self._finish = partial(
-            compiled_tick.tick_finish, m_addr, d_addr, self.sim_cfg.substeps, ctl._path,
-            self._tick_params, ctl._jac_full, ctl.site, ctl._dof0, ctl._tcp_pos, ctl._tcp_mat,
+        # the table holds addresses only: these tuples keep the arrays alive (they are the
+        # data's, the controller's and the cell's own, written in place, never replaced)
+        self._arrays = (
+            d.mocap_pos, d.site_xpos, d.cvel, d.subtree_com, self._tick_ids, self._tcp_out,
+            ctl._path, self._tick_params, ctl._jac_full, ctl._tcp_pos, ctl._tcp_mat,
             ctl._orientation_flat, ctl._line, ctl._joints, ctl._q, ctl._qdot, ctl._ctrl,
-            self._shoulder, self._pole, self._person_radii, self._separations,
+            self._shoulder, self._pole, self._person_radii, self._separations, self._pair,
+            self._hand_arr,
         )  # fmt: skip
+        assert len(self._arrays) == len(compiled_tick.CELL_ARRAYS)
+        self._ints = (
+            *mjc.addresses(self.model, d), self._hand_mocap, self.sim_cfg.substeps, ctl.site,
+            ctl._dof0,
+        )  # fmt: skip
+        table = array_table(*self._arrays)
+        ints = np.array(self._ints, dtype=np.int64)
+        self._begin = partial(compiled_tick.begin, table, ints)
+        self._finish = partial(compiled_tick.finish, table, ints)
 
-    _VIEWS = ("_hand_view", "_begin", "_finish")
+    _VIEWS = ("_hand_view", "_begin", "_finish", "_arrays", "_ints", "_whole", "_whole_keep")
+
+    def _whole_tick(self, monitor: SafetyMonitor):
+        """:func:`~ttc_gym.sim.compiled_tick.whole` bound for the monitor's shield and its
+        parameters as they are now (bound again when they change: a shield is a plain object
+        a user may change between ticks), or None where the tick's decision stays in Python
+        (the Python tick, a shield the kernel does not decide for, :attr:`compiled_shield`
+        off, whole-body sets decided by the shield's own NumPy path)."""
+        shield, se = monitor.shield, self.sensing
+        # what the binding read: the cheap test first (this runs every tick)
+        twin = self._effector or se.compiled  # whole-body sets the shield decides in NumPy
+        seen = (shield, monitor, monitor.nominal_speed_mps, monitor._automatic, twin)
+        if seen == self._whole_seen and shield.__dict__ == self._whole_state:
+            return self._whole
+        self._whole_seen, self._whole_state = seen, dict(shield.__dict__)
+        self._whole, self._whole_keep = None, None
+        if not (self._compiled and self._compiled_shield and twin):
+            return None
+        radii = () if self._effector else (se.robot_radii, se.human_radii)
+        tail = compiled_tick.shield_args(shield, *radii)
+        if tail is None:
+            return None
+        kind, arrays = tail[0], tail[1:]
+        arrays[0][11:14] = (
+            monitor.nominal_speed_mps,
+            1.0 if self._enforcing else 0.0,
+            self._warning_factor,
+        )
+        if not self._effector:  # the sets' arrays: the sensing's, written in place
+            wb = np.array([UPPER_ARM_M, FOREARM_M, se.dt_s])
+            arrays = (*arrays, *se._ids, *se._arm, se._arm_prev, se._sets, wb)
+        table = array_table(*self._arrays, *arrays)
+        ints = [*self._ints, kind, monitor._automatic, not self._effector]
+        self._whole = partial(compiled_tick.whole, table, np.array(ints, dtype=np.int64))
+        self._whole_keep = arrays  # the table's addresses are theirs
+        self._whole_disabled = kind == compiled_tick.KIND_NONE
+        return self._whole
+
+    @property
+    def compiled_shield(self) -> bool:
+        """Whether, on the compiled path with the effector pair, the shield's decision and
+        Algorithm 1 run inside the tick's one compiled call for the stop shields the kernel
+        decides for (``ttc``, ``iso``, ``fuzzy_iso``, ``none``:
+        :func:`~ttc_gym.sim.compiled_tick.pair_decision`; the same decisions to the bit);
+        False: the shield decides in Python between the two compiled halves (for benchmarks
+        and tests). Settable."""
+        return self._compiled_shield
+
+    @compiled_shield.setter
+    def compiled_shield(self, value: bool) -> None:
+        self._compiled_shield = _checks.boolean("compiled_shield", value)
+        self._whole_seen = None  # bound again at the next tick
 
     @property
     def compiled(self) -> bool:
@@ -345,30 +434,60 @@ class Cell(LinkedViews):
         valid = math.isfinite(hand[0] + hand[1] + hand[2])
         if valid:  # an invalid reading moves nothing; the shield sees it and stops
             # the hand's mocap body every tick (a token may be welded to it, and the first
-            # physics half writes it); the arm, which touches nothing, only when a picture is
-            # taken (sync_human)
-            hand_arr = self._hand_view  # a view: the separations' kernel reads it
+            # physics half writes it; the separations read it there); the arm, which touches
+            # nothing, only when a picture is taken (sync_human)
             self._hand_list = hand
             self._arm_stale = True
         else:
-            hand_arr = self._hand_arr
-            hand_arr[:] = hand
+            self._hand_arr[:] = hand  # the separations read the bad reading here
         t = float(self.data.time)  # the first half (mj_step1) does not advance the time
-        # the hand placed, then the kinematics and velocities of the current state (the mocap
-        # hand's included), the first half of the physics step (mj_step1; mj_step2 goes on
-        # from them); the TCP as sensed and a copy of the robot's spheres, as of now
-        body_xpos, px, py, pz, vx, vy, vz = self._begin(hand[0], hand[1], hand[2], valid)
-        self._sync.stale = False  # a read within the tick (a bad hand's sets) computes nothing
+        arm_reach = self._arm_reach if valid else -math.inf
+        mon = self.monitor
+        whole = self._whole_tick(mon)
+        done = False
+        if whole is not None:  # the whole tick in one call (its steps are those below)
+            r = whole(
+                hand[0], hand[1], hand[2], valid, seen[0], seen[1], seen[2], seen_v[0],
+                seen_v[1], seen_v[2], mon.stopped, mon._resume_pending,
+                self._effector or self.sensing._have_prev, arm_reach,
+            )  # fmt: skip
+            outcome, body_xpos, px, py, pz, vx, vy, vz = r[:8]
+            done = outcome == compiled_tick.DONE
+            if outcome != compiled_tick.BEGUN and not self._effector:
+                self.sensing._have_prev = True  # the kernel made this tick's sets
+        else:
+            # the hand placed, then the kinematics and velocities of the current state (the
+            # mocap hand's included), the first half of the physics step (mj_step1; mj_step2
+            # goes on from them); the TCP as sensed and a copy of the robot's spheres, as of now
+            body_xpos, px, py, pz, vx, vy, vz = self._begin(hand[0], hand[1], hand[2], valid)
         tp, tv = [px, py, pz], [vx, vy, vz]
-        # a speed-scaling shield scales the TCP's velocity at nominal speed, not the slowed one
-        v_shield = self.controller.nominal_velocity() if self._scales else tv
-        out = self.sensing.decide(self.monitor, (tp, v_shield), seen, seen_v, valid)
-        speed, stopped, event, decision = out
-        self._set_lamp(self._lamp_state(stopped, decision))
-        # the controller at the published speed, the rest of the physics, and the hand's and
-        # the arm's five spheres against the robot's twelve (a hand that is not finite has a
-        # separation of NaN or inf, and no arm is placed)
-        self._finish(speed, body_xpos, hand_arr, self._arm_reach if valid else -math.inf)
+        if done:
+            value, threshold, ri, hi, stopped, pending, code, speed, lamp = r[8:]
+            mon.stopped, mon._resume_pending = stopped, pending
+            mon.n_stops += code == compiled_tick.EVENT_STOP_ISSUED
+            event = _EVENTS[code]
+            decision = (
+                _new_tuple(ShieldDecision, (False, value, threshold, math.inf, DISABLED, 0, 0, 1.0))
+                if self._whole_disabled
+                else verdict(value, threshold, 1.0, ri, hi)
+            )
+            if _LAMPS[lamp] != self.lamp:  # _lamp_state's, computed in the kernel
+                self._set_lamp(_LAMPS[lamp])
+        else:
+            self._sync.stale = False  # a read within the tick (a bad hand's sets) computes nothing
+            if whole is not None and outcome == compiled_tick.SETS_MADE:
+                out = self.sensing.decide_on_sets(mon)
+            else:
+                # a speed-scaling shield scales the TCP's velocity at nominal speed, not the
+                # slowed one
+                v_shield = self.controller.nominal_velocity() if self._scales else tv
+                out = self.sensing.decide(mon, (tp, v_shield), seen, seen_v, valid)
+            speed, stopped, event, decision = out
+            self._set_lamp(self._lamp_state(stopped, decision))
+            # the controller at the published speed, the rest of the physics, and the hand's
+            # and the arm's five spheres against the robot's twelve (a hand that is not finite
+            # has a separation of NaN or inf, and no arm is placed)
+            self._finish(speed, body_xpos, valid, arm_reach)
         # the data's kinematics are of the tick's start now, as after mj_step
         self._sync.stale = True
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
@@ -407,7 +526,7 @@ class Cell(LinkedViews):
         body = d.site_xpos.take(self._body_sites, axis=0)
         return body, tp[0], tp[1], tp[2], tv[0], tv[1], tv[2]
 
-    def _physics_finish(self, speed, body, hand_arr, arm_reach: float) -> None:
+    def _physics_finish(self, speed, body, valid: bool, arm_reach: float) -> None:
         """:func:`~ttc_gym.sim.compiled_tick.tick_finish` through MuJoCo's bindings (the Python
         tick): the same steps, the same numbers."""
         m, d, substeps = self.model, self.data, self.sim_cfg.substeps
@@ -415,9 +534,10 @@ class Cell(LinkedViews):
         mujoco.mj_step2(m, d)
         if substeps > 1:
             mujoco.mj_step(m, d, nstep=substeps - 1)
+        hand = self._hand_view if valid else self._hand_arr
         person_separation(
-            body, hand_arr, self._shoulder, self._pole, UPPER_ARM_M, FOREARM_M,
-            self._person_radii, arm_reach, self._separations,
+            body, hand, self._shoulder, self._pole, UPPER_ARM_M, FOREARM_M, self._person_radii,
+            arm_reach, self._separations,
         )  # fmt: skip
 
     def _lamp_state(self, stopped: bool, decision: ShieldDecision) -> str:

@@ -252,6 +252,11 @@ class WholeBodySensing(Sensing):
             self.dt_s, self._sets,
         )  # fmt: skip
         self._have_prev = True
+        return self.decide_on_sets(monitor)
+
+    def decide_on_sets(self, monitor):
+        """The tick of Algorithm 1 on this tick's sets, once they are made (:meth:`decide`;
+        the compiled tick, :func:`~ttc_gym.sim.compiled_tick.whole`, makes them itself)."""
         if self.compiled:  # None for a shield it does not twin, or bad data
             decision = self._twin.decide(monitor.shield, *self._set_views)
             if decision is not None:

@@ -6,13 +6,23 @@ A kernel compiles at its first call and its machine code is cached beside its mo
 writable, so that a later process loads it instead of compiling. With no writable place at all
 (a read-only installation and home), the kernels compile in every process instead of failing
 at import. ``error_model="numpy"``: a division by zero gives inf or NaN, as NumPy's does, instead
-of raising."""
+of raising.
+
+A kernel that takes many arrays pays for each at every call (Numba checks and unboxes each
+argument: about 0.09 us an array, 4 us for the 40 of the cell's tick), so a kernel called at
+100 Hz with arrays that stay the same for the life of their owner takes them as one
+:func:`array_table` instead (0.2 us), and views them inside with :func:`f8_1` ... :func:`i8_2`.
+The owner keeps the arrays alive and in place for as long as it calls the kernel with the
+table (a view of an array does not keep it: nothing in the table does)."""
 
 from __future__ import annotations
 
 import numba
+import numpy as np
+from numba import types
+from numba.extending import intrinsic
 
-__all__ = ["njit"]
+__all__ = ["array_table", "f8_1", "f8_2", "f8_3", "i8_1", "i8_2", "njit"]
 
 
 def njit(fn):
@@ -21,3 +31,79 @@ def njit(fn):
         return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     except RuntimeError:  # "cannot cache function ...: no locator available"
         return numba.njit(cache=False, nogil=True, error_model="numpy")(fn)
+
+
+def array_table(*arrays: np.ndarray) -> np.ndarray:
+    """The arrays' addresses and shapes, one row each (address, then up to three lengths,
+    padded with 1), int64 (n, 4): what :func:`f8_1` ... :func:`i8_2` view. Each must be a
+    C-contiguous float64 or int64 array of at most three dimensions."""
+    table = np.ones((len(arrays), 4), dtype=np.int64)
+    for k, a in enumerate(arrays):
+        if not (
+            type(a) is np.ndarray
+            and a.dtype in (np.float64, np.int64)
+            and a.flags.c_contiguous
+            and 1 <= a.ndim <= 3
+        ):
+            got = (
+                f"a {a.dtype} array of shape {a.shape}"
+                + ("" if a.flags.c_contiguous else ", not C-contiguous")
+                if isinstance(a, np.ndarray)
+                else f"a {type(a).__name__}"
+            )
+            raise ValueError(
+                f"array {k} must be a C-contiguous float64 or int64 array of 1-3 dimensions, "
+                f"got {got}"
+            )
+        table[k, 0] = a.ctypes.data
+        table[k, 1 : 1 + a.ndim] = a.shape
+    return table
+
+
+def _pointer_to(dtype):
+    @intrinsic
+    def pointer(typingctx, address):
+        if not isinstance(address, types.Integer):
+            return None
+        sig = types.CPointer(dtype)(address)
+
+        def codegen(context, builder, signature, args):
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+        return sig, codegen
+
+    return pointer
+
+
+_f8_at = _pointer_to(types.float64)
+_i8_at = _pointer_to(types.int64)
+
+
+@njit
+def f8_1(table, k):
+    """Row ``k`` of an :func:`array_table` as the float64 array of one dimension it is."""
+    return numba.carray(_f8_at(table[k, 0]), (table[k, 1],))
+
+
+@njit
+def f8_2(table, k):
+    """Row ``k`` as a float64 array of two dimensions."""
+    return numba.carray(_f8_at(table[k, 0]), (table[k, 1], table[k, 2]))
+
+
+@njit
+def f8_3(table, k):
+    """Row ``k`` as a float64 array of three dimensions."""
+    return numba.carray(_f8_at(table[k, 0]), (table[k, 1], table[k, 2], table[k, 3]))
+
+
+@njit
+def i8_1(table, k):
+    """Row ``k`` as an int64 array of one dimension."""
+    return numba.carray(_i8_at(table[k, 0]), (table[k, 1],))
+
+
+@njit
+def i8_2(table, k):
+    """Row ``k`` as an int64 array of two dimensions."""
+    return numba.carray(_i8_at(table[k, 0]), (table[k, 1], table[k, 2]))

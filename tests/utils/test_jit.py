@@ -1,0 +1,54 @@
+"""The array table (ttc_gym.utils.jit): a kernel views the very arrays the table names, with
+their shapes, and writes through to them; anything else is refused by name."""
+
+import numpy as np
+import pytest
+
+from ttc_gym.utils.jit import array_table, f8_1, f8_2, f8_3, i8_1, i8_2, njit
+
+
+@njit
+def _touch(table):
+    """Reads each row as what it is, writes one number into each float row."""
+    a, b, c = f8_1(table, 0), f8_2(table, 1), f8_3(table, 2)
+    i, j = i8_1(table, 3), i8_2(table, 4)
+    a[-1] += 1.0
+    b[1, 2] = -b[1, 2]
+    c[1, 0, 3] = 7.5
+    return a.shape[0], b.shape[0] * 10 + b.shape[1], c.shape[2], i.sum(), j[1, 0]
+
+
+def test_a_kernel_views_and_writes_the_arrays_the_table_names():
+    a = np.arange(4.0)
+    b = np.arange(6.0).reshape(2, 3)
+    c = np.zeros((2, 3, 4))
+    i = np.arange(5, dtype=np.int64)
+    j = np.array([[1, 2], [30, 4]], dtype=np.int64)
+    table = array_table(a, b, c, i, j)
+    assert table.shape == (5, 4) and table.dtype == np.int64
+    assert table[:, 0].tolist() == [x.ctypes.data for x in (a, b, c, i, j)]
+    assert table[1, 1:].tolist() == [2, 3, 1]  # the shape, padded with 1
+    assert _touch(table) == (4, 23, 4, 10, 30)
+    assert a.tolist() == [0.0, 1.0, 2.0, 4.0]
+    assert b[1, 2] == -5.0 and b[0].tolist() == [0.0, 1.0, 2.0]
+    assert c[1, 0, 3] == 7.5 and c.sum() == 7.5
+    _touch(table)  # the same memory again: the table holds addresses, not copies
+    assert a[-1] == 5.0 and b[1, 2] == 5.0
+
+
+@pytest.mark.parametrize(
+    "bad, what",
+    [
+        (np.arange(6.0).reshape(2, 3)[:, 1], "a float64 array of shape (2,), not C-contiguous"),
+        (np.zeros(3, dtype=np.float32), "a float32 array of shape (3,)"),
+        (np.zeros((1, 1, 1, 1)), "a float64 array of shape (1, 1, 1, 1)"),
+        (np.zeros(()), "a float64 array of shape ()"),
+        ([1.0, 2.0], "a list"),
+    ],
+)
+def test_what_a_table_cannot_hold_is_refused_by_its_position(bad, what):
+    with pytest.raises(ValueError) as exc:
+        array_table(np.zeros(2), bad)
+    msg = str(exc.value)
+    assert msg.startswith("array 1 must be a C-contiguous float64 or int64 array")
+    assert msg.endswith(f"got {what}")
