@@ -317,9 +317,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
             f"{results['kernels']['tick_vs_kernels']:.2f}x them"
         )
     else:
-        print(
-            f"the cell's compiled physics half is not available here ({py['tick_s'] * 1e6:.1f} us)"
-        )
+        print(f"the cell's compiled tick is not available here ({py['tick_s'] * 1e6:.1f} us)")
     if len(sets) == 2:  # the whole-body sets against the effector pair, tick for tick
         print(
             "whole-body tick / effector tick (goal <= 1.3): best against best; each round's, "

@@ -14,13 +14,13 @@ Prints, all measured in this process:
   and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick); and the same
   physics calls timed inside the env's ticks (a recorded round) against that bare replay: what
   the physics itself costs more inside the env, the interpreter's work between the calls
-  leaving MuJoCo's data colder in the caches; and the cell's compiled half's kernels (the
-  physics, the TCP, the controller, the separations) timed inside the env's ticks against the
-  same bare replay;
+  leaving MuJoCo's data colder in the caches; and the cell's compiled tick's calls (the
+  physics, the TCP, the shield and Algorithm 1, the controller, the separations) timed inside
+  the env's ticks against the same bare replay;
 - the same with ``substeps=5``, the 2 ms physics of the results recorded before the 5 ms and
   the 10 ms defaults, and the default's speed against it;
-- the env with the cell's compiled physics half (:mod:`ttc_gym.sim.compiled_tick`) against
-  the same env on the cell's Python tick, in alternating pairs of rounds;
+- the env with the cell's compiled tick (:mod:`ttc_gym.sim.compiled_tick`) against the same
+  env on the cell's Python tick, in alternating pairs of rounds;
 - Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
   ``mj_step`` calls (Gymnasium's own MuJoCo overhead, for scale);
 - the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1, 2 and 4 envs,
@@ -78,8 +78,9 @@ class _Timed:
 
     Two uses while a round is recorded: for the ``mujoco`` module in :mod:`ttc_gym.sim.cell`,
     timing the Python tick's physics calls (``mj_step1``, ``mj_step2``, ``mj_step``); and for
-    a cell's two compiled physics halves (``_begin``, ``_finish``: the physics, the TCP, the
-    controller, the separations), put in the cell's place by :func:`_timing_kernels`. What the
+    a cell's compiled calls (``_whole``, the whole tick, or its two halves ``_begin`` and
+    ``_finish``: the physics, the TCP, the controller, the separations), put in the cell's
+    place by :func:`_timing_kernels`. What the
     same physics costs inside the env's ticks, against the same ticks replayed bare (the
     interpreter's work between the calls leaves MuJoCo's data colder in the caches than a bare
     loop does)."""
@@ -172,8 +173,8 @@ def env_vs_raw(
     decisions: round r from seed r (different stretches of episode), or every round from
     ``seed`` (the same stretch each time, so that the best round filters the machine's noise
     only: for comparing two checkouts). The timed rounds take the cell's tick as it is built
-    (its compiled physics half where available). The round that records the commands for the
-    bare replay times that half's kernels inside the ticks (where compiled); a further round
+    (its compiled tick where available). The round that records the commands for the bare
+    replay times that tick's compiled calls inside the ticks (where compiled); a further round
     on the Python tick times its physics calls (the same states, bit for bit)."""
     env = _Recording(
         shield=shield, interaction="medium", sleep=sleep, human=human, substeps=substeps
@@ -185,7 +186,7 @@ def env_vs_raw(
     best_env = best_raw = float("inf")
     sim_s = wall_s = human_frac = 0.0
     in_env = []  # per round: the physics timed inside the env's ticks / the same ticks bare
-    kernels_in_env = []  # per round: the compiled half's kernels inside the ticks / bare physics
+    kernels_in_env = []  # per round: the compiled tick's calls inside the ticks / bare physics
     for r in range(repeat):
         r = r if seed is None else seed
         # the env, recording; then the same ticks as bare physics from the same start
@@ -206,7 +207,7 @@ def env_vs_raw(
             cell._link()
         env.record = False
         physics = cell_module.mujoco = _Timed(mujoco, PHYSICS_CALLS)
-        # the compiled half calls MuJoCo's C library itself, which no stand-in can time: this
+        # the compiled tick calls MuJoCo's C library itself, which no stand-in can time: this
         # round takes the Python tick (the same states, bit for bit)
         cell.compiled = False
         try:  # the same episode again, its physics calls timed
@@ -255,12 +256,12 @@ def env_vs_raw(
 def compiled_against_python(
     shield: str, decisions: int, pairs: int, seed: int | None = None
 ) -> dict | None:
-    """The env's simulated seconds per wall second with the cell's compiled physics half
+    """The env's simulated seconds per wall second with the cell's compiled tick
     (:mod:`ttc_gym.sim.compiled_tick`) against its Python tick: ``pairs`` pairs of rounds of
     ``decisions`` decisions on one env, the two paths alternating (which goes first alternates
     too), each round from the same seed (the two paths give the same states, bit for bit, so
     both time the same stretch of episode). Returns each pair's ratio and their median, or None
-    where the compiled half is not available."""
+    where the compiled tick is not available."""
     env = TrayCollabEnv(shield=shield, interaction="medium")
     if not env.cell.compiled:
         env.close()
@@ -419,8 +420,8 @@ def main(argv: list[str] | None = None) -> dict:
         )
         if x["kernels_in_env_ratio"] is not None:
             print(
-                "  the compiled half's kernels (the physics, the TCP, the controller, the "
-                "separations) timed inside the env's ticks: "
+                "  the compiled tick's calls (the physics, the TCP, the shield and Algorithm 1, "
+                "the controller, the separations) timed inside the env's ticks: "
                 f"{x['kernels_in_env_ratio']:.2f}x the bare physics replay (median of rounds; "
                 "perf_cell replays them back to back)"
             )
@@ -441,13 +442,13 @@ def main(argv: list[str] | None = None) -> dict:
     )
     if pairs:
         print(
-            "the cell's compiled physics half against its Python tick (TTC_GYM_COMPILED_TICK=0), "
+            "the cell's compiled tick against its Python tick (TTC_GYM_COMPILED_TICK=0), "
             f"{len(pairs['ratios'])} alternating pairs of rounds on one env: "
             f"{pairs['median']:.2f}x the simulated seconds per wall second (median; pairs "
             f"{min(pairs['ratios']):.2f}-{max(pairs['ratios']):.2f}x)"
         )
     else:
-        print(f"the cell's compiled physics half is not available here: {mjc.UNAVAILABLE_REASON}")
+        print(f"the cell's compiled tick is not available here: {mjc.UNAVAILABLE_REASON}")
     print(f"Pusher-v5 step / its raw physics: {pusher:.2f}x")
     out = {
         **r, "pusher_ratio": pusher, "awake": awake, "blind": blind, "fine": fine,

@@ -100,6 +100,7 @@ obs, reward, terminated, truncated, info = env.step(action)
 assert env.observation_space.contains(obs) and np.isfinite(reward)
 from ttc_gym.sim import mjc
 assert env.unwrapped.cell.compiled, mjc.UNAVAILABLE_REASON  # MuJoCo's C library found
+assert env.unwrapped.cell._whole is not None  # the tick in one compiled call, the shield in it
 print("ok", ttc_gym.__file__)
 """
 

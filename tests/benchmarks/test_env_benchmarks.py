@@ -16,18 +16,18 @@ def test_perf_env_reports_rates_and_ratios(capsys):
     for x in (r, r["awake"], r["blind"], r["fine"]):  # the human model's share of the wall time
         assert 0 < x["human_frac"] < 1
         # the physics timed inside the env's ticks, against the same ticks bare: of that order;
-        # the compiled half's kernels inside them too (they do the physics and a little more)
+        # the compiled tick's calls inside them too (they do the physics and a little more)
         assert 0.2 < x["physics_in_env_ratio"] < 10 and 0.2 < x["kernels_in_env_ratio"] < 10
     assert r["substeps"] == SimConfig().substeps and r["fine"]["substeps"] == 5
     out = capsys.readouterr().out
     assert "Pusher-v5" in out and "the human model:" in out and "coworker:blind" in out
     assert f"the default {SimConfig().substeps} substeps against 5, same run:" in out
-    # the compiled physics half against the cell's Python tick, in alternating pairs of rounds
+    # the compiled tick against the cell's Python tick, in alternating pairs of rounds
     pairs = r["compiled_vs_python"]
     assert r["compiled"] and len(pairs["ratios"]) == 3 and all(x > 0 for x in pairs["ratios"])
     assert pairs["median"] == sorted(pairs["ratios"])[1]
-    assert "the cell's compiled physics half against its Python tick" in out
-    assert "the compiled half's kernels (the physics, the TCP, the controller" in out
+    assert "the cell's compiled tick against its Python tick" in out
+    assert "the compiled tick's calls (the physics, the TCP, the shield and Algorithm 1" in out
 
 
 @pytest.mark.parametrize("compiled", [False, True])

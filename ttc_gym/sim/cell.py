@@ -173,7 +173,7 @@ class Cell(LinkedViews):
         self._tick_params = np.array(
             [nominal, ctl._accel, ctl.dt_s, *ctl._gains, UPPER_ARM_M, FOREARM_M]
         )
-        # the compiled physics half of the tick (module ttc_gym.sim.compiled_tick), chosen once
+        # the compiled tick (module ttc_gym.sim.compiled_tick), chosen once
         self._compiled = compiled_tick.enabled()
         # the effector pair's decision and Algorithm 1 inside the compiled tick, for the shields
         # compiled_tick.pair_decision decides for (bound for the shield and parameters of
@@ -261,10 +261,11 @@ class Cell(LinkedViews):
 
     @property
     def compiled_shield(self) -> bool:
-        """Whether, on the compiled path with the effector pair, the shield's decision and
-        Algorithm 1 run inside the tick's one compiled call for the stop shields the kernel
-        decides for (``ttc``, ``iso``, ``fuzzy_iso``, ``none``:
-        :func:`~ttc_gym.sim.compiled_tick.pair_decision`; the same decisions to the bit);
+        """Whether, on the compiled path, the shield's decision and Algorithm 1 run inside the
+        tick's one compiled call for the stop shields the kernel decides for (``ttc``,
+        ``iso``, ``fuzzy_iso``, and ``none`` on the effector pair:
+        :func:`~ttc_gym.sim.compiled_tick.pair_decision`,
+        :func:`~ttc_gym.sim.compiled_tick.grid_decision`; the same decisions to the bit);
         False: the shield decides in Python between the two compiled halves (for benchmarks
         and tests). Settable."""
         return self._compiled_shield
@@ -276,8 +277,8 @@ class Cell(LinkedViews):
 
     @property
     def compiled(self) -> bool:
-        """Whether the tick's physics half runs compiled (by default where MuJoCo's C library
-        loads for Numba; the Python path gives the same states bit for bit). Settable."""
+        """Whether the tick runs compiled (by default where MuJoCo's C library loads for
+        Numba; the Python path gives the same states bit for bit). Settable."""
         return self._compiled
 
     @compiled.setter

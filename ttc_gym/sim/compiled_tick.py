@@ -26,8 +26,11 @@ through :meth:`Sensing.tcp_floats <ttc_gym.sim.sensing.Sensing.tcp_floats>` ther
 order, so every path gives the same states and decisions bit for bit
 (``tests/sim/test_compiled_tick.py``). The kernels take the cell's forty arrays as one
 :func:`~ttc_gym.utils.jit.array_table` (a call that takes them one by one spends about 4 us
-checking them). Measured side by side (``python -m ttc_gym.benchmarks.perf_cell``,
-``python -m ttc_gym.benchmarks.perf_env``): MEASURED.
+checking them). Measured side by side against the code before (two halves around the
+shield in Python, each taking its arrays one by one): the cell's tick 1.12-1.35x as fast
+(TTC on the effector pair the least, Fuzzy ISO on the whole body the most), the env 1.09x
+(``ttc-gym perf against``), and the env 1.22x its Python tick
+(``python -m ttc_gym.benchmarks.perf_env``).
 
 The cell takes this path when :func:`enabled`: where :data:`ttc_gym.sim.mjc.AVAILABLE` and the
 environment variable ``TTC_GYM_COMPILED_TICK`` is not ``0`` (set it to ``0`` for the Python
