@@ -254,7 +254,8 @@ class Cell(LinkedViews):
             arrays = (*arrays, *se._ids, *se._arm, se._arm_prev, se._sets, wb)
         table = array_table(*self._arrays, *arrays)
         ints = [*self._ints, kind, monitor._automatic, not self._effector]
-        self._whole = partial(compiled_tick.whole, table, np.array(ints, dtype=np.int64))
+        entry = compiled_tick.whole(kind, not self._effector)
+        self._whole = partial(entry, table, np.array(ints, dtype=np.int64))
         self._whole_keep = arrays  # the table's addresses are theirs
         self._whole_disabled = kind == compiled_tick.KIND_NONE
         return self._whole

@@ -71,6 +71,7 @@ __all__ = [
     "SETS_ARRAYS",
     "SETS_MADE",
     "SHIELD_ARRAYS",
+    "WHOLE",
     "begin",
     "enabled",
     "finish",
@@ -278,6 +279,39 @@ def shield_args(
 
 
 @_jit
+def _ttc(sf, p_r, v_r, p_h, v_h, r_r, r_h, terms, rules, levels, grid, floor, order, work, out):
+    k = ttc_grid(p_r, v_r, p_h, v_h, r_r, r_h, sf[0], out)
+    return k, out[0], sf[0]
+
+
+@_jit
+def _iso(sf, p_r, v_r, p_h, v_h, r_r, r_h, terms, rules, levels, grid, floor, order, work, out):
+    k = iso_grid(
+        p_r, v_r, p_h, v_h, r_r, r_h, int(sf[1]), sf[2] != 0.0, sf[3], sf[4], sf[5], sf[6],
+        1.0, 1.0, grid, order[:0],
+    )  # fmt: skip
+    return (k, grid[0, k], grid[1, k]) if k >= 0 else (-1, math.nan, math.nan)
+
+
+@_jit
+def _fuzzy_iso(
+    sf, p_r, v_r, p_h, v_h, r_r, r_h, terms, rules, levels, grid, floor, order, work, out
+):
+    k = fuzzy_iso_grid(
+        p_r, v_r, p_h, v_h, r_r, r_h, int(sf[1]), sf[2] != 0.0, sf[3], sf[4], sf[5], sf[6],
+        sf[7], sf[8], grid, floor, order, work, terms, rules, levels, sf[9], sf[10],
+    )  # fmt: skip
+    return (k, grid[0, k], grid[1, k]) if k >= 0 else (-1, math.nan, math.nan)
+
+
+@_jit
+def _none(sf, p_r, v_r, p_h, v_h, r_r, r_h, terms, rules, levels, grid, floor, order, work, out):
+    """``"none"``'s value for one pair: the sphere distance, reported as it is (NaN too)."""
+    dx, dy, dz = p_r[0, 0] - p_h[0, 0], p_r[0, 1] - p_h[0, 1], p_r[0, 2] - p_h[0, 2]
+    return 0, math.sqrt((dx * dx + dy * dy) + dz * dz) - r_r[0], -math.inf
+
+
+@_jit
 def grid_decision(
     kind: int,
     sf: np.ndarray,
@@ -307,7 +341,7 @@ def grid_decision(
         sf: tt_stop (s), the ISO speed reading's index, surface distances (1.0) or centres
             (0.0), T_r, T_s (s), v_s (m/s, NaN for the robot's directed speed), the constant
             part of S (m), the fuzzy output range's low and high ends, the system's
-            no-fire value and minimum strength; then the cell's (:func:`whole` reads them):
+            no-fire value and minimum strength; then the cell's (the tick reads them):
             the monitor's nominal speed (m/s), 1.0 where the cell's shield is an enforcing
             one, and the lamp's warning factor, (14,).
         terms, rules, levels: the fuzzy system's arrays
@@ -315,24 +349,27 @@ def grid_decision(
         grid, floor, order, work, out: scratch room of :func:`fuzzy_iso_grid` and
             :func:`ttc_grid` ((7, n m), contact per pair (n m,), (n m,) int64, its work size,
             (1,)).
+
+    The tick calls each kind's function itself (:data:`WHOLE`), so that a process compiles
+    only the criterion its shield needs.
     """
+    args = (terms, rules, levels, grid, floor, order, work, out)
     if kind == KIND_TTC:
-        k = ttc_grid(p_r, v_r, p_h, v_h, r_r, r_h, sf[0], out)
-        return k, out[0], sf[0]
-    mode, surface = int(sf[1]), sf[2] != 0.0
+        return _ttc(sf, p_r, v_r, p_h, v_h, r_r, r_h, *args)
     if kind == KIND_ISO:
-        k = iso_grid(
-            p_r, v_r, p_h, v_h, r_r, r_h, mode, surface, sf[3], sf[4], sf[5], sf[6],
-            1.0, 1.0, grid, order[:0],
-        )  # fmt: skip
-    else:
-        k = fuzzy_iso_grid(
-            p_r, v_r, p_h, v_h, r_r, r_h, mode, surface, sf[3], sf[4], sf[5], sf[6],
-            sf[7], sf[8], grid, floor, order, work, terms, rules, levels, sf[9], sf[10],
-        )  # fmt: skip
-    if k < 0:
-        return -1, math.nan, math.nan
-    return k, grid[0, k], grid[1, k]
+        return _iso(sf, p_r, v_r, p_h, v_h, r_r, r_h, *args)
+    return _fuzzy_iso(sf, p_r, v_r, p_h, v_h, r_r, r_h, *args)
+
+
+@_jit
+def _finite_pair(pair):
+    """Whether the single-pair path would decide: every difference of ``pair``'s rows
+    (p_r, v_r, p_h, v_h) finite (one sum, as ``Shield.decide`` tests)."""
+    total = (
+        (pair[0, 0] - pair[2, 0]) + (pair[0, 1] - pair[2, 1]) + (pair[0, 2] - pair[2, 2])
+        + (pair[1, 0] - pair[3, 0]) + (pair[1, 1] - pair[3, 1]) + (pair[1, 2] - pair[3, 2])
+    )  # fmt: skip
+    return math.isfinite(total)
 
 
 @_jit
@@ -356,13 +393,15 @@ def pair_decision(
     operations are the single-pair code's, in its order; ``"none"``'s sphere distance too):
     returns ``(ok, value, threshold)``, ``ok`` False where the shield's own path must decide.
     The arguments after ``pair`` are :func:`shield_args`'s for one pair."""
-    if kind == KIND_NONE:  # the sphere distance, reported as it is (NaN included)
-        dx, dy, dz = pair[0, 0] - pair[2, 0], pair[0, 1] - pair[2, 1], pair[0, 2] - pair[2, 2]
-        return True, math.sqrt((dx * dx + dy * dy) + dz * dz) - r_r[0], -math.inf
+    args = (terms, rules, levels, grid, floor, order, work, out)
+    if kind == KIND_NONE:
+        _, value, threshold = _none(sf, pair[0:1], pair[1:2], pair[2:3], pair[3:4], r_r, r_h, *args)
+        return True, value, threshold
+    if not _finite_pair(pair):
+        return False, math.nan, math.nan
     k, value, threshold = grid_decision(
-        kind, sf, pair[0:1], pair[1:2], pair[2:3], pair[3:4], r_r, r_h, terms, rules, levels,
-        grid, floor, order, work, out,
-    )  # fmt: skip
+        kind, sf, pair[0:1], pair[1:2], pair[2:3], pair[3:4], r_r, r_h, *args
+    )
     return k >= 0, value, threshold
 
 
@@ -423,49 +462,226 @@ def begin(tab: np.ndarray, iv: np.ndarray, hx: float, hy: float, hz: float, vali
 
 
 @_jit
+def _finish_args(tab, iv, valid):
+    """:func:`tick_finish`'s arguments before the speed from a cell's table and integers, and
+    the hand the separations read: the mocap body's when ``valid``, else the cell's record of
+    the bad reading."""
+    hand = f8_2(tab, 0)[iv[2]] if valid else f8_1(tab, 22)
+    return (
+        iv[0], iv[1], iv[3], f8_1(tab, 6), f8_1(tab, 7), f8_2(tab, 8), iv[4], iv[5],
+        f8_1(tab, 9), f8_1(tab, 10), f8_1(tab, 11), f8_1(tab, 12), f8_2(tab, 13),
+        f8_1(tab, 14), f8_1(tab, 15), f8_1(tab, 16), f8_1(tab, 17), f8_1(tab, 18),
+        f8_2(tab, 19), f8_1(tab, 20),
+    ), hand  # fmt: skip
+
+
+@_jit
 def finish(
     tab: np.ndarray, iv: np.ndarray, speed: float, body: np.ndarray, valid: bool, arm_reach: float
 ) -> None:
     """:func:`tick_finish` on a cell's array table and integers, with the hand of the mocap
     body when ``valid``, else the cell's record of the bad reading."""
-    hand = f8_2(tab, 0)[iv[2]] if valid else f8_1(tab, 22)
-    tick_finish(
-        iv[0], iv[1], iv[3], f8_1(tab, 6), f8_1(tab, 7), f8_2(tab, 8), iv[4], iv[5],
-        f8_1(tab, 9), f8_1(tab, 10), f8_1(tab, 11), f8_1(tab, 12), f8_2(tab, 13),
-        f8_1(tab, 14), f8_1(tab, 15), f8_1(tab, 16), f8_1(tab, 17), f8_1(tab, 18),
-        f8_2(tab, 19), f8_1(tab, 20), speed, body, hand, arm_reach,
+    args, hand = _finish_args(tab, iv, valid)
+    tick_finish(*args, speed, body, hand, arm_reach)
+
+
+@_jit
+def _pair_rows(tab, px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, valid, have_prev):
+    """The effector pair's rows (the TCP, the sensed hand), written into the cell's ``pair``;
+    False where the single-pair path decides (a difference that is not finite)."""
+    pair = f8_2(tab, 21)
+    pair[0, 0], pair[0, 1], pair[0, 2] = px, py, pz
+    pair[1, 0], pair[1, 1], pair[1, 2] = vx, vy, vz
+    pair[2, 0], pair[2, 1], pair[2, 2] = sx, sy, sz
+    pair[3, 0], pair[3, 1], pair[3, 2] = svx, svy, svz
+    return _finite_pair(pair), pair[0:1], pair[1:2], pair[2:3], pair[3:4]
+
+
+@_jit
+def _set_rows(tab, px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, valid, have_prev):
+    """The whole-body sets (:func:`~ttc_gym.sim.kernels.whole_body_sets`, from the sensed
+    hand and the arm's centres of the last tick if ``have_prev``) into the sensing's ``sets``;
+    False, and no sets made, for a bad reading (the sensing's own path decides it)."""
+    sets, wb = f8_2(tab, _W + 6), f8_1(tab, _W + 7)
+    n_r, n_h = f8_1(tab, _S + 1).shape[0], f8_1(tab, _S + 2).shape[0]
+    ok = valid and math.isfinite(sx + sy + sz)
+    if ok:
+        whole_body_sets(
+            f8_2(tab, 1), f8_2(tab, 2), f8_2(tab, 3), i8_1(tab, _W), i8_1(tab, _W + 1),
+            i8_1(tab, _W + 2), sx, sy, sz, svx, svy, svz, f8_1(tab, _W + 3), f8_1(tab, _W + 4),
+            wb[0], wb[1], f8_2(tab, _W + 5), have_prev, wb[2], sets,
+        )  # fmt: skip
+    return (
+        ok, sets[:n_r], sets[n_r : 2 * n_r], sets[2 * n_r : 2 * n_r + n_h],
+        sets[2 * n_r + n_h :],
     )  # fmt: skip
 
 
 @_jit
-def whole(
-    tab: np.ndarray,
-    iv: np.ndarray,
-    hx: float,
-    hy: float,
-    hz: float,
-    valid: bool,
-    sx: float,
-    sy: float,
-    sz: float,
-    svx: float,
-    svy: float,
-    svz: float,
-    stopped: bool,
-    pending: bool,
-    have_prev: bool,
-    arm_reach: float,
-):
-    """The whole tick in one call: :func:`begin`, the shield's decision on the TCP (the
-    effector pair: :func:`pair_decision`) or on the robot's spheres and the person's arm
-    (the whole body: :func:`~ttc_gym.sim.kernels.whole_body_sets` from the sensed hand, its
-    arm's centres of the last tick if ``have_prev``, then :func:`grid_decision`) against the
-    sensed hand ``(sx, sy, sz)`` moving at ``(svx, svy, svz)``, Algorithm 1
-    (:func:`monitor_advance`, from the latch ``stopped`` and the pending command
-    ``pending``), and :func:`finish` at the speed it publishes (the nominal speed, the
-    shield's ``sf[11]``, while clear).
+def _pair_begin(
+    tab, iv, hx, hy, hz, valid, sx, sy, sz, svx, svy, svz, stopped, pending, have_prev, arm_reach
+):  # fmt: skip
+    """:func:`begin`, then the effector pair's rows (:func:`_pair_rows`): ``(ok, spheres, px,
+    py, pz, vx, vy, vz, p_r, v_r, p_h, v_h)``."""
+    body, px, py, pz, vx, vy, vz = begin(tab, iv, hx, hy, hz, valid)
+    ok, p_r, v_r, p_h, v_h = _pair_rows(
+        tab, px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, valid, have_prev
+    )
+    return ok, body, px, py, pz, vx, vy, vz, p_r, v_r, p_h, v_h
 
-    Returns ``(outcome, spheres, px, py, pz, vx, vy, vz, value, threshold, r, h, stopped,
+
+@_jit
+def _sets_begin(
+    tab, iv, hx, hy, hz, valid, sx, sy, sz, svx, svy, svz, stopped, pending, have_prev, arm_reach
+):  # fmt: skip
+    """:func:`begin`, then the whole-body sets (:func:`_set_rows`), as :func:`_pair_begin`."""
+    body, px, py, pz, vx, vy, vz = begin(tab, iv, hx, hy, hz, valid)
+    ok, p_r, v_r, p_h, v_h = _set_rows(
+        tab, px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, valid, have_prev
+    )
+    return ok, body, px, py, pz, vx, vy, vz, p_r, v_r, p_h, v_h
+
+
+@_jit
+def _criterion(tab, b):
+    """A criterion's arguments (:func:`_ttc` and the others) for the rows ``b`` has made."""
+    return (
+        f8_1(tab, _S), b[8], b[9], b[10], b[11], f8_1(tab, _S + 1), f8_1(tab, _S + 2),
+        f8_3(tab, _S + 3), i8_2(tab, _S + 4), f8_3(tab, _S + 5), f8_2(tab, _S + 6),
+        f8_1(tab, _S + 7), i8_1(tab, _S + 8), f8_1(tab, _S + 9), f8_1(tab, _S + 10),
+    )  # fmt: skip
+
+
+@_jit
+def _decided(
+    tab, iv, b, decision, none, hx, hy, hz, valid, sx, sy, sz, svx, svy, svz, stopped, pending,
+    have_prev, arm_reach,
+):  # fmt: skip
+    """The tick after the criterion (``decision``: ``(k, value, threshold)``, ``k`` -1 where
+    the shield's own path decides): Algorithm 1 and the lamp; the tick's result
+    (:func:`whole`), which :func:`_finished` completes."""
+    ok, body, px, py, pz, vx, vy, vz = b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]
+    k, value, threshold = decision
+    ri, hi, event, speed, lamp = 0, 0, EVENT_NONE, 0.0, 0
+    if not ok:
+        outcome = BEGUN
+    elif k < 0:  # the shield's own path decides (on the sets, if they were made)
+        outcome = BEGUN if iv[8] == 0 else SETS_MADE
+    else:
+        outcome = DONE
+        sf, n_h = f8_1(tab, _S), f8_1(tab, _S + 2).shape[0]
+        ri, hi = k // n_h, k % n_h
+        stop = not none and not (value - threshold > 0.0)  # a NaN margin stops
+        stopped, pending, event = monitor_advance(stopped, pending, iv[7] != 0, stop)
+        speed = 0.0 if stopped else sf[11] * 1.0  # a stop-only shield's clear scale is 1
+        # the lamp as Cell._lamp_state sets it for a stop-only shield
+        lamp = 2 if stopped else (1 if sf[12] != 0.0 and value < sf[13] * threshold else 0)
+    return (
+        outcome, body, px, py, pz, vx, vy, vz, value, threshold, ri, hi, stopped, pending,
+        event, speed, lamp,
+    )  # fmt: skip
+
+
+@_jit
+def _finished(
+    tab, iv, r, hx, hy, hz, valid, sx, sy, sz, svx, svy, svz, stopped, pending, have_prev,
+    arm_reach,
+):  # fmt: skip
+    """:func:`tick_finish` at the published speed once the tick is decided (``r``, the result
+    of :func:`_decided`); ``r``. (Called from each entry rather than from :func:`_decided`:
+    each level of calls around the controller's kernels costs seconds of compilation.)"""
+    if r[0] == DONE:
+        args, hand = _finish_args(tab, iv, valid)
+        tick_finish(*args, r[15], r[1], hand, arm_reach)
+    return r
+
+
+_NOT_DECIDED = (-1, math.nan, math.nan)
+
+
+@_jit
+def whole_ttc_pair(tab, iv, *a):
+    """The whole tick in one call (:func:`whole`): TTC, effector pair."""
+    b = _pair_begin(tab, iv, *a)
+    r = _decided(tab, iv, b, _ttc(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
+    return _finished(tab, iv, r, *a)
+
+
+@_jit
+def whole_iso_pair(tab, iv, *a):
+    """:func:`whole`: ISO, effector pair."""
+    b = _pair_begin(tab, iv, *a)
+    r = _decided(tab, iv, b, _iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
+    return _finished(tab, iv, r, *a)
+
+
+@_jit
+def whole_fuzzy_iso_pair(tab, iv, *a):
+    """:func:`whole`: Fuzzy ISO, effector pair."""
+    b = _pair_begin(tab, iv, *a)
+    decision = _fuzzy_iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED
+    r = _decided(tab, iv, b, decision, False, *a)
+    return _finished(tab, iv, r, *a)
+
+
+@_jit
+def whole_none_pair(tab, iv, *a):
+    """:func:`whole`: no shield (it never stops), effector pair."""
+    b = _pair_begin(tab, iv, *a)
+    r = _decided(tab, iv, b, _none(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, True, *a)
+    return _finished(tab, iv, r, *a)
+
+
+@_jit
+def whole_ttc_sets(tab, iv, *a):
+    """:func:`whole`: TTC, whole-body sets."""
+    b = _sets_begin(tab, iv, *a)
+    r = _decided(tab, iv, b, _ttc(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
+    return _finished(tab, iv, r, *a)
+
+
+@_jit
+def whole_iso_sets(tab, iv, *a):
+    """:func:`whole`: ISO, whole-body sets."""
+    b = _sets_begin(tab, iv, *a)
+    r = _decided(tab, iv, b, _iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
+    return _finished(tab, iv, r, *a)
+
+
+@_jit
+def whole_fuzzy_iso_sets(tab, iv, *a):
+    """:func:`whole`: Fuzzy ISO, whole-body sets."""
+    b = _sets_begin(tab, iv, *a)
+    decision = _fuzzy_iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED
+    r = _decided(tab, iv, b, decision, False, *a)
+    return _finished(tab, iv, r, *a)
+
+
+WHOLE = {
+    (KIND_TTC, False): whole_ttc_pair,
+    (KIND_ISO, False): whole_iso_pair,
+    (KIND_FUZZY_ISO, False): whole_fuzzy_iso_pair,
+    (KIND_NONE, False): whole_none_pair,
+    (KIND_TTC, True): whole_ttc_sets,
+    (KIND_ISO, True): whole_iso_sets,
+    (KIND_FUZZY_ISO, True): whole_fuzzy_iso_sets,
+}
+"""The whole tick's entry for a shield's kind and the sphere set (True: the whole body)."""
+
+
+def whole(kind: int, sets: bool):
+    """The whole tick in one call, for a shield of ``kind`` on the effector pair or (``sets``)
+    the whole-body sets: :func:`begin`; the shield's decision on the TCP (the effector pair)
+    or on the robot's spheres and the person's arm (the whole body:
+    :func:`~ttc_gym.sim.kernels.whole_body_sets` from the sensed hand, its arm's centres of
+    the last tick if ``have_prev``) against the sensed hand; Algorithm 1
+    (:func:`monitor_advance`, from the latch ``stopped`` and the pending command
+    ``pending``); and :func:`finish` at the speed it publishes (the nominal speed, the
+    shield's ``sf[11]``, while clear). A compiled function of ``(tab, iv, hx, hy, hz, valid,
+    sx, sy, sz, svx, svy, svz, stopped, pending, have_prev, arm_reach)``, one for each kind
+    and set (:data:`WHOLE`), so that a process compiles only its shield's.
+
+    It returns ``(outcome, spheres, px, py, pz, vx, vy, vz, value, threshold, r, h, stopped,
     pending, event, speed, lamp)``: ``r``, ``h`` the deciding pair's robot and human sphere
     (0, 0 for one pair), ``lamp`` the cell's lamp (0 clear, 1 warning: an enforcing shield,
     ``sf[12]`` 1, whose value is below ``sf[13]`` times its threshold; 2 stopped); the fields
@@ -475,51 +691,4 @@ def whole(
     ``tab``: the cell's arrays, the shield's (:data:`SHIELD_ARRAYS`), then on the whole body
     the sets' (:data:`SETS_ARRAYS`); ``iv``: :data:`CELL_INTS`.
     """
-    body, px, py, pz, vx, vy, vz = begin(tab, iv, hx, hy, hz, valid)
-    kind, sf = iv[6], f8_1(tab, _S)
-    r_r, r_h = f8_1(tab, _S + 1), f8_1(tab, _S + 2)
-    terms, rules, levels = f8_3(tab, _S + 3), i8_2(tab, _S + 4), f8_3(tab, _S + 5)
-    grid, floor, order = f8_2(tab, _S + 6), f8_1(tab, _S + 7), i8_1(tab, _S + 8)
-    work, out = f8_1(tab, _S + 9), f8_1(tab, _S + 10)
-    outcome, value, threshold = DONE, math.nan, math.nan
-    ri, hi, event, speed, lamp = 0, 0, EVENT_NONE, 0.0, 0
-    if iv[8] == 0:
-        pair = f8_2(tab, 21)
-        pair[0, 0], pair[0, 1], pair[0, 2] = px, py, pz
-        pair[1, 0], pair[1, 1], pair[1, 2] = vx, vy, vz
-        pair[2, 0], pair[2, 1], pair[2, 2] = sx, sy, sz
-        pair[3, 0], pair[3, 1], pair[3, 2] = svx, svy, svz
-        ok, value, threshold = pair_decision(
-            kind, sf, pair, r_r, r_h, terms, rules, levels, grid, floor, order, work, out
-        )
-        if not ok:
-            outcome = BEGUN
-    elif not (valid and math.isfinite(sx + sy + sz)):  # a bad reading: the shield's own path
-        outcome = BEGUN
-    else:
-        sets, wb = f8_2(tab, _W + 6), f8_1(tab, _W + 7)
-        whole_body_sets(
-            f8_2(tab, 1), f8_2(tab, 2), f8_2(tab, 3), i8_1(tab, _W), i8_1(tab, _W + 1),
-            i8_1(tab, _W + 2), sx, sy, sz, svx, svy, svz, f8_1(tab, _W + 3), f8_1(tab, _W + 4),
-            wb[0], wb[1], f8_2(tab, _W + 5), have_prev, wb[2], sets,
-        )  # fmt: skip
-        n_r, n_h = r_r.shape[0], r_h.shape[0]
-        k, value, threshold = grid_decision(
-            kind, sf, sets[:n_r], sets[n_r : 2 * n_r], sets[2 * n_r : 2 * n_r + n_h],
-            sets[2 * n_r + n_h :], r_r, r_h, terms, rules, levels, grid, floor, order, work, out,
-        )  # fmt: skip
-        if k < 0:
-            outcome = SETS_MADE
-        else:
-            ri, hi = k // n_h, k % n_h
-    if outcome == DONE:
-        stop = kind != KIND_NONE and not (value - threshold > 0.0)  # a NaN margin stops
-        stopped, pending, event = monitor_advance(stopped, pending, iv[7] != 0, stop)
-        speed = 0.0 if stopped else sf[11] * 1.0  # a stop-only shield's clear scale is 1
-        finish(tab, iv, speed, body, valid, arm_reach)
-        # the lamp as Cell._lamp_state sets it for a stop-only shield
-        lamp = 2 if stopped else (1 if sf[12] != 0.0 and value < sf[13] * threshold else 0)
-    return (
-        outcome, body, px, py, pz, vx, vy, vz, value, threshold, ri, hi, stopped, pending,
-        event, speed, lamp,
-    )  # fmt: skip
+    return WHOLE[kind, sets]
