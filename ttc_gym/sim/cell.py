@@ -175,9 +175,9 @@ class Cell(LinkedViews):
         )
         # the compiled tick (module ttc_gym.sim.compiled_tick), chosen once
         self._compiled = compiled_tick.enabled()
-        # the effector pair's decision and Algorithm 1 inside the compiled tick, for the shields
-        # compiled_tick.pair_decision decides for (bound for the shield and parameters of
-        # _whole_key, taken again when they change)
+        # the shield's decision and Algorithm 1 inside the compiled tick, for the shields
+        # compiled_tick decides for (bound in _whole_tick for the shield and the parameters it
+        # read, and bound again when they change)
         self._effector = sim.sphere_set == "effector"
         self._n_human = len(self.sensing.human_radii)  # a deciding pair's flat index: divmod
         self._compiled_shield = True
