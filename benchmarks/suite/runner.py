@@ -156,6 +156,11 @@ class _Pool:
         processes = [
             p for ex in executors for p in (getattr(ex, "_processes", None) or {}).values()
         ]
+        # and each executor's management thread: shutdown(wait=False) forgets it, and one
+        # still closing its wake-up pipe when the interpreter exits races the exit's own
+        # wake-up of it (CPython 3.11's concurrent.futures.process._python_exit, unlocked):
+        # a rare "OSError: [Errno 9] Bad file descriptor" traceback after a Ctrl-C
+        threads = [getattr(ex, "_executor_manager_thread", None) for ex in executors]
         for ex in executors:
             ex.shutdown(wait=False, cancel_futures=True)
         for proc in processes:
@@ -167,6 +172,9 @@ class _Pool:
                 proc.join(timeout=10)
         for ex in executors:
             ex.shutdown(wait=True)
+        for thread in threads:
+            if thread is not None:
+                thread.join(timeout=10)
 
 
 class _Ray:

@@ -83,6 +83,22 @@ def test_ctrl_c_stops_with_the_finished_rows_handed_over(workers):
     assert signal.getsignal(signal.SIGINT) is before
 
 
+def test_an_interrupted_pool_leaves_no_process_and_no_executor_thread():
+    """After an interrupted run's cleanup, no worker process and no executor's management
+    thread is left (one still tearing down when the interpreter exits can race its exit)."""
+    import threading
+
+    before = set(threading.enumerate())
+    pool = runner._Pool(fake, 2)
+    for unit in UNITS * 2:
+        pool.submit(unit)
+    processes = list(pool.pool._processes.values())
+    assert processes and any(t not in before for t in threading.enumerate())
+    pool.close(cancel=True)
+    assert not [p for p in processes if p.is_alive()]
+    assert [t for t in threading.enumerate() if t not in before and t.is_alive()] == []
+
+
 def test_bad_workers_and_ray_addresses():
     with pytest.raises(ValueError, match="workers must be >= 1, got 0"):
         runner.run_units(UNITS, lambda u, r: None, workers=0)
