@@ -70,6 +70,7 @@ def test_each_layer_imports_only_the_layers_below_it(index, layer):
 def test_safety_and_utils_import_numpy_and_the_standard_library_only():
     assert roots(imports_of("ttc_gym/safety")) <= STDLIB_AND_NUMPY | {"ttc_gym"}
     allowed = STDLIB_AND_NUMPY | {"ttc_gym", "argparse", "os", "sys", "tempfile", "pathlib", "json"}
+    allowed |= {"contextlib", "hashlib"}  # the kernels' cache stamp (utils/jit.py)
     # the compiled kernels' njit (utils/jit.py, for humans/ and sim/) imports Numba, and the
     # safety core never imports it
     assert roots(imports_of("ttc_gym/utils")) - allowed <= {"importlib", "scipy", "numba"}

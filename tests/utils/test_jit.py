@@ -52,3 +52,79 @@ def test_what_a_table_cannot_hold_is_refused_by_its_position(bad, what):
     msg = str(exc.value)
     assert msg.startswith("array 1 must be a C-contiguous float64 or int64 array")
     assert msg.endswith(f"got {what}")
+
+
+def test_every_file_with_kernels_is_stamped():
+    """Every module of the package that defines a compiled kernel or declares a MuJoCo
+    function for one is in KERNEL_FILES (a kernel file left out would let its callers' caches
+    go stale), and every file listed exists."""
+    from pathlib import Path
+
+    import ttc_gym
+    from ttc_gym.utils.jit import KERNEL_FILES
+
+    root = Path(ttc_gym.__file__).parent
+    marks = ("@njit", "@_jit", "ExternalFunction(")
+    with_kernels = {
+        p.resolve()
+        for p in root.rglob("*.py")
+        if any(m in p.read_text() for m in marks) and p.name != "__init__.py"
+    }
+    assert with_kernels and with_kernels <= {p.resolve() for p in KERNEL_FILES}
+    assert all(p.is_file() for p in KERNEL_FILES)
+
+
+_CALLER = """
+from ttc_gym.utils.jit import njit
+from callee import g
+
+@njit
+def f(x):
+    return g(x) * 10
+"""
+_CALLEE = """
+from ttc_gym.utils.jit import njit
+
+@njit
+def g(x):
+    return x + {step}
+"""
+_RUN = """
+import sys
+from pathlib import Path
+import ttc_gym.utils.jit as jit
+here = Path(sys.argv[1])
+jit.KERNEL_FILES = (here / "caller.py", here / "callee.py")
+sys.path.insert(0, str(here))
+import caller
+print(caller.f(1), sum(caller.f.stats.cache_hits.values()))
+"""
+
+
+def test_a_change_to_a_kernel_another_calls_compiles_the_caller_again(tmp_path):
+    """A cached kernel holds the code of the kernels it calls. Numba checks only the cached
+    kernel's own file, so the caller's cache would keep the old callee (numba/numba#8396); the
+    project's stamp covers every kernel file: after the callee changes, the caller is compiled
+    again and gives the new result, and an unchanged file set is loaded from the cache."""
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "caller.py").write_text(_CALLER)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def run():
+        proc = subprocess.run(
+            [sys.executable, "-c", _RUN, str(tmp_path)], env=env, capture_output=True,
+            text=True, timeout=300,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        value, hits = proc.stdout.split()
+        return int(value), int(hits)
+
+    (tmp_path / "callee.py").write_text(_CALLEE.format(step=1))
+    assert run() == (20, 0)  # compiled, and cached
+    assert run() == (20, 1)  # loaded from the cache
+    (tmp_path / "callee.py").write_text(_CALLEE.format(step=2))
+    assert run() == (30, 0)  # the callee changed: compiled again, with the new callee
+    assert run() == (30, 1)

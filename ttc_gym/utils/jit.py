@@ -3,7 +3,8 @@
 
 A kernel compiles at its first call and its machine code is cached beside its module
 (``__pycache__``), or in Numba's user cache or ``NUMBA_CACHE_DIR`` where that is not
-writable, so that a later process loads it instead of compiling. With no writable place at all
+writable, so that a later process loads it instead of compiling; a change to any kernel file
+(:data:`KERNEL_FILES`) compiles every kernel again. With no writable place at all
 (a read-only installation and home), the kernels compile in every process instead of failing
 at import. ``error_model="numpy"``: a division by zero gives inf or NaN, as NumPy's does, instead
 of raising.
@@ -17,20 +18,96 @@ table (a view of an array does not keep it: nothing in the table does)."""
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import hashlib
+import os
+from pathlib import Path
+
 import numba
 import numpy as np
 from numba import types
+from numba.core import caching
 from numba.extending import intrinsic
 
-__all__ = ["array_table", "f8_1", "f8_2", "f8_3", "i8_1", "i8_2", "njit"]
+__all__ = ["KERNEL_FILES", "array_table", "f8_1", "f8_2", "f8_3", "i8_1", "i8_2", "njit"]
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+KERNEL_FILES: tuple[Path, ...] = tuple(
+    _PACKAGE / name
+    for name in (
+        "sim/kernels.py",
+        "sim/compiled_sets.py",
+        "sim/compiled_tick.py",
+        "sim/mjc.py",
+        "humans/kernels.py",
+        "utils/jit.py",
+    )
+)
+"""The files of the compiled kernels (and of the MuJoCo functions they call). A cached kernel
+is stale when any of them changed: it holds the machine code of every kernel it calls, from
+whichever file, and Numba checks only the kernel's own file (numba/numba#8396, not merged), so
+the cache of a kernel in one file kept the old code of a kernel it calls from another."""
+
+
+@functools.cache
+def _file_hash(path: str, mtime: float, size: int) -> bytes:
+    return hashlib.sha256(Path(path).read_bytes()).digest()  # keyed on its mtime and size
+
+
+def _kernels_stamp() -> bytes:
+    """A hash of every file of :data:`KERNEL_FILES`."""
+    h = hashlib.sha256()
+    for path in KERNEL_FILES:
+        st = os.stat(path)
+        h.update(_file_hash(str(path), st.st_mtime, st.st_size))
+    return h.digest()
+
+
+def _locator(name: str):
+    """Numba's locator class of this name (the names lost their underscore in Numba 0.66)."""
+    return getattr(caching, name, None) or getattr(caching, "_" + name)
+
+
+class _Stamped:
+    """A cache locator whose stamp is its file's and every kernel file's (:data:`KERNEL_FILES`):
+    a change to any of them compiles every kernel again."""
+
+    def get_source_stamp(self):
+        return (super().get_source_stamp(), _kernels_stamp())
+
+
+class _UserProvided(_Stamped, _locator("UserProvidedCacheLocator")):
+    pass
+
+
+class _InTree(_Stamped, _locator("InTreeCacheLocator")):
+    pass
+
+
+class _UserWide(_Stamped, _locator("UserWideCacheLocator")):
+    pass
+
+
+class _Impl(caching.CompileResultCacheImpl):
+    _locator_classes = (_UserProvided, _InTree, _UserWide)  # Numba's order, stamped
+
+
+class _KernelCache(caching.FunctionCache):
+    """Numba's function cache, with the stamped locators."""
+
+    _impl_class = _Impl
 
 
 def njit(fn):
-    """``numba.njit``, cached where Numba finds a writable place for its cache."""
-    try:
-        return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
-    except RuntimeError:  # "cannot cache function ...: no locator available"
-        return numba.njit(cache=False, nogil=True, error_model="numpy")(fn)
+    """``numba.njit``, cached where Numba finds a writable place for its cache (stamped with
+    every kernel file: :data:`KERNEL_FILES`)."""
+    dispatcher = numba.njit(nogil=True, error_model="numpy")(fn)
+    # what numba.njit(cache=True) does, stamped; where no locator finds a writable place
+    # ("cannot cache function ...: no locator available") it compiles in every process
+    with contextlib.suppress(RuntimeError):
+        dispatcher._cache = _KernelCache(fn)
+    return dispatcher
 
 
 def array_table(*arrays: np.ndarray) -> np.ndarray:
