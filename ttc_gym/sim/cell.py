@@ -72,7 +72,7 @@ from ttc_gym.sim.views import LinkedViews
 from ttc_gym.utils.jit import array_table
 
 _new_tuple = tuple.__new__
-_LAMPS = ("clear", "warning", "stopped")  # by compiled_tick.whole's lamp codes
+_LAMPS = ("clear", "warning", "stopped")  # by compiled_tick.WHOLE's lamp codes
 _EVENTS = (
     MonitorEvent.NONE,
     MonitorEvent.STOP_ISSUED,
@@ -179,7 +179,6 @@ class Cell(LinkedViews):
         # compiled_tick decides for (bound in _whole_tick for the shield and the parameters it
         # read, and bound again when they change)
         self._effector = sim.sphere_set == "effector"
-        self._n_human = len(self.sensing.human_radii)  # a deciding pair's flat index: divmod
         self._compiled_shield = True
         self._pair = np.zeros((4, 3))  # the TCP and the sensed hand, written by the kernel
         self._link()
@@ -224,11 +223,12 @@ class Cell(LinkedViews):
     _VIEWS = ("_hand_view", "_begin", "_finish", "_arrays", "_ints", "_whole", "_whole_keep")
 
     def _whole_tick(self, monitor: SafetyMonitor):
-        """:func:`~ttc_gym.sim.compiled_tick.whole` bound for the monitor's shield and its
-        parameters as they are now (bound again when they change: a shield is a plain object
-        a user may change between ticks), or None where the tick's decision stays in Python
-        (the Python tick, a shield the kernel does not decide for, :attr:`compiled_shield`
-        off, whole-body sets decided by the shield's own NumPy path)."""
+        """The whole tick's entry (:data:`~ttc_gym.sim.compiled_tick.WHOLE`) bound for the
+        monitor's shield and its parameters as they are now (bound again when they change: a
+        shield is a plain object a user may change between ticks), or None where the tick's
+        decision stays in Python (the Python tick, a shield the kernel does not decide for,
+        :attr:`compiled_shield` off, whole-body sets decided by the shield's own NumPy
+        path)."""
         shield, se = monitor.shield, self.sensing
         # what the binding read: the cheap test first (this runs every tick)
         twin = self._effector or se.compiled  # whole-body sets the shield decides in NumPy
@@ -253,8 +253,8 @@ class Cell(LinkedViews):
             wb = np.array([UPPER_ARM_M, FOREARM_M, se.dt_s])
             arrays = (*arrays, *se._ids, *se._arm, se._arm_prev, se._sets, wb)
         table = array_table(*self._arrays, *arrays)
-        ints = [*self._ints, kind, monitor._automatic, not self._effector]
-        entry = compiled_tick.whole(kind, not self._effector)
+        ints = [*self._ints, monitor._automatic, not self._effector]
+        entry = compiled_tick.WHOLE[kind, not self._effector]
         self._whole = partial(entry, table, np.array(ints, dtype=np.int64))
         self._whole_keep = arrays  # the table's addresses are theirs
         self._whole_disabled = kind == compiled_tick.KIND_NONE
@@ -265,8 +265,7 @@ class Cell(LinkedViews):
         """Whether, on the compiled path, the shield's decision and Algorithm 1 run inside the
         tick's one compiled call for the stop shields the kernel decides for (``ttc``,
         ``iso``, ``fuzzy_iso``, and ``none`` on the effector pair:
-        :func:`~ttc_gym.sim.compiled_tick.pair_decision`,
-        :func:`~ttc_gym.sim.compiled_tick.grid_decision`; the same decisions to the bit);
+        :data:`~ttc_gym.sim.compiled_tick.CRITERIA`; the same decisions to the bit);
         False: the shield decides in Python between the two compiled halves (for benchmarks
         and tests). Settable."""
         return self._compiled_shield

@@ -6,15 +6,15 @@ one call a tick, the shield's decision and Algorithm 1 included.
 publish the speed, advance the controller's path, MuJoCo's Jacobian, the controller's solve,
 ``mj_step2`` (and further substeps), and measure the person's separation from the robot.
 
-- :func:`whole` is all of it, for the stop shields :func:`pair_decision` (the effector pair)
-  and :func:`grid_decision` (the whole-body sets, made by
-  :func:`~ttc_gym.sim.kernels.whole_body_sets`) decide for: ``ttc``, ``iso``,
-  ``fuzzy_iso`` and, on the effector pair, ``none``. Their criteria are the kernels of
+- :data:`WHOLE` is all of it, for the stop shields the :data:`CRITERIA` decide for on the
+  effector pair or on the whole-body sets (made by
+  :func:`~ttc_gym.sim.kernels.whole_body_sets`): ``ttc``, ``iso``, ``fuzzy_iso`` and, on
+  the effector pair, ``none``. Their criteria are the kernels of
   :mod:`~ttc_gym.sim.compiled_sets`, which are the shields' own operations in their order;
   :func:`monitor_advance` is :meth:`SafetyMonitor.advance
   <ttc_gym.safety.SafetyMonitor.advance>`'s rule.
 - Where the shield's own path must decide (a reading or an intermediate that is not finite),
-  :func:`whole` stops after the beginning (or, on the whole body, after the sets) and says
+  :data:`WHOLE` stops after the beginning (or, on the whole body, after the sets) and says
   so; the cell lets the shield decide in Python and calls :func:`finish`.
 - Other shields (the speed-scaling ones, a subclass, a fuzzy system without flat arrays) take
   the two halves, :func:`begin` and :func:`finish`, with the shield in Python between them.
@@ -62,6 +62,7 @@ __all__ = [
     "BEGUN",
     "CELL_ARRAYS",
     "CELL_INTS",
+    "CRITERIA",
     "DONE",
     "ENV_VAR",
     "KIND_FUZZY_ISO",
@@ -75,14 +76,11 @@ __all__ = [
     "begin",
     "enabled",
     "finish",
-    "grid_decision",
     "monitor_advance",
     "pair_decision",
     "shield_args",
-    "shield_key",
     "tick_begin",
     "tick_finish",
-    "whole",
 ]
 
 KIND_TTC, KIND_ISO, KIND_FUZZY_ISO, KIND_NONE = 0, 1, 2, 3
@@ -209,21 +207,6 @@ def tick_finish(
     person_separation(body, hand, shoulder, pole, params[6], params[7], radii, arm_reach, seps)
 
 
-def shield_key(shield: Shield) -> tuple | None:
-    """What :func:`shield_args` reads of ``shield``: equal keys, the same arguments (a
-    shield's ``params`` and ``fuzzy`` are frozen, so ones of the same identity hold the same
-    numbers); None for a shield :func:`pair_decision` does not decide for."""
-    kind = _KINDS.get(type(shield))
-    if kind is None:
-        return None
-    if kind == KIND_TTC:
-        return (shield, kind, shield.ttstop_s, shield._radius_sum)
-    if kind == KIND_NONE:
-        return (shield, kind, shield._radius_sum)
-    fuzzy = shield.fuzzy if kind == KIND_FUZZY_ISO else None
-    return (shield, kind, shield.params, shield.surface_distance, shield._radius_sum, fuzzy)
-
-
 _NO_FUZZY = (np.zeros((1, 1, 6)), np.zeros((1, 1), dtype=np.int64), np.zeros((1, 5, 1)))
 """Arrays of the fuzzy system's types, for a shield without one."""
 
@@ -231,13 +214,24 @@ _NO_FUZZY = (np.zeros((1, 1, 6)), np.zeros((1, 1), dtype=np.int64), np.zeros((1,
 def shield_args(
     shield: Shield, robot_radii: np.ndarray | None = None, human_radii: np.ndarray | None = None
 ) -> tuple | None:
-    """:func:`grid_decision`'s arguments but the sets' centres and velocities, for ``shield``
+    """:data:`CRITERIA`' arguments but the sets' centres and velocities, for ``shield``
     over sets of spheres of these radii (m; default one pair of the shield's own radii, as
     its single-pair ``decide`` sees it: the effector against the hand): ``kind`` first, then
     the arrays (:data:`SHIELD_ARRAYS`, each call's own scratch room); or None where the
     shield's own path decides (a shield it does not decide for, ``"none"`` over sets, a fuzzy
     system with no arrays of its single path:
-    :meth:`~ttc_gym.safety.mamdani.MamdaniSystem.flat`)."""
+    :meth:`~ttc_gym.safety.mamdani.MamdaniSystem.flat`).
+
+    The arrays: ``sf``, tt_stop (s), the ISO speed reading's index, surface distances (1.0)
+    or centres (0.0), T_r, T_s (s), v_s (m/s, NaN for the robot's directed speed), the
+    constant part of S (m), the fuzzy output range's low and high ends, the system's no-fire
+    value and minimum strength, then three the cell writes (the tick reads them): the
+    monitor's nominal speed (m/s), 1.0 where the cell's shield is an enforcing one, and the
+    lamp's warning factor, (14,); the radii ``r_r`` and ``r_h``; the fuzzy system's
+    ``terms``, ``rules`` and ``levels`` (:class:`~ttc_gym.safety.mamdani.FlatMamdani`; arrays
+    of the same types for another shield); and the scratch room of :func:`fuzzy_iso_grid`
+    and :func:`ttc_grid`: ``grid`` (7, n m), ``floor`` (contact per pair, n m), ``order``
+    (n m, int64), ``work`` and ``out`` (1,)."""
     kind = _KINDS.get(type(shield))
     pair = robot_radii is None
     if kind is None or (kind == KIND_NONE and not pair):
@@ -312,56 +306,6 @@ def _none(sf, p_r, v_r, p_h, v_h, r_r, r_h, terms, rules, levels, grid, floor, o
 
 
 @_jit
-def grid_decision(
-    kind: int,
-    sf: np.ndarray,
-    p_r: np.ndarray,
-    v_r: np.ndarray,
-    p_h: np.ndarray,
-    v_h: np.ndarray,
-    r_r: np.ndarray,
-    r_h: np.ndarray,
-    terms: np.ndarray,
-    rules: np.ndarray,
-    levels: np.ndarray,
-    grid: np.ndarray,
-    floor: np.ndarray,
-    order: np.ndarray,
-    work: np.ndarray,
-    out: np.ndarray,
-):
-    """A stop shield's decision over the pairs of two sets (centres and velocities (n, 3) and
-    (m, 3), radii ``r_r``, ``r_h``), as ``decide_sets_one`` makes it: returns ``(k, value,
-    threshold)``, ``k`` the flat index ``i * m + j`` of the deciding pair, or -1 where the
-    shield's own path must decide (a reading or an intermediate that is not finite). The
-    criteria are :mod:`~ttc_gym.sim.compiled_sets`' grids (the same numbers to the bit).
-
-    Args:
-        kind: :data:`KIND_TTC`, :data:`KIND_ISO` or :data:`KIND_FUZZY_ISO`.
-        sf: tt_stop (s), the ISO speed reading's index, surface distances (1.0) or centres
-            (0.0), T_r, T_s (s), v_s (m/s, NaN for the robot's directed speed), the constant
-            part of S (m), the fuzzy output range's low and high ends, the system's
-            no-fire value and minimum strength; then the cell's (the tick reads them):
-            the monitor's nominal speed (m/s), 1.0 where the cell's shield is an enforcing
-            one, and the lamp's warning factor, (14,).
-        terms, rules, levels: the fuzzy system's arrays
-            (:class:`~ttc_gym.safety.mamdani.FlatMamdani`; any of the same types otherwise).
-        grid, floor, order, work, out: scratch room of :func:`fuzzy_iso_grid` and
-            :func:`ttc_grid` ((7, n m), contact per pair (n m,), (n m,) int64, its work size,
-            (1,)).
-
-    The tick calls each kind's function itself (:data:`WHOLE`), so that a process compiles
-    only the criterion its shield needs.
-    """
-    args = (terms, rules, levels, grid, floor, order, work, out)
-    if kind == KIND_TTC:
-        return _ttc(sf, p_r, v_r, p_h, v_h, r_r, r_h, *args)
-    if kind == KIND_ISO:
-        return _iso(sf, p_r, v_r, p_h, v_h, r_r, r_h, *args)
-    return _fuzzy_iso(sf, p_r, v_r, p_h, v_h, r_r, r_h, *args)
-
-
-@_jit
 def _finite_pair(pair):
     """Whether the single-pair path would decide: every difference of ``pair``'s rows
     (p_r, v_r, p_h, v_h) finite (one sum, as ``Shield.decide`` tests)."""
@@ -372,36 +316,27 @@ def _finite_pair(pair):
     return math.isfinite(total)
 
 
-@_jit
-def pair_decision(
-    kind: int,
-    sf: np.ndarray,
-    pair: np.ndarray,
-    r_r: np.ndarray,
-    r_h: np.ndarray,
-    terms: np.ndarray,
-    rules: np.ndarray,
-    levels: np.ndarray,
-    grid: np.ndarray,
-    floor: np.ndarray,
-    order: np.ndarray,
-    work: np.ndarray,
-    out: np.ndarray,
-):
+CRITERIA = {KIND_TTC: _ttc, KIND_ISO: _iso, KIND_FUZZY_ISO: _fuzzy_iso, KIND_NONE: _none}
+"""Each kind's criterion, compiled: ``(sf, p_r, v_r, p_h, v_h, r_r, r_h, terms, rules, levels,
+grid, floor, order, work, out) -> (k, value, threshold)`` over the pairs of two sets
+(centres and velocities (n, 3) and (m, 3), radii ``r_r`` and ``r_h``), as
+``decide_sets_one`` decides (one pair: as ``decide``); ``k`` the flat index ``i * m + j`` of
+the deciding pair, -1 where the shield's own path must decide (a reading or an intermediate
+that is not finite). They are :mod:`~ttc_gym.sim.compiled_sets`' grids, the same numbers to
+the bit; the arguments after the sets are :func:`shield_args`'s. Each of :data:`WHOLE`'s
+entries calls its own, so that a process compiles only the criterion its shield needs."""
+
+
+def pair_decision(kind: int, sf: np.ndarray, pair: np.ndarray, *args):
     """A shield's decision for one pair (the rows p_r, v_r, p_h, v_h of ``pair``, (4, 3)), as
-    its single-pair ``decide`` makes it (:func:`grid_decision` over a grid of one pair, whose
-    operations are the single-pair code's, in its order; ``"none"``'s sphere distance too):
+    its single-pair ``decide`` makes it, by the criterion the tick calls (:data:`CRITERIA`):
     returns ``(ok, value, threshold)``, ``ok`` False where the shield's own path must decide.
-    The arguments after ``pair`` are :func:`shield_args`'s for one pair."""
-    args = (terms, rules, levels, grid, floor, order, work, out)
-    if kind == KIND_NONE:
-        _, value, threshold = _none(sf, pair[0:1], pair[1:2], pair[2:3], pair[3:4], r_r, r_h, *args)
-        return True, value, threshold
-    if not _finite_pair(pair):
+    The arguments after ``pair`` are :func:`shield_args`'s for one pair. (``"none"`` reports
+    any reading; the tick leaves one that is not finite to the shield, which reports it
+    too.)"""
+    if kind != KIND_NONE and not _finite_pair(pair):
         return False, math.nan, math.nan
-    k, value, threshold = grid_decision(
-        kind, sf, pair[0:1], pair[1:2], pair[2:3], pair[3:4], r_r, r_h, *args
-    )
+    k, value, threshold = CRITERIA[kind](sf, pair[0:1], pair[1:2], pair[2:3], pair[3:4], *args)
     return k >= 0, value, threshold
 
 
@@ -437,18 +372,19 @@ CELL_ARRAYS = (
 SHIELD_ARRAYS = (
     "sf", "r_r", "r_h", "terms", "rules", "levels", "grid", "floor", "order", "work", "out"
 )  # fmt: skip
-"""The shield's arrays (:func:`shield_args`), in the rows after the cell's (:func:`whole`)."""
+"""The shield's arrays (:func:`shield_args`), in the rows after the cell's (:data:`WHOLE`)."""
 SETS_ARRAYS = ("site_ids", "body_ids", "root_ids", "arm_shoulder", "arm_pole", "arm_prev", "sets")
 """The whole-body sets' arrays (:func:`~ttc_gym.sim.kernels.whole_body_sets`), in the rows
-after the shield's (:func:`whole` on the whole body); then (3,): the arm's upper and fore
+after the shield's (:data:`WHOLE` on the whole body); then (3,): the arm's upper and fore
 lengths (m) and the tick (s)."""
-CELL_INTS = ("m", "d", "hand_row", "substeps", "site", "dof0", "kind", "automatic", "sets")
-"""The integers' order (the last three :func:`whole`'s; ``sets``: 1 on the whole body)."""
+CELL_INTS = ("m", "d", "hand_row", "substeps", "site", "dof0", "automatic", "sets")
+"""The integers' order (the last two :data:`WHOLE`'s: the resume mode, 1 automatic; ``sets``, 1
+on the whole body)."""
 _S = len(CELL_ARRAYS)
 _W = _S + len(SHIELD_ARRAYS)
 
 DONE, BEGUN, SETS_MADE = 0, 1, 2
-""":func:`whole`'s outcomes: the tick done; only begun (the caller decides and finishes);
+""":data:`WHOLE`'s outcomes: the tick done; only begun (the caller decides and finishes);
 begun and the whole-body sets made (the caller decides on them and finishes)."""
 
 
@@ -559,20 +495,20 @@ def _decided(
 ):  # fmt: skip
     """The tick after the criterion (``decision``: ``(k, value, threshold)``, ``k`` -1 where
     the shield's own path decides): Algorithm 1 and the lamp; the tick's result
-    (:func:`whole`), which :func:`_finished` completes."""
+    (:data:`WHOLE`), which :func:`_finished` completes."""
     ok, body, px, py, pz, vx, vy, vz = b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]
     k, value, threshold = decision
     ri, hi, event, speed, lamp = 0, 0, EVENT_NONE, 0.0, 0
     if not ok:
         outcome = BEGUN
     elif k < 0:  # the shield's own path decides (on the sets, if they were made)
-        outcome = BEGUN if iv[8] == 0 else SETS_MADE
+        outcome = BEGUN if iv[7] == 0 else SETS_MADE
     else:
         outcome = DONE
         sf, n_h = f8_1(tab, _S), f8_1(tab, _S + 2).shape[0]
         ri, hi = k // n_h, k % n_h
         stop = not none and not (value - threshold > 0.0)  # a NaN margin stops
-        stopped, pending, event = monitor_advance(stopped, pending, iv[7] != 0, stop)
+        stopped, pending, event = monitor_advance(stopped, pending, iv[6] != 0, stop)
         speed = 0.0 if stopped else sf[11] * 1.0  # a stop-only shield's clear scale is 1
         # the lamp as Cell._lamp_state sets it for a stop-only shield
         lamp = 2 if stopped else (1 if sf[12] != 0.0 and value < sf[13] * threshold else 0)
@@ -601,7 +537,7 @@ _NOT_DECIDED = (-1, math.nan, math.nan)
 
 @_jit
 def whole_ttc_pair(tab, iv, *a):
-    """The whole tick in one call (:func:`whole`): TTC, effector pair."""
+    """The whole tick in one call (:data:`WHOLE`): TTC, effector pair."""
     b = _pair_begin(tab, iv, *a)
     r = _decided(tab, iv, b, _ttc(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
     return _finished(tab, iv, r, *a)
@@ -609,7 +545,7 @@ def whole_ttc_pair(tab, iv, *a):
 
 @_jit
 def whole_iso_pair(tab, iv, *a):
-    """:func:`whole`: ISO, effector pair."""
+    """:data:`WHOLE`: ISO, effector pair."""
     b = _pair_begin(tab, iv, *a)
     r = _decided(tab, iv, b, _iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
     return _finished(tab, iv, r, *a)
@@ -617,7 +553,7 @@ def whole_iso_pair(tab, iv, *a):
 
 @_jit
 def whole_fuzzy_iso_pair(tab, iv, *a):
-    """:func:`whole`: Fuzzy ISO, effector pair."""
+    """:data:`WHOLE`: Fuzzy ISO, effector pair."""
     b = _pair_begin(tab, iv, *a)
     decision = _fuzzy_iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED
     r = _decided(tab, iv, b, decision, False, *a)
@@ -626,7 +562,7 @@ def whole_fuzzy_iso_pair(tab, iv, *a):
 
 @_jit
 def whole_none_pair(tab, iv, *a):
-    """:func:`whole`: no shield (it never stops), effector pair."""
+    """:data:`WHOLE`: no shield (it never stops), effector pair."""
     b = _pair_begin(tab, iv, *a)
     r = _decided(tab, iv, b, _none(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, True, *a)
     return _finished(tab, iv, r, *a)
@@ -634,7 +570,7 @@ def whole_none_pair(tab, iv, *a):
 
 @_jit
 def whole_ttc_sets(tab, iv, *a):
-    """:func:`whole`: TTC, whole-body sets."""
+    """:data:`WHOLE`: TTC, whole-body sets."""
     b = _sets_begin(tab, iv, *a)
     r = _decided(tab, iv, b, _ttc(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
     return _finished(tab, iv, r, *a)
@@ -642,7 +578,7 @@ def whole_ttc_sets(tab, iv, *a):
 
 @_jit
 def whole_iso_sets(tab, iv, *a):
-    """:func:`whole`: ISO, whole-body sets."""
+    """:data:`WHOLE`: ISO, whole-body sets."""
     b = _sets_begin(tab, iv, *a)
     r = _decided(tab, iv, b, _iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
     return _finished(tab, iv, r, *a)
@@ -650,7 +586,7 @@ def whole_iso_sets(tab, iv, *a):
 
 @_jit
 def whole_fuzzy_iso_sets(tab, iv, *a):
-    """:func:`whole`: Fuzzy ISO, whole-body sets."""
+    """:data:`WHOLE`: Fuzzy ISO, whole-body sets."""
     b = _sets_begin(tab, iv, *a)
     decision = _fuzzy_iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED
     r = _decided(tab, iv, b, decision, False, *a)
@@ -666,29 +602,23 @@ WHOLE = {
     (KIND_ISO, True): whole_iso_sets,
     (KIND_FUZZY_ISO, True): whole_fuzzy_iso_sets,
 }
-"""The whole tick's entry for a shield's kind and the sphere set (True: the whole body)."""
+"""The whole tick in one call, for each kind of shield on the effector pair or (True) the
+whole-body sets: :func:`begin`; the shield's decision (:data:`CRITERIA`) on the TCP (the
+effector pair) or on the robot's spheres and the person's arm (the whole body:
+:func:`~ttc_gym.sim.kernels.whole_body_sets` from the sensed hand, its arm's centres of the
+last tick if ``have_prev``) against the sensed hand; Algorithm 1 (:func:`monitor_advance`,
+from the latch ``stopped`` and the pending command ``pending``); and :func:`finish` at the
+speed it publishes (the nominal speed, the shield's ``sf[11]``, while clear). Each is a
+compiled function of ``(tab, iv, hx, hy, hz, valid, sx, sy, sz, svx, svy, svz, stopped,
+pending, have_prev, arm_reach)``, one for each kind and set, so that a process compiles only
+its shield's.
 
+It returns ``(outcome, spheres, px, py, pz, vx, vy, vz, value, threshold, r, h, stopped,
+pending, event, speed, lamp)``: ``r``, ``h`` the deciding pair's robot and human sphere (0, 0
+for one pair), ``lamp`` the cell's lamp (0 clear, 1 warning: an enforcing shield, ``sf[12]``
+1, whose value is below ``sf[13]`` times its threshold; 2 stopped); the fields after the TCP's
+are undefined unless ``outcome`` is :data:`DONE` (the caller decides, then calls
+:func:`finish`).
 
-def whole(kind: int, sets: bool):
-    """The whole tick in one call, for a shield of ``kind`` on the effector pair or (``sets``)
-    the whole-body sets: :func:`begin`; the shield's decision on the TCP (the effector pair)
-    or on the robot's spheres and the person's arm (the whole body:
-    :func:`~ttc_gym.sim.kernels.whole_body_sets` from the sensed hand, its arm's centres of
-    the last tick if ``have_prev``) against the sensed hand; Algorithm 1
-    (:func:`monitor_advance`, from the latch ``stopped`` and the pending command
-    ``pending``); and :func:`finish` at the speed it publishes (the nominal speed, the
-    shield's ``sf[11]``, while clear). A compiled function of ``(tab, iv, hx, hy, hz, valid,
-    sx, sy, sz, svx, svy, svz, stopped, pending, have_prev, arm_reach)``, one for each kind
-    and set (:data:`WHOLE`), so that a process compiles only its shield's.
-
-    It returns ``(outcome, spheres, px, py, pz, vx, vy, vz, value, threshold, r, h, stopped,
-    pending, event, speed, lamp)``: ``r``, ``h`` the deciding pair's robot and human sphere
-    (0, 0 for one pair), ``lamp`` the cell's lamp (0 clear, 1 warning: an enforcing shield,
-    ``sf[12]`` 1, whose value is below ``sf[13]`` times its threshold; 2 stopped); the fields
-    after the TCP's are undefined unless ``outcome`` is :data:`DONE` (the caller decides,
-    then calls :func:`finish`).
-
-    ``tab``: the cell's arrays, the shield's (:data:`SHIELD_ARRAYS`), then on the whole body
-    the sets' (:data:`SETS_ARRAYS`); ``iv``: :data:`CELL_INTS`.
-    """
-    return WHOLE[kind, sets]
+``tab``: the cell's arrays, the shield's (:data:`SHIELD_ARRAYS`), then on the whole body the
+sets' (:data:`SETS_ARRAYS`); ``iv``: :data:`CELL_INTS`."""

@@ -256,7 +256,7 @@ class WholeBodySensing(Sensing):
 
     def decide_on_sets(self, monitor):
         """The tick of Algorithm 1 on this tick's sets, once they are made (:meth:`decide`;
-        the compiled tick, :func:`~ttc_gym.sim.compiled_tick.whole`, makes them itself)."""
+        the compiled tick, :data:`~ttc_gym.sim.compiled_tick.WHOLE`, makes them itself)."""
         if self.compiled:  # None for a shield it does not twin, or bad data
             decision = self._twin.decide(monitor.shield, *self._set_views)
             if decision is not None:
