@@ -364,3 +364,23 @@ def test_an_edge_of_subnormal_width_is_vertical_on_both_paths():
     for x in [(0.0, 0.0), (0.0, tiny), (0.0, 0.5), (0.0, -tiny)]:
         assert _compiled(system, x) == system._evaluate_finite(x), x
     assert system._evaluate_finite((0.0, 0.0)) == system.no_fire_value
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.one_of(
+            st.sampled_from([0.0, -0.0, 1.0, -2.5, math.inf, -math.inf]),
+            st.floats(allow_nan=False, width=64),
+        ),
+        max_size=140,
+    )
+)
+def test_the_visit_order_is_numpys_stable_argsort(keys):
+    """The bounds' order the Fuzzy ISO kernel visits, written out in the kernel (stable_order),
+    is ``np.argsort(kind="stable")``'s, ties (0.0 and -0.0 included) in flat order, for any
+    length (runs of the merge that are not powers of two)."""
+    k = np.array(keys, dtype=np.float64)
+    out = np.full(k.shape[0], -1, dtype=np.int64)
+    compiled_sets.stable_order(k, out)
+    assert out.tolist() == np.argsort(k, kind="stable").tolist()

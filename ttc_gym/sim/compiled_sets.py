@@ -170,8 +170,38 @@ def iso_grid(
             if best_k < 0 or margin < best:
                 best_k, best = k, margin
     if visit.shape[0]:
-        visit[:] = np.argsort(grid[3], kind="mergesort")
+        stable_order(grid[3], visit)
     return best_k
+
+
+@_jit
+def stable_order(keys: np.ndarray, out: np.ndarray) -> None:
+    """``out[:] = np.argsort(keys, kind="stable")`` for keys without NaN: a bottom-up merge
+    sort of the indices (written out: Numba's own sort and slice assignment compile for
+    seconds in every kernel that calls them, and a stable sort has one answer)."""
+    n = keys.shape[0]
+    for i in range(n):
+        out[i] = i
+    buf = np.empty(n, dtype=np.int64)
+    src, dst = out, buf
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid, hi = min(lo + width, n), min(lo + 2 * width, n)
+            i, j = lo, mid
+            for k in range(lo, hi):
+                # the left run's first on ties: stable
+                if i < mid and (j >= hi or keys[src[i]] <= keys[src[j]]):
+                    dst[k] = src[i]
+                    i += 1
+                else:
+                    dst[k] = src[j]
+                    j += 1
+        src, dst = dst, src
+        width *= 2
+    if src is not out:
+        for i in range(n):
+            out[i] = src[i]
 
 
 @_jit
@@ -336,7 +366,7 @@ def fuzzy_iso_grid(
     best, k = math.inf, first  # the first in the order: the first smallest bound
     for q in range(n):
         if q == _SELECT:
-            order[:] = np.argsort(bound, kind="mergesort")
+            stable_order(bound, order)
         if q >= _SELECT:
             k = order[q]
         elif q > 0:  # the next (bound, index) after the last one visited
