@@ -36,6 +36,20 @@ def test_a_kernel_views_and_writes_the_arrays_the_table_names():
     assert a[-1] == 5.0 and b[1, 2] == 5.0
 
 
+def test_each_accessor_has_one_compiled_version_whatever_rows_its_callers_name():
+    """A kernel that names rows by constants (as ``_touch`` does, and the cell's kernels) must
+    not compile a version of an accessor for each constant: they are compiled once, for an
+    int64 row, and closed (about 0.1 s a version in a cold compilation)."""
+    table = array_table(np.zeros(4), np.zeros((2, 3)), np.zeros((2, 3, 4)),
+                        np.zeros(5, dtype=np.int64), np.zeros((2, 2), dtype=np.int64))  # fmt: skip
+    _touch(table)
+    assert f8_2(table, np.int32(1)).shape == (2, 3)  # from Python too, the row made int64
+    for accessor in (f8_1, f8_2, f8_3, i8_1, i8_2):
+        assert [str(t) for t in accessor.overloads] == [
+            "(Array(int64, 2, 'C', False, aligned=True), int64)"
+        ], accessor.py_func.__name__
+
+
 @pytest.mark.parametrize(
     "bad, what",
     [

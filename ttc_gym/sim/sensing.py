@@ -112,9 +112,10 @@ class Sensing(LinkedViews):
         self._lin_idx = rows + np.arange(3, 6)
         centres = np.arange(n)[:, None] * 3
         self._r_idx = np.stack((centres + _ZXY, centres + _YZX))
-        self._tcp = self.site_ids[0]
-        self._tcp_body = self.body_ids[0]
-        self._tcp_root = self.root_ids[0]
+        # plain ints, as the compiled tick passes them: one compiled version of tcp_state
+        self._tcp = int(self.site_ids[0])
+        self._tcp_body = int(self.body_ids[0])
+        self._tcp_root = int(self.root_ids[0])
         self._tcp_out = np.zeros(6)  # written by tcp_state
         Sensing._link(self)  # the base's views (a subclass takes its own once its arrays exist)
 

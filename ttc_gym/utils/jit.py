@@ -156,31 +156,45 @@ _f8_at = _pointer_to(types.float64)
 _i8_at = _pointer_to(types.int64)
 
 
-@njit
+def _accessor(result):
+    """An accessor compiled for its one signature (the table, an int64 row) and closed to
+    others: a call with a constant row would otherwise compile a version for each constant
+    (Numba's literal ints), about 0.1 s each in every kernel's first compilation."""
+
+    def compiled(fn):
+        dispatcher = njit(fn)
+        dispatcher.compile(result(types.int64[:, ::1], types.int64))
+        dispatcher.disable_compile()
+        return dispatcher
+
+    return compiled
+
+
+@_accessor(types.float64[::1])
 def f8_1(table, k):
     """Row ``k`` of an :func:`array_table` as the float64 array of one dimension it is."""
     return numba.carray(_f8_at(table[k, 0]), (table[k, 1],))
 
 
-@njit
+@_accessor(types.float64[:, ::1])
 def f8_2(table, k):
     """Row ``k`` as a float64 array of two dimensions."""
     return numba.carray(_f8_at(table[k, 0]), (table[k, 1], table[k, 2]))
 
 
-@njit
+@_accessor(types.float64[:, :, ::1])
 def f8_3(table, k):
     """Row ``k`` as a float64 array of three dimensions."""
     return numba.carray(_f8_at(table[k, 0]), (table[k, 1], table[k, 2], table[k, 3]))
 
 
-@njit
+@_accessor(types.int64[::1])
 def i8_1(table, k):
     """Row ``k`` as an int64 array of one dimension."""
     return numba.carray(_i8_at(table[k, 0]), (table[k, 1],))
 
 
-@njit
+@_accessor(types.int64[:, ::1])
 def i8_2(table, k):
     """Row ``k`` as an int64 array of two dimensions."""
     return numba.carray(_i8_at(table[k, 0]), (table[k, 1], table[k, 2]))
