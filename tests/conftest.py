@@ -71,7 +71,7 @@ def pytest_configure(config):
     """Compile the package's Numba kernels into their cache once, in the process that starts
     the run (not in an xdist worker), before the workers and the subprocesses they start (pools,
     Ray workers) need them. In a clean clone the cache is empty, and each process that steps an
-    env would otherwise compile them itself, several at once: about 16 s of CPU each, where
+    env would otherwise compile them itself, several at once: some 10-15 s of CPU each, where
     loading the cache takes about 0.3 s; the suite's first run took 540 s against 300 s for the
     next. With the cache filled this costs a second or two. Also records the checkout's state
     for :func:`pytest_sessionfinish`."""
@@ -83,12 +83,12 @@ def pytest_configure(config):
 
         import ttc_gym  # noqa: F401  (registers TrayCollab-v0)
 
-        for shield in ("ttc", "iso", "fuzzy_iso"):
-            for sphere_set in ("effector", "whole_body"):
-                env = gym.make("TrayCollab-v0", shield=shield, sphere_set=sphere_set)
-                env.reset(seed=0)
-                env.step(0)
-                env.close()
+        cells = [(s, b) for s in ("ttc", "iso", "fuzzy_iso") for b in ("effector", "whole_body")]
+        for shield, sphere_set in [*cells, ("none", "effector")]:
+            env = gym.make("TrayCollab-v0", shield=shield, sphere_set=sphere_set)
+            env.reset(seed=0)
+            env.step(0)
+            env.close()
     except Exception:  # a broken env fails its own tests, with their own messages
         pass
 

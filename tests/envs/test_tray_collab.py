@@ -292,3 +292,19 @@ def test_a_deep_copy_continues_bit_for_bit(kw):
         if term or trunc:
             break
     assert steps >= 2 and env.unwrapped.data.time > 3.0
+
+
+@pytest.mark.parametrize("sim", [dict(), dict(sleep=False), dict(substeps=5)])
+def test_the_ready_pose_settles_on_the_python_tick_where_the_compiled_tick_would_stop(sim):
+    """The env settles its ready pose on the cell's Python tick (so that a process need not
+    compile a tick for the "none" shield it settles with): the very joint angles and state
+    the compiled tick reaches."""
+    from ttc_gym.envs.tray_collab import READY, _ready_pose
+    from ttc_gym.sim.cell import Cell, SimConfig
+
+    cfg = SimConfig(**sim)
+    compiled = Cell("none", sim=cfg)
+    if not compiled.compiled:
+        pytest.skip("the compiled tick is off (TTC_GYM_COMPILED_TICK=0)")
+    q = compiled.settle_at(READY)
+    assert _ready_pose(compiled.cell_cfg, cfg).tobytes() == q.tobytes()

@@ -48,7 +48,11 @@ def _ready_pose(cell_cfg: CellConfig, sim: SimConfig) -> NDArray[np.float64]:
         physics = SimConfig(
             substeps=sim.substeps, sleep=sim.sleep, joint_friction=sim.joint_friction
         )
-        _READY_Q[key] = Cell("none", cell=cell_cfg, sim=physics).settle_at(READY)
+        cell = Cell("none", cell=cell_cfg, sim=physics)
+        # on the Python tick (the compiled tick's states, bit for bit, in some 30 ms): a
+        # compiled tick for this "none" shield would cost a process its compilation, about 1 s
+        cell.compiled = False
+        _READY_Q[key] = cell.settle_at(READY)
     return _READY_Q[key]
 
 
