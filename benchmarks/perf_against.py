@@ -36,7 +36,10 @@ from ttc_gym.utils.cli import Parser, fail
 ROOT = Path(__file__).resolve().parents[1]
 
 CHILD = """
-import json, sys, time
+import time
+
+start = time.perf_counter()
+import json, sys
 import gymnasium as gym
 import numpy as np
 import ttc_gym
@@ -62,6 +65,7 @@ def run(n, seed):
 
 
 run(3, 99)  # warm-up: compilation and caches
+start_s = time.perf_counter() - start
 rates = []
 for r in range(rounds):
     sim, wall = run(decisions, 1 + r)
@@ -70,11 +74,11 @@ files = sorted(
     m.__file__ for n, m in list(sys.modules.items())
     if (n == "ttc_gym" or n.startswith("ttc_gym.")) and getattr(m, "__file__", None)
 )
-print(json.dumps({"package": ttc_gym.__file__, "files": files, "rates": rates}))
+print(json.dumps({"package": ttc_gym.__file__, "files": files, "rates": rates, "start_s": start_s}))
 """
 """The measurement each process runs: argv decisions, rounds; prints JSON (the package it
 imported, every ``ttc_gym`` module file it loaded, each round's simulated seconds per wall
-second)."""
+second, and the seconds from its first import to the end of the warm-up)."""
 
 
 def _extract_data(tar: tarfile.TarFile, into: Path) -> None:
@@ -125,16 +129,21 @@ def extract(rev: str, into: Path) -> str:
     return sha
 
 
-def measure(pythonpath: Path | None, decisions: int, rounds: int) -> dict:
+def measure(pythonpath: Path | None, decisions: int, rounds: int, cold: bool = False) -> dict:
     """One fresh process running :data:`CHILD`, importing ``ttc_gym`` from ``pythonpath``
-    (None: this checkout's package, as installed)."""
+    (None: this checkout's package, as installed); ``cold``: with an empty Numba cache of its
+    own (``NUMBA_CACHE_DIR``), so that it compiles every kernel it runs, as the first process
+    of a new installation does."""
     env = dict(os.environ)
     if pythonpath is not None:
         env["PYTHONPATH"] = str(pythonpath) + os.pathsep + env.get("PYTHONPATH", "")
-    done = subprocess.run(
-        [sys.executable, "-c", CHILD, str(decisions), str(rounds)],
-        capture_output=True, text=True, env=env, cwd=tempfile.gettempdir(), check=False,
-    )  # fmt: skip
+    with tempfile.TemporaryDirectory(prefix="ttc-gym-numba-") as cache:
+        if cold:
+            env["NUMBA_CACHE_DIR"] = cache
+        done = subprocess.run(
+            [sys.executable, "-c", CHILD, str(decisions), str(rounds)],
+            capture_output=True, text=True, env=env, cwd=tempfile.gettempdir(), check=False,
+        )  # fmt: skip
     if done.returncode != 0:
         last = (done.stderr.strip().splitlines() or ["no output"])[-1]
         raise RuntimeError(f"the measurement failed ({pythonpath or 'this checkout'}): {last}")
@@ -147,6 +156,12 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--decisions", type=int, default=20, help="per round (default 20)")
     parser.add_argument("--rounds", type=int, default=3, help="per process, best kept (default 3)")
     parser.add_argument("--pairs", type=int, default=3, help="alternating pairs (default 3)")
+    parser.add_argument(
+        "--cold",
+        action="store_true",
+        help="each process with an empty Numba cache: compares the start-up (import to the end "
+        "of the warm-up's 3 decisions, compilation included) as well",
+    )
     args = parser.parse_args(argv)
     for name in ("decisions", "rounds", "pairs"):
         if getattr(args, name) < 1:
@@ -155,22 +170,38 @@ def main(argv: list[str] | None = None) -> dict:
         sha = extract(args.rev, Path(tmp))
         print(f"this checkout against {args.rev} ({sha[:10]}): simulated s per wall s, best of")
         print(f"{args.rounds} rounds of {args.decisions} decisions, each in its own process")
-        print(f"{'pair':>4} {'this checkout':>14} {args.rev[:14]:>14} {'ratio':>7}")
+        if args.cold:
+            print("and the start-up of a process with an empty Numba cache (s; ratio: then/now)")
+        head = f"{'pair':>4} {'this checkout':>14} {args.rev[:14]:>14} {'ratio':>7}"
+        print(head + (f" {'start now':>10} {'then':>8} {'ratio':>7}" if args.cold else ""))
         pairs = []
         for k in range(args.pairs):
-            now = max(measure(None, args.decisions, args.rounds)["rates"])
-            then_run = measure(Path(tmp), args.decisions, args.rounds)
+            now_run = measure(None, args.decisions, args.rounds, args.cold)
+            then_run = measure(Path(tmp), args.decisions, args.rounds, args.cold)
             root = Path(tmp).resolve()
             mixed = [f for f in then_run["files"] if not Path(f).resolve().is_relative_to(root)]
             if mixed or not Path(then_run["package"]).resolve().is_relative_to(root):
                 raise RuntimeError(f"{args.rev}'s process imported this checkout's {mixed}")
-            then = max(then_run["rates"])
-            pairs.append({"now": now, "then": then, "ratio": now / then})
-            print(f"{k + 1:>4} {now:>14.1f} {then:>14.1f} {now / then:>6.2f}x")
+            now, then = max(now_run["rates"]), max(then_run["rates"])
+            pair = {"now": now, "then": then, "ratio": now / then}
+            line = f"{k + 1:>4} {now:>14.1f} {then:>14.1f} {now / then:>6.2f}x"
+            if args.cold:
+                start_now, start_then = now_run["start_s"], then_run["start_s"]
+                pair.update(
+                    start_now=start_now, start_then=start_then, start_ratio=start_then / start_now
+                )
+                line += f" {start_now:>10.1f} {start_then:>8.1f} {start_then / start_now:>6.2f}x"
+            pairs.append(pair)
+            print(line)
     ratios = sorted(p["ratio"] for p in pairs)
     median = statistics.median(ratios)
     print(f"ratio median {median:.2f}x [{ratios[0]:.2f}, {ratios[-1]:.2f}]")
-    return {"rev": sha, "pairs": pairs, "median": median}
+    out = {"rev": sha, "pairs": pairs, "median": median}
+    if args.cold:
+        starts = sorted(p["start_ratio"] for p in pairs)
+        out["start_median"] = median = statistics.median(starts)
+        print(f"start-up ratio median {median:.2f}x [{starts[0]:.2f}, {starts[-1]:.2f}]")
+    return out
 
 
 if __name__ == "__main__":

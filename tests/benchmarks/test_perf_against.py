@@ -12,8 +12,9 @@ def test_it_measures_both_and_the_revision_is_the_package_it_imported(capsys, mo
     imported = []
     measure = perf_against.measure
 
-    def spy(pythonpath, decisions, rounds):
-        result = measure(pythonpath, decisions, rounds)
+    def spy(pythonpath, decisions, rounds, cold=False):
+        assert not cold
+        result = measure(pythonpath, decisions, rounds, cold)
         imported.append((pythonpath, result["package"]))
         return result
 
@@ -29,6 +30,38 @@ def test_it_measures_both_and_the_revision_is_the_package_it_imported(capsys, mo
     assert now is None and then is not None
     assert then_pkg.startswith(str(then)) and not now_pkg.startswith(str(then))
     assert "ratio median" in capsys.readouterr().out
+
+
+def test_cold_gives_each_process_an_empty_numba_cache_and_compares_the_start_up(
+    capsys, monkeypatch
+):
+    """--cold: every process runs with a Numba cache folder of its own that is empty when it
+    starts (so that it compiles what it runs) and gone after it; the start-up ratio is then's
+    over now's. The processes are stand-ins here: a real cold start compiles for many seconds."""
+    import json
+    import os
+
+    seen = []
+
+    def run(cmd, env, **kwargs):
+        cache = env.get("NUMBA_CACHE_DIR")
+        seen.append(cache)
+        assert cache and os.path.isdir(cache) and not os.listdir(cache)
+        start = 2.0 if len(seen) % 2 == 0 else 1.0  # the revision's (then) processes: 2 s
+        result = {"package": "", "files": [], "rates": [10.0 * len(seen)], "start_s": start}
+        return subprocess.CompletedProcess(cmd, 0, json.dumps(result) + "\n", "")
+
+    monkeypatch.setattr(perf_against.subprocess, "run", run)
+    monkeypatch.setattr(perf_against, "extract", lambda rev, into: "f" * 40)
+    monkeypatch.setattr(perf_against.Path, "is_relative_to", lambda self, other: True)
+    out = perf_against.main(["HEAD", "--decisions", "1", "--rounds", "1", "--pairs", "2", "--cold"])
+    assert len(seen) == 4 and len(set(seen)) == 4
+    assert not any(os.path.exists(c) for c in seen)
+    assert [p["start_ratio"] for p in out["pairs"]] == [2.0, 2.0]
+    assert out["start_median"] == 2.0
+    assert [round(p["ratio"], 6) for p in out["pairs"]] == [0.5, 0.75]
+    printed = capsys.readouterr().out
+    assert "start-up ratio median 2.00x [2.00, 2.00]" in printed
 
 
 def test_the_revisions_process_loads_its_own_assets_not_this_checkouts(tmp_path):
