@@ -445,13 +445,21 @@ class Cell(LinkedViews):
         arm_reach = self._arm_reach if valid else -math.inf
         mon = self.monitor
         whole = self._whole_tick(mon)
-        done = False
+        r = None
         if whole is not None:  # the whole tick in one call (its steps are those below)
             r = whole(
                 hand[0], hand[1], hand[2], valid, seen[0], seen[1], seen[2], seen_v[0],
                 seen_v[1], seen_v[2], mon.stopped, mon._resume_pending,
                 self._effector or self.sensing._have_prev, arm_reach,
             )  # fmt: skip
+        return self._tick_rest(r, t, hand, seen, seen_v, valid, arm_reach)
+
+    def _tick_rest(self, r, t, hand, seen, seen_v, valid, arm_reach) -> Tick:
+        """The tick after the whole tick's call (its result ``r``; None: the tick without it),
+        from the time ``t`` at its start, the hand and its sensed reading as lists of floats."""
+        mon = self.monitor
+        done = False
+        if r is not None:
             outcome, body_xpos, px, py, pz, vx, vy, vz = r[:8]
             done = outcome == compiled_tick.DONE
             if outcome != compiled_tick.BEGUN and not self._effector:
@@ -467,16 +475,12 @@ class Cell(LinkedViews):
             mon.stopped, mon._resume_pending = stopped, pending
             mon.n_stops += code == compiled_tick.EVENT_STOP_ISSUED
             event = _EVENTS[code]
-            decision = (
-                _new_tuple(ShieldDecision, (False, value, threshold, math.inf, DISABLED, 0, 0, 1.0))
-                if self._whole_disabled
-                else verdict(value, threshold, 1.0, ri, hi)
-            )
+            decision = self._whole_decision(value, threshold, ri, hi)
             if _LAMPS[lamp] != self.lamp:  # _lamp_state's, computed in the kernel
                 self._set_lamp(_LAMPS[lamp])
         else:
             self._sync.stale = False  # a read within the tick (a bad hand's sets) computes nothing
-            if whole is not None and outcome == compiled_tick.SETS_MADE:
+            if r is not None and outcome == compiled_tick.SETS_MADE:
                 out = self.sensing.decide_on_sets(mon)
             else:
                 # a speed-scaling shield scales the TCP's velocity at nominal speed, not the
@@ -489,6 +493,19 @@ class Cell(LinkedViews):
             # and the arm's five spheres against the robot's twelve (a hand that is not finite
             # has a separation of NaN or inf, and no arm is placed)
             self._finish(speed, body_xpos, valid, arm_reach)
+        return self._ticked(t, speed, stopped, event, decision, tp, tv, hand, body_xpos)
+
+    def _whole_decision(self, value, threshold, ri, hi) -> ShieldDecision:
+        """The decision the whole tick's call made (its value, threshold and deciding pair)."""
+        if self._whole_disabled:
+            return _new_tuple(
+                ShieldDecision, (False, value, threshold, math.inf, DISABLED, 0, 0, 1.0)
+            )
+        return verdict(value, threshold, 1.0, ri, hi)
+
+    def _ticked(self, t, speed, stopped, event, decision, tp, tv, hand, body_xpos) -> Tick:
+        """What a tick reports, its physics done (the TCP's ``tp``, ``tv`` and the ``hand`` as
+        lists of floats)."""
         # the data's kinematics are of the tick's start now, as after mj_step
         self._sync.stale = True
         dx, dy, dz = tp[0] - hand[0], tp[1] - hand[1], tp[2] - hand[2]
