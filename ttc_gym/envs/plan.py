@@ -15,6 +15,7 @@ under the gripper; the next decision takes the next token), ``"tray_full"``, ``"
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from numpy.typing import NDArray
 
 from ttc_gym.envs.metrics import StepTotals
 from ttc_gym.envs.task import Tray
+from ttc_gym.envs.tick_loop import AGAIN
 from ttc_gym.sim.cell import Cell, Tick
 
 __all__ = [
@@ -118,6 +120,9 @@ class PlanExecutor:
         self.max_episode_s, self.wait_s = max_episode_s, wait_s
         self.fetch_action = tray.n + 1 if fetch else None
         self.dt_s = cell.sim_cfg.dt_s
+        self.run_ticks: Callable | None = None
+        """Runs ordinary ticks in one compiled call, or None (the env's
+        :class:`~ttc_gym.envs.tick_loop.TickLoop`: ``run``)."""
         self.reset()
 
     def reset(self) -> None:
@@ -194,6 +199,8 @@ class PlanExecutor:
         is_move, settled_s = isinstance(s, Move), 0.0
         time_limit = self.max_episode_s - 1e-9
         watch = action if action < tray.n else -1  # the decision's compartment
+        run_ticks, python_next = self.run_ticks, False
+        until = math.inf if end is None else end
         while True:  # the env's hot loop: names bound once, above
             if tray.full:
                 return "tray_full"
@@ -202,7 +209,17 @@ class PlanExecutor:
             if watch >= 0 and not self.placed and tray.occupancy[watch]:
                 cell.move_to(controller.point())  # hold where it is
                 return "taken"
-            t = tick()
+            t = None
+            if run_ticks is not None and not python_next:
+                # a run of ordinary ticks in one compiled call (each leaves every check here
+                # as it was), ended by one that needs Python: the checks first, then that tick
+                t = run_ticks(step, is_move, until, time_limit)
+                if t is AGAIN:
+                    python_next = True
+                    continue
+            python_next = False
+            if t is None:
+                t = tick()
             if step.resumed:
                 return "resumed"
             if monitor.stopped:

@@ -27,7 +27,9 @@ from ttc_gym.envs.observation import Observer
 from ttc_gym.envs.partner import PartnerHistory
 from ttc_gym.envs.plan import READY, PlanExecutor
 from ttc_gym.envs.task import Tray, owners, reward_terms
+from ttc_gym.envs.tick_loop import TickLoop
 from ttc_gym.humans.base import TaskLayout, WorldView
+from ttc_gym.sim import compiled_tick
 from ttc_gym.sim.cell import HAND_REST, Cell, SimConfig, Tick
 from ttc_gym.sim.scene import CellConfig
 from ttc_gym.sim.sensing import HUMAN_SPHERE_RADII, ROBOT_SPHERE_RADII
@@ -280,7 +282,20 @@ class TrayCollabEnv(gym.Env):
         )  # fmt: skip
         self._ready_q = _ready_pose(self.cell_cfg, self.cell.sim_cfg)
         self.partner = PartnerHistory(self.compartments, self.dt_s)
+        self._loop = TickLoop(self, TrayCollabEnv._tick)
+        self.plan.run_ticks = self._loop.run
         """The partner's last seconds as the robot senses them (the ``partner_*`` elements)."""
+
+    @property
+    def tick_loop(self) -> bool:
+        """Whether runs of ordinary ticks go in one compiled call
+        (:mod:`~ttc_gym.envs.tick_loop`: the same states to the bit; on where the cell's
+        compiled tick is, ``TTC_GYM_COMPILED_TICK``); False keeps every tick in Python."""
+        return self._loop.enabled
+
+    @tick_loop.setter
+    def tick_loop(self, on: bool) -> None:
+        self._loop.enabled = bool(on) and compiled_tick.enabled()
 
     @property
     def latency_ticks(self) -> int:
@@ -334,7 +349,10 @@ class TrayCollabEnv(gym.Env):
         if hs.resume:
             cell.request_resume()
         p, v = self.tracker.read(hs.position, hs.velocity)
-        t = cell.tick(hs.position, hs.velocity, p, v)
+        return self._record(cell.tick(hs.position, hs.velocity, p, v), hs, p, step)
+
+    def _record(self, t: Tick, hs, p, step: StepTotals) -> Tick:
+        """The env's record of a tick ``t`` (the human's step ``hs``, the sensed hand ``p``)."""
         self._last_tick = t
         self.partner.update(p, t.stopped, float(self.data.time))
         self.metrics.record(t, t.tcp_speed_mps > self.moving_threshold_mps, self.dt_s, step)

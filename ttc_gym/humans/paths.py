@@ -198,6 +198,7 @@ class PathFollower:
         self._array = np.array(self.points, dtype=np.float64).reshape(-1, 3)
         seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
         self.cum = [0.0, *np.cumsum(seg).tolist()]
+        self._cum = np.array(self.cum)  # for the env's compiled ticks
         self.length = self.cum[-1]
         self.duration_s = max(1.875 * self.length / peak_speed_mps, dt_s)
         self.dt_s = dt_s

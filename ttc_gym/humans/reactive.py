@@ -167,6 +167,7 @@ class ReactiveCoWorker(HumanModel):
         self.pos = self.layout.rest.astype(np.float64).tolist()
         self.offset = [0.0, 0.0, 0.0]
         self._noise, self._noise_k = [], 0
+        self._noise_array = np.zeros((0, 3))  # the block as drawn (the env's compiled ticks)
         self.target = -1
         self.plan: list[tuple] = []  # _reach(...) | ("hold", seconds, event)
         self.follower: PathFollower | None = None
@@ -594,7 +595,8 @@ class ReactiveCoWorker(HumanModel):
         if self.noise_std_mps <= 0:
             return [0.0, 0.0, 0.0]
         if self._noise_k == len(self._noise):
-            self._noise = self.rng.normal(0.0, self.noise_std_mps, (256, 3)).tolist()
+            self._noise_array = self.rng.normal(0.0, self.noise_std_mps, (256, 3))
+            self._noise = self._noise_array.tolist()
             self._noise_k = 0
         n = self._noise[self._noise_k]
         self._noise_k += 1

@@ -41,6 +41,7 @@ KERNEL_FILES: tuple[Path, ...] = tuple(
         "sim/compiled_tick.py",
         "sim/mjc.py",
         "humans/kernels.py",
+        "envs/tick_loop.py",
         "utils/jit.py",
     )
 )

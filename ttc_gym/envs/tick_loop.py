@@ -1,0 +1,545 @@
+"""Runs of the env's ordinary ticks in one compiled call, the same states to the bit.
+
+Most of an episode's 100 Hz ticks change nothing but numbers: the reactive co-worker follows
+its path (or holds still), its velocity noise moves the hand, the cell ticks with the shield
+clear, and the metrics, the fluency counters and the partner history add up. Measured over
+``nearest`` episodes at high and medium interaction (TTC), 79-80 % of the ticks are such, in
+runs of 9.5-10 ticks on average; the rest are the person's looks at the robot (every 0.1-0.3
+s), a reach that starts or ends, a stop and the ticks while stopped, the lamp changing, and the
+ticks after the TCP arrives. :func:`run_ticks` runs such a run in one call; the env's Python
+takes every other tick, and the last tick of a run wherever what follows it needs Python (an
+event of the monitor, the lamp, a contact, an arrival, the end of a wait).
+
+Each step of a tick is the Python path's operation for operation, in its order (the
+co-worker's :meth:`~ttc_gym.humans.reactive.ReactiveCoWorker.step` on its path or holding, its
+noise, :class:`~ttc_gym.humans.paths.PathFollower`'s minimum-jerk timing, the cell's whole tick
+of :data:`~ttc_gym.sim.compiled_tick.WHOLE`, :meth:`~ttc_gym.envs.metrics.EpisodeMetrics.record`,
+the fluency records and :meth:`~ttc_gym.envs.partner.PartnerHistory.update`), so the states are
+the Python path's to the bit; ``tests/envs/test_tick_loop.py`` checks whole episodes against it.
+The simulated time is advanced as MuJoCo advances it (the timestep added once a substep) and
+checked against MuJoCo's after each run.
+
+:class:`TickLoop` decides when a run may start (the reactive co-worker itself, a tracker
+without noise or latency, the cell's tick in one compiled call, no ``on_tick`` callback, an env
+and a cell whose tick is not overridden), packs the states into arrays and writes them back.
+``TrayCollabEnv.tick_loop = False`` (or ``TTC_GYM_COMPILED_TICK=0``) keeps every tick in
+Python.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from functools import partial
+
+import numpy as np
+from numba.core.errors import NumbaExperimentalFeatureWarning
+
+from ttc_gym.envs.partner import SAMPLE_TICKS
+from ttc_gym.humans.reactive import RAMP_S, ReactiveCoWorker
+from ttc_gym.safety.monitor import MonitorEvent
+from ttc_gym.sim import compiled_tick
+from ttc_gym.sim.compiled_tick import CELL_ARRAYS, DONE, EVENT_NONE
+from ttc_gym.utils.jit import f8_1
+from ttc_gym.utils.jit import njit as _jit
+
+__all__ = ["TickLoop", "run_ticks"]
+
+_PATH = CELL_ARRAYS.index("path")
+_SEPS = CELL_ARRAYS.index("seps")
+
+# why a run ended (run_ticks' second result)
+NOT_ORDINARY, AFTER_LAST, TIME_UP, FULL = 0, 1, 2, 3
+"""The next tick needs Python; the last tick run needs Python after it (returned undone: the
+caller completes it); the time limit is reached (the caller's checks end the decision); the
+run reached its length."""
+
+# cw: the co-worker's numbers
+_POS, _OFF, _FACTOR, _GOAL, _TAU, _LEN, _DUR, _DT = 0, 3, 6, 7, 8, 9, 10, 11
+_LOOK, _STARTLE, _HOLD_T, _HOLD_S, _STD, _LEAK, _FDT, _RAMP = 12, 13, 14, 15, 16, 17, 18, 19
+_CW = 20
+# ci: its flags
+_MODE, _BLOCKED, _LAPSE, _WITHDRAW, _SLOWED, _HOLD_ACTIVE, _NOISE_K, _TARGET = range(8)
+_CI = 8
+REACH, HOLD = 1, 2
+# acc: the env's numbers
+_TIME, _STEP, _LIMIT, _END, _MOVING, _TICK_S, _T_MOVING, _MIN_MOVING, _STEP_MIN = range(9)
+_PERSON, _FLU, _STEP_FLU, _ARM_REACH = 9, 10, 16, 22
+_ACC = 23
+# ai: its flags
+_IS_MOVE, _BUSY, _PENDING, _HAVE_PREV, _LAMP, _P_TICK, _N, _SAMPLE = range(8)
+_AI = 8
+# last: the last tick's numbers
+_HAND, _HAND_V, _TCP, _TCP_V, _VALUE, _THRESHOLD, _SPEED, _T0 = 0, 3, 6, 9, 12, 13, 14, 15
+_LAST = 16
+# lasti: its integers
+_OUTCOME, _RI, _HI, _STOPPED, _PEND, _EVENT, _LAMP_OUT, _ACTIVE, _WAITING = range(9)
+_LASTI = 9
+
+
+@_jit
+def coworker_tick(cw, ci, pts, cum, noise, t):
+    """The reactive co-worker's tick on its path or holding, where it is ordinary: ``(True,
+    hand (3), velocity (3), active, waiting)`` with its state advanced, or ``(False, ...)`` with
+    nothing changed where the tick needs its Python (a look, a startle, a reach that ends or is
+    given up, a hold that ends, a new block of noise)."""
+    z = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False)
+    if t >= cw[_LOOK] - 1e-9 or t >= cw[_STARTLE]:
+        return z
+    mode, dt = ci[_MODE], cw[_DT]
+    if cw[_STD] > 0 and ci[_NOISE_K] == noise.shape[0]:
+        return z
+    if mode == REACH:
+        if ci[_BLOCKED]:
+            goal = 0.0
+        elif ci[_LAPSE] or ci[_WITHDRAW]:
+            goal = 1.0
+        else:
+            goal = cw[_GOAL]
+        step = dt / cw[_RAMP]
+        d = goal - cw[_FACTOR]
+        d = -step if -step > d else d  # max(d, -step)
+        d = step if step < d else d  # min(.., step)
+        factor = cw[_FACTOR] + d
+        waiting = ci[_WITHDRAW] != 0 or (
+            (ci[_BLOCKED] != 0 or ci[_SLOWED] != 0) and ci[_LAPSE] == 0
+        )  # fmt: skip
+        if ci[_BLOCKED] and factor <= 0.05:
+            return z
+        x = cw[_TAU] + factor * cw[_FDT] / cw[_DUR]  # the path's own tick
+        tau = x if x < 1.0 else 1.0
+        if tau >= 1.0 - 1e-12:
+            return z
+        # PathFollower.at(tau), then advance's velocity
+        u = tau if not (tau < 0.0) else 0.0
+        u = 1.0 if u > 1.0 else u
+        length = cw[_LEN]
+        s = length * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+        k = cum.shape[0]
+        right = 0  # bisect_right(cum, s)
+        while right < k and not (s < cum[right]):
+            right += 1
+        i = right - 1
+        i = 0 if i < 0 else i
+        i = k - 2 if k - 2 < i else i
+        seg = cum[i + 1] - cum[i]
+        f = (s - cum[i]) / seg if seg > 1e-12 else 0.0
+        ax, ay, az = pts[i, 0], pts[i, 1], pts[i, 2]
+        dx, dy, dz = pts[i + 1, 0] - ax, pts[i + 1, 1] - ay, pts[i + 1, 2] - az
+        n = math.sqrt(dx * dx + dy * dy + dz * dz)
+        n = 1.0 if n == 0.0 else n
+        px, py, pz = ax + dx * f, ay + dy * f, az + dz * f
+        speed = length * 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) * factor / cw[_DUR]
+        vx, vy, vz = dx / n * speed, dy / n * speed, dz / n * speed
+        active = True
+    elif mode == HOLD:
+        hold_t = cw[_HOLD_T] + dt
+        if hold_t >= cw[_HOLD_S] - 1e-9:
+            return z
+        px, py, pz = cw[_POS], cw[_POS + 1], cw[_POS + 2]
+        vx, vy, vz = 0.0, 0.0, 0.0
+        active, waiting = ci[_HOLD_ACTIVE] != 0, False
+    else:
+        return z
+    # committed: the tick is ordinary
+    if mode == REACH:
+        cw[_FACTOR], cw[_TAU] = factor, tau
+    else:
+        cw[_HOLD_T] = hold_t
+    cw[_POS], cw[_POS + 1], cw[_POS + 2] = px, py, pz
+    nx = ny = nz = 0.0
+    if cw[_STD] > 0:
+        j = ci[_NOISE_K]
+        nx, ny, nz = noise[j, 0], noise[j, 1], noise[j, 2]
+        ci[_NOISE_K] = j + 1
+        leak = cw[_LEAK]
+        ox, oy, oz = cw[_OFF], cw[_OFF + 1], cw[_OFF + 2]
+        cw[_OFF] = ox + (nx - leak * ox) * dt
+        cw[_OFF + 1] = oy + (ny - leak * oy) * dt
+        cw[_OFF + 2] = oz + (nz - leak * oz) * dt
+    hx, hy, hz = px + cw[_OFF], py + cw[_OFF + 1], pz + cw[_OFF + 2]
+    return True, hx, hy, hz, vx + nx, vy + ny, vz + nz, active, waiting
+
+
+@_jit
+def _fluency(acc, at, busy, active, waiting, dt):
+    """:meth:`~ttc_gym.envs.metrics.Fluency.record` on acc[at:at + 6]: total, robot idle,
+    human idle, concurrent, functional delay, human wait."""
+    acc[at] += dt
+    if busy:
+        if active:
+            acc[at + 3] += dt
+        else:
+            acc[at + 2] += dt
+    else:
+        acc[at + 1] += dt
+        if not active:
+            acc[at + 2] += dt
+            acc[at + 4] += dt
+    if waiting:
+        acc[at + 5] += dt
+
+
+@_jit
+def _run(whole, tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
+    """Up to ``ai[_N]`` ordinary ticks (module docstring) through the cell's whole tick
+    ``whole`` (an entry of :data:`~ttc_gym.sim.compiled_tick.WHOLE`, with its ``tab`` and
+    ``iv``; :data:`RUN_TICKS` holds one kernel for each). Returns ``(ticks, why, n_samples)``:
+    the ticks run, why the run ended (:data:`NOT_ORDINARY` ...), the partner history's
+    samples written to ``samples``. With :data:`AFTER_LAST` the last tick is done in the
+    kernel up to the cell's result (``last``, ``lasti``, ``body``); its bookkeeping is the
+    caller's."""
+    n_samples = 0
+    dt, substeps = acc[_TICK_S], iv[3]
+    seps, path = f8_1(tab, _SEPS), f8_1(tab, _PATH)
+    for n in range(ai[_N]):
+        t = acc[_TIME]
+        if t >= acc[_LIMIT]:
+            return n, TIME_UP, n_samples
+        ok, hx, hy, hz, hvx, hvy, hvz, active, waiting = coworker_tick(cw, ci, pts, cum, noise, t)
+        if not ok:
+            return n, NOT_ORDINARY, n_samples
+        r = whole(
+            tab, iv, hx, hy, hz, True, hx, hy, hz, hvx, hvy, hvz, False, ai[_PENDING] != 0,
+            ai[_HAVE_PREV] != 0, acc[_ARM_REACH],
+        )  # fmt: skip
+        outcome = r[0]
+        if outcome != compiled_tick.BEGUN:
+            ai[_HAVE_PREV] = 1  # the kernel made this tick's sets (on the whole body)
+        after = t
+        for _ in range(substeps):
+            after += acc[_STEP]
+        acc[_TIME] = after
+        px, py, pz, vx, vy, vz = r[2], r[3], r[4], r[5], r[6], r[7]
+        sep, arm = seps[0], seps[1]
+        plain = (
+            outcome == DONE and r[14] == EVENT_NONE and not r[12] and r[13] == (ai[_PENDING] != 0)
+            and r[16] == ai[_LAMP] and sep > 0.0 and arm > 0.0
+        )  # fmt: skip
+        if plain:
+            if ai[_IS_MOVE]:
+                length_left = path[1] - path[0]
+                plain = not (length_left <= 1e-9 and path[2] == 0.0)  # not arrived
+            else:
+                plain = not (after >= acc[_END] - 1e-9)
+        if not plain:  # the caller completes this tick
+            last[_HAND], last[_HAND + 1], last[_HAND + 2] = hx, hy, hz
+            last[_HAND_V], last[_HAND_V + 1], last[_HAND_V + 2] = hvx, hvy, hvz
+            last[_TCP], last[_TCP + 1], last[_TCP + 2] = px, py, pz
+            last[_TCP_V], last[_TCP_V + 1], last[_TCP_V + 2] = vx, vy, vz
+            last[_VALUE], last[_THRESHOLD], last[_SPEED], last[_T0] = r[8], r[9], r[15], t
+            lasti[_OUTCOME], lasti[_RI], lasti[_HI] = outcome, r[10], r[11]
+            lasti[_STOPPED], lasti[_PEND], lasti[_EVENT] = r[12], r[13], r[14]
+            lasti[_LAMP_OUT], lasti[_ACTIVE], lasti[_WAITING] = r[16], active, waiting
+            body[:, :] = r[1]
+            return n + 1, AFTER_LAST, n_samples
+        # EpisodeMetrics.record: not stopped, no event, no contact
+        moving = math.sqrt(vx * vx + vy * vy + vz * vz) > acc[_MOVING]
+        if moving:
+            acc[_T_MOVING] += dt
+            if sep < acc[_MIN_MOVING]:
+                acc[_MIN_MOVING] = sep
+        if sep < acc[_STEP_MIN]:
+            acc[_STEP_MIN] = sep
+        person = sep if sep < arm else arm
+        if person < acc[_PERSON]:
+            acc[_PERSON] = person
+        # record_team: the episode's fluency, then the step's
+        busy = ai[_BUSY] != 0
+        _fluency(acc, _FLU, busy, active, waiting, dt)
+        _fluency(acc, _STEP_FLU, busy, active, waiting, dt)
+        # PartnerHistory.update (the sensed hand: the tracker passes it through)
+        ai[_P_TICK] += 1
+        if ai[_P_TICK] == ai[_SAMPLE]:
+            ai[_P_TICK] = 0
+            samples[n_samples, 0], samples[n_samples, 1], samples[n_samples, 2] = hx, hy, hz
+            n_samples += 1
+        # the last tick run, for the env's record of it
+        last[_HAND], last[_HAND + 1], last[_HAND + 2] = hx, hy, hz
+        last[_HAND_V], last[_HAND_V + 1], last[_HAND_V + 2] = hvx, hvy, hvz
+        last[_TCP], last[_TCP + 1], last[_TCP + 2] = px, py, pz
+        last[_TCP_V], last[_TCP_V + 1], last[_TCP_V + 2] = vx, vy, vz
+        last[_VALUE], last[_THRESHOLD], last[_SPEED], last[_T0] = r[8], r[9], r[15], t
+        lasti[_RI], lasti[_HI] = r[10], r[11]
+        body[:, :] = r[1]
+    return ai[_N], FULL, n_samples
+
+
+# one entry for each of the cell's whole ticks (compiled_tick.WHOLE), each with the arrays'
+# signature only: a kernel that takes a compiled function as an argument is not found in
+# Numba's cache by another process, and would compile again in each. Inside an entry, _run
+# takes its whole tick as an argument, which Numba calls an experimental feature (its
+# first-class functions) and warns of once as it compiles: the warning says nothing to a user
+warnings.filterwarnings(
+    "ignore", "First-class function type feature is experimental", NumbaExperimentalFeatureWarning
+)
+
+
+@_jit
+def ticks_ttc_pair(*a):
+    """:func:`run_ticks` with TTC on the effector pair."""
+    return _run(compiled_tick.whole_ttc_pair, *a)
+
+
+@_jit
+def ticks_iso_pair(*a):
+    """:func:`run_ticks` with ISO on the effector pair."""
+    return _run(compiled_tick.whole_iso_pair, *a)
+
+
+@_jit
+def ticks_fuzzy_iso_pair(*a):
+    """:func:`run_ticks` with Fuzzy ISO on the effector pair."""
+    return _run(compiled_tick.whole_fuzzy_iso_pair, *a)
+
+
+@_jit
+def ticks_none_pair(*a):
+    """:func:`run_ticks` with no shield on the effector pair."""
+    return _run(compiled_tick.whole_none_pair, *a)
+
+
+@_jit
+def ticks_ttc_sets(*a):
+    """:func:`run_ticks` with TTC on the whole-body sets."""
+    return _run(compiled_tick.whole_ttc_sets, *a)
+
+
+@_jit
+def ticks_iso_sets(*a):
+    """:func:`run_ticks` with ISO on the whole-body sets."""
+    return _run(compiled_tick.whole_iso_sets, *a)
+
+
+@_jit
+def ticks_fuzzy_iso_sets(*a):
+    """:func:`run_ticks` with Fuzzy ISO on the whole-body sets."""
+    return _run(compiled_tick.whole_fuzzy_iso_sets, *a)
+
+
+RUN_TICKS = {
+    compiled_tick.whole_ttc_pair: ticks_ttc_pair,
+    compiled_tick.whole_iso_pair: ticks_iso_pair,
+    compiled_tick.whole_fuzzy_iso_pair: ticks_fuzzy_iso_pair,
+    compiled_tick.whole_none_pair: ticks_none_pair,
+    compiled_tick.whole_ttc_sets: ticks_ttc_sets,
+    compiled_tick.whole_iso_sets: ticks_iso_sets,
+    compiled_tick.whole_fuzzy_iso_sets: ticks_fuzzy_iso_sets,
+}
+"""The run of ordinary ticks for each of the cell's whole ticks
+(:data:`~ttc_gym.sim.compiled_tick.WHOLE`)."""
+
+
+def run_ticks(whole, tab, iv, *arrays):
+    """Up to ``ai[_N]`` ordinary ticks through the cell's whole tick ``whole`` (an entry of
+    :data:`~ttc_gym.sim.compiled_tick.WHOLE`, with its ``tab`` and ``iv``): :data:`RUN_TICKS`'
+    kernel for it. Returns ``(ticks, why, n_samples)``."""
+    return RUN_TICKS[whole](tab, iv, *arrays)
+
+
+_LAMP_CODES = {"clear": 0, "warning": 1, "stopped": 2}
+AGAIN = object()
+"""What :meth:`TickLoop.run` returns when it ran ticks and ended before one that needs Python:
+the caller's checks come first, then a tick in Python."""
+
+
+class TickLoop:
+    """Runs of ordinary ticks for one env (module docstring): :meth:`run` in the plan's tick
+    loop, in place of the env's ``_tick``."""
+
+    def __init__(self, env, base_tick, max_ticks: int = 256):
+        self.env = env
+        self._base_tick = base_tick  # the env class's own _tick
+        self.enabled = compiled_tick.enabled()
+        self.max_ticks = max_ticks
+        self.cw, self.ci = np.zeros(_CW), np.zeros(_CI, dtype=np.int64)
+        self.acc, self.ai = np.zeros(_ACC), np.zeros(_AI, dtype=np.int64)
+        self.last, self.lasti = np.zeros(_LAST), np.zeros(_LASTI, dtype=np.int64)
+        self.samples = np.zeros((max_ticks // SAMPLE_TICKS + 1, 3))
+        self.body = np.zeros((len(env.cell._body_sites), 3))
+        self._no_noise = np.zeros((0, 3))
+        self._one = np.zeros(1)
+        self._no_path = np.zeros((2, 3))
+        self.ticks = 0
+        """The ticks run in compiled runs so far (for benchmarks and tests)."""
+
+    def _eligible(self):
+        """The cell's whole-tick call where a run may start now, else None."""
+        env = self.env
+        cell, hm = env.cell, env.human_model
+        if not (
+            self.enabled
+            and type(hm) is ReactiveCoWorker
+            and env.on_tick is None
+            and env.tracker.noise_std_m == 0.0
+            and env.tracker.latency_ticks == 0
+            and type(env)._tick is self._base_tick  # the env's own tick, not a stand-in
+            and type(cell).tick is _CELL_TICK
+            and not cell.monitor.stopped
+            and not env.metrics.in_contact
+            and not env.metrics.arm_in_contact
+            and hm.startle is None
+        ):
+            return None
+        whole = cell._whole_tick(cell.monitor)
+        return whole if type(whole) is partial else None  # not a benchmark's timed stand-in
+
+    def run(self, step, is_move: bool, end: float, time_limit: float):
+        """Run ordinary ticks. Returns the last tick (:class:`~ttc_gym.sim.tick.Tick`) when
+        the run ended on one whose aftermath needs Python (completed here, as the env's own
+        tick would); :data:`AGAIN` when it ran ticks and the next needs Python or the time is
+        up; None when it ran none (the caller ticks in Python)."""
+        whole = self._eligible()
+        if whole is None:
+            return None
+        env = self.env
+        hm, cell = env.human_model, env.cell
+        item = hm.plan[0]
+        follower = hm.follower
+        cw, ci = self.cw, self.ci
+        if item[0] == "reach":
+            if follower is None:
+                return None
+            ci[_MODE] = REACH
+            pts, cum = follower._array, follower._cum
+            cw[_TAU], cw[_LEN], cw[_DUR], cw[_FDT] = (
+                follower.tau,
+                follower.length,
+                follower.duration_s,
+                follower.dt_s,
+            )
+            ci[_BLOCKED], ci[_LAPSE] = hm.blocked, hm.lapse
+            ci[_WITHDRAW], ci[_SLOWED] = item[2] == "withdraw", hm.slowed
+            cw[_GOAL], cw[_FACTOR] = hm.factor_goal, hm.factor
+        else:
+            ci[_MODE] = HOLD
+            pts, cum = self._no_path, self._one
+            cw[_HOLD_T], cw[_HOLD_S] = hm.hold_t, item[1]
+            ci[_HOLD_ACTIVE] = item[2] != "choose"
+        pos, off = hm.pos, hm.offset
+        cw[0:6] = (pos[0], pos[1], pos[2], off[0], off[1], off[2])
+        cw[_DT], cw[_LOOK], cw[_STARTLE] = hm.dt_s, hm.next_look, hm.startle_at
+        cw[_STD], cw[_LEAK], cw[_RAMP] = hm.noise_std_mps, hm.noise_leak_per_s, RAMP_S
+        noise = self._no_noise
+        if hm.noise_std_mps > 0:
+            noise = hm._noise_array
+            ci[_NOISE_K] = hm._noise_k
+        met, partner, data, mon = env.metrics, env.partner, env.data, cell.monitor
+        acc, ai = self.acc, self.ai
+        acc[0:10] = (
+            data.time, env.model.opt.timestep, time_limit, end, env.moving_threshold_mps,
+            env.dt_s, met.time_moving_s, met.min_separation_moving_m, step.min_separation_m,
+            met.episode_min_separation_person_m,
+        )  # fmt: skip
+        f, g = met.fluency, step.fluency
+        acc[_FLU : _ARM_REACH + 1] = (
+            f.total_s, f.robot_idle_s, f.human_idle_s, f.concurrent_s, f.functional_delay_s,
+            f.human_wait_s, g.total_s, g.robot_idle_s, g.human_idle_s, g.concurrent_s,
+            g.functional_delay_s, g.human_wait_s, cell._arm_reach,
+        )  # fmt: skip
+        ai[:] = (
+            is_move, env.plan.busy, mon._resume_pending,
+            cell._effector or cell.sensing._have_prev, _LAMP_CODES[cell.lamp], partner._tick,
+            self.max_ticks, SAMPLE_TICKS,
+        )  # fmt: skip
+        ticks, why, n_samples = RUN_TICKS[whole.func](
+            *whole.args, cw, ci, pts, cum, noise, acc, ai, self.last, self.lasti,
+            self.body, self.samples,
+        )  # fmt: skip
+        if ticks == 0:
+            return None
+        self.ticks += ticks
+        self._write_back(step, ticks, why, n_samples, item)
+        if why != AFTER_LAST:
+            return AGAIN
+        return self._finish_last(step)
+
+    def _write_back(self, step, ticks: int, why: int, n_samples: int, item) -> None:
+        """The states after the run, into the env's objects."""
+        env = self.env
+        hm, cell, cw, ci, acc, ai = env.human_model, env.cell, self.cw, self.ci, self.acc, self.ai
+        data = env.data
+        if acc[_TIME] != data.time:
+            raise RuntimeError(
+                f"the compiled ticks' time {acc[_TIME]!r} is not MuJoCo's {data.time!r}"
+            )
+        # the co-worker
+        hm.pos = cw[0:3].tolist()
+        hm.offset = cw[3:6].tolist()
+        if ci[_MODE] == REACH:
+            hm.factor = float(cw[_FACTOR])
+            hm.follower.tau = float(cw[_TAU])
+        else:
+            hm.hold_t = float(cw[_HOLD_T])
+        if hm.noise_std_mps > 0:
+            hm._noise_k = int(ci[_NOISE_K])
+        hm.lamp = False
+        hm._resume.since = None
+        # the metrics
+        met = env.metrics
+        met.time_moving_s = float(acc[_T_MOVING])
+        met.min_separation_moving_m = float(acc[_MIN_MOVING])
+        met.episode_min_separation_person_m = float(acc[_PERSON])
+        step.min_separation_m = float(acc[_STEP_MIN])
+        f, g = met.fluency, step.fluency
+        (
+            f.total_s, f.robot_idle_s, f.human_idle_s, f.concurrent_s, f.functional_delay_s,
+            f.human_wait_s, g.total_s, g.robot_idle_s, g.human_idle_s, g.concurrent_s,
+            g.functional_delay_s, g.human_wait_s,
+        ) = acc[_FLU:_ARM_REACH].tolist()  # fmt: skip
+        # the partner history
+        partner = env.partner
+        partner._tick = int(ai[_P_TICK])
+        partner._was_stopped = False
+        for k in range(n_samples):
+            partner._last = self.samples[k].tolist()
+            partner._ring.append(partner._last)
+        booked = ticks - (why == AFTER_LAST)
+        if why != AFTER_LAST:
+            partner._time = float(acc[_TIME])  # else the last tick's record sets it
+        if booked:
+            last = self.last.tolist()
+            hand, hand_v = last[_HAND : _HAND + 3], last[_HAND_V : _HAND_V + 3]
+            position, velocity = np.array(hand), np.array(hand_v)
+            env.tracker.reading = (position, velocity)
+            cell._hand_list = hand
+            cell._arm_stale = True
+            if not cell._effector:
+                cell.sensing._have_prev = True
+            if why != AFTER_LAST:
+                decision = cell._whole_decision(
+                    last[_VALUE], last[_THRESHOLD], int(self.lasti[_RI]), int(self.lasti[_HI])
+                )
+                env._last_tick = cell._ticked(
+                    last[_T0], last[_SPEED], False, MonitorEvent.NONE, decision,
+                    last[_TCP : _TCP + 3], last[_TCP_V : _TCP_V + 3], hand, self.body.copy(),
+                )  # fmt: skip
+
+    def _finish_last(self, step):
+        """The run's last tick, done in the kernel up to the cell's result: the cell's, the
+        tracker's and the env's bookkeeping of it, as the env's own tick does them."""
+        from ttc_gym.humans.base import HumanStep
+
+        env = self.env
+        hm, cell = env.human_model, env.cell
+        last, lasti = self.last.tolist(), self.lasti.tolist()
+        hand, hand_v = last[_HAND : _HAND + 3], last[_HAND_V : _HAND_V + 3]
+        hs = HumanStep(
+            np.array(hand), np.array(hand_v), -1, False, hm.target, bool(lasti[_ACTIVE]),
+            bool(lasti[_WAITING]), "",
+        )  # fmt: skip
+        p, _ = env.tracker.read(hs.position, hs.velocity)
+        cell._hand_list = hand
+        cell._arm_stale = True
+        r = (
+            lasti[_OUTCOME], self.body.copy(), *last[_TCP : _TCP + 3], *last[_TCP_V : _TCP_V + 3],
+            last[_VALUE], last[_THRESHOLD], lasti[_RI], lasti[_HI], bool(lasti[_STOPPED]),
+            bool(lasti[_PEND]), lasti[_EVENT], last[_SPEED], lasti[_LAMP_OUT],
+        )  # fmt: skip
+        t = cell._tick_rest(r, last[_T0], hand, hand, hand_v, True, cell._arm_reach)
+        return env._record(t, hs, p, step)
+
+
+from ttc_gym.sim.cell import Cell  # noqa: E402
+
+_CELL_TICK = Cell.tick
