@@ -7,8 +7,8 @@ Prints, all measured in this process:
 - decisions (env steps) per second and simulated seconds per wall second of a random planner
   at medium interaction with the reactive co-worker (the default), with MuJoCo's sleeping
   islands (the default) and without them, and with the open-loop ``coworker:blind``;
-- the human model's share of the tick: the time spent in its ``step`` (goal <= 10 %, set for a
-  166 us tick), and that time per tick;
+- the human model's share of the tick with every tick in Python: the time spent in its
+  ``step`` (goal <= 10 %, set for a 166 us tick), and that time per tick;
 - the raw physics of the same episode: the very commands of the timed ticks (servo targets,
   mocap poses, weld switches, the human's token placements) replayed with bare ``mj_step``,
   and the ratio of the env's time to it (goal <= 1.3x, as for the cell's tick); and the same
@@ -16,11 +16,15 @@ Prints, all measured in this process:
   the physics itself costs more inside the env, the interpreter's work between the calls
   leaving MuJoCo's data colder in the caches; and the cell's compiled tick's calls (the
   physics, the TCP, the shield and Algorithm 1, the controller, the separations) timed inside
-  the env's ticks against the same bare replay;
+  the env's ticks against the same bare replay; the env's tick as a user gets it (runs of
+  ordinary ticks in one compiled call, :mod:`ttc_gym.envs.tick_loop`; the share of the ticks
+  in them) and with every tick in Python around the cell's compiled tick (the same states);
 - the same with ``substeps=5``, the 2 ms physics of the results recorded before the 5 ms and
   the 10 ms defaults, and the default's speed against it;
 - the env with the cell's compiled tick (:mod:`ttc_gym.sim.compiled_tick`) against the same
   env on the cell's Python tick, in alternating pairs of rounds;
+- the env's compiled runs of ordinary ticks against a compiled call a tick
+  (``TrayCollabEnv.tick_loop``), in alternating pairs of rounds;
 - Gymnasium's ``Pusher-v5`` measured alongside: its step against its ``frame_skip`` bare
   ``mj_step`` calls (Gymnasium's own MuJoCo overhead, for scale);
 - the throughput of ``gym.make_vec(..., vectorization_mode="async")`` with 1, 2 and 4 envs,
@@ -176,14 +180,15 @@ def env_vs_raw(
     (its compiled tick where available). The round that records the commands for the bare
     replay times that tick's compiled calls inside the ticks (where compiled); a further round
     on the Python tick times its physics calls (the same states, bit for bit)."""
-    env = _Recording(
-        shield=shield, interaction="medium", sleep=sleep, human=human, substeps=substeps
-    )
+    kwargs = dict(shield=shield, interaction="medium", sleep=sleep, human=human, substeps=substeps)
+    env = _Recording(**kwargs)  # every tick in Python (it records them)
+    plain = TrayCollabEnv(**kwargs)  # as a user gets it: runs of ordinary ticks compiled
     cell = env.cell
     timed_path = cell.compiled
     timed = env.human_model = _TimedHuman(env.human_model)
     m = env.model
-    best_env = best_raw = float("inf")
+    best_env = best_raw = best_single = float("inf")
+    looped = 0.0  # the share of the ticks in compiled runs
     sim_s = wall_s = human_frac = 0.0
     in_env = []  # per round: the physics timed inside the env's ticks / the same ticks bare
     kernels_in_env = []  # per round: the compiled tick's calls inside the ticks / bare physics
@@ -196,8 +201,13 @@ def env_vs_raw(
         mujoco.mj_copyData(start, m, env.data)
         env.record = False
         timed.seconds = 0.0
-        wall, sim, _ = timed_decisions(env, RandomPlanner(r), decisions, r)  # timed, not recording
+        # timed, not recording: every tick in Python (the human model timed)
+        wall_single, sim, _ = timed_decisions(env, RandomPlanner(r), decisions, r)
         in_human = timed.seconds
+        before = plain._loop.ticks
+        wall, sim_plain, _ = timed_decisions(plain, RandomPlanner(r), decisions, r)
+        if sim_plain != sim:
+            raise RuntimeError("the env with compiled runs of ticks left the Python path's states")
         env.record = True
         env.tape = []
         kernels = _timing_kernels(cell)
@@ -217,6 +227,7 @@ def env_vs_raw(
             cell.compiled = timed_path
         ticks = sum(entry[0] is not None for entry in env.tape)
         per_tick_env = wall / ticks
+        best_single = min(best_single, wall_single / ticks)
         raw = mujoco.MjData(m)
         mujoco.mj_copyData(raw, m, start)
         t0 = time.perf_counter()
@@ -235,10 +246,15 @@ def env_vs_raw(
         in_env.append(physics.seconds / ticks / per_tick_raw)
         kernels_in_env.append(kernels.seconds / ticks / per_tick_raw)
         if per_tick_env < best_env:
-            best_env, sim_s, wall_s, human_frac = per_tick_env, sim, wall, in_human / wall
+            best_env, sim_s, wall_s = per_tick_env, sim, wall
+            human_frac, looped = in_human / wall_single, (plain._loop.ticks - before) / ticks
         best_raw = min(best_raw, per_tick_raw)
     env.close()
+    plain.close()
     return {
+        "single_tick_s": best_single,
+        "single_ratio": best_single / best_raw,
+        "looped_frac": looped,
         "decisions_per_s": decisions / wall_s,
         "sim_s_per_wall_s": sim_s / wall_s,
         "tick_s": best_env,
@@ -275,6 +291,30 @@ def compiled_against_python(
             env.cell.compiled = compiled
             wall, sim, _ = timed_decisions(env, RandomPlanner(seed), decisions, seed)
             rate[compiled] = sim / wall
+        ratios.append(rate[True] / rate[False])
+    env.close()
+    return {"ratios": ratios, "median": float(np.median(ratios))}
+
+
+def loop_against_single(
+    shield: str, decisions: int, pairs: int, seed: int | None = None
+) -> dict | None:
+    """As :func:`compiled_against_python`, for the env's compiled runs of ordinary ticks
+    (:mod:`ttc_gym.envs.tick_loop`) against a compiled call a tick (``tick_loop`` off); None
+    where the compiled tick is not available."""
+    env = TrayCollabEnv(shield=shield, interaction="medium")
+    if not env.tick_loop:
+        env.close()
+        return None
+    seed = 7 if seed is None else seed
+    timed_decisions(env, RandomPlanner(seed), 2, seed)  # warm: every kernel loaded
+    ratios = []
+    for k in range(pairs):
+        rate = {}
+        for loop in (True, False) if k % 2 else (False, True):
+            env.tick_loop = loop
+            wall, sim, _ = timed_decisions(env, RandomPlanner(seed), decisions, seed)
+            rate[loop] = sim / wall
         ratios.append(rate[True] / rate[False])
     env.close()
     return {"ratios": ratios, "median": float(np.median(ratios))}
@@ -398,6 +438,7 @@ def main(argv: list[str] | None = None) -> dict:
     blind = env_vs_raw(args.shield, args.decisions, args.repeat, human="coworker:blind", **run)
     fine = env_vs_raw(args.shield, args.decisions, args.repeat, substeps=OLD_SUBSTEPS, **run)
     pairs = compiled_against_python(args.shield, args.decisions, 2 * args.repeat + 1, args.seed)
+    loops = loop_against_single(args.shield, args.decisions, 2 * args.repeat + 1, args.seed)
     pusher = pusher_overhead(2000, args.repeat)
     rows = (
         ("reactive co-worker (default)", r),
@@ -426,8 +467,13 @@ def main(argv: list[str] | None = None) -> dict:
                 "perf_cell replays them back to back)"
             )
         print(
-            f"  the human model: {x['human_frac'] * 100:.1f} % of the wall time (goal <= 10 %), "
-            f"{x['human_frac'] * x['tick_s'] * 1e6:.1f} us a tick"
+            f"  {x['looped_frac'] * 100:.0f} % of the ticks in compiled runs of ordinary ticks "
+            f"(ttc_gym.envs.tick_loop); every tick in Python around the cell's compiled tick: "
+            f"{x['single_tick_s'] * 1e6:.0f} us, {x['single_ratio']:.2f}x the raw physics"
+        )
+        print(
+            f"  the human model, with every tick in Python: {x['human_frac'] * 100:.1f} % of the "
+            f"wall time (goal <= 10 %), {x['human_frac'] * x['single_tick_s'] * 1e6:.1f} us a tick"
         )
     print(
         f"sleep=True against sleep=False, same run: {awake['tick_s'] / r['tick_s']:.2f}x "
@@ -447,12 +493,18 @@ def main(argv: list[str] | None = None) -> dict:
             f"{pairs['median']:.2f}x the simulated seconds per wall second (median; pairs "
             f"{min(pairs['ratios']):.2f}-{max(pairs['ratios']):.2f}x)"
         )
+        print(
+            "runs of ordinary ticks in one compiled call against a call a tick "
+            f"(TrayCollabEnv.tick_loop), {len(loops['ratios'])} alternating pairs of rounds on "
+            f"one env: {loops['median']:.2f}x the simulated seconds per wall second (median; "
+            f"pairs {min(loops['ratios']):.2f}-{max(loops['ratios']):.2f}x)"
+        )
     else:
         print(f"the cell's compiled tick is not available here: {mjc.UNAVAILABLE_REASON}")
     print(f"Pusher-v5 step / its raw physics: {pusher:.2f}x")
     out = {
         **r, "pusher_ratio": pusher, "awake": awake, "blind": blind, "fine": fine,
-        "compiled_vs_python": pairs,
+        "compiled_vs_python": pairs, "loop_vs_single": loops,
     }  # fmt: skip
     if args.async_steps:
         (one, durations), (two, _) = (async_throughput(n, args.async_steps) for n in (1, 2))

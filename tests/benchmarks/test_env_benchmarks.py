@@ -20,7 +20,16 @@ def test_perf_env_reports_rates_and_ratios(capsys):
         assert 0.2 < x["physics_in_env_ratio"] < 10 and 0.2 < x["kernels_in_env_ratio"] < 10
     assert r["substeps"] == SimConfig().substeps and r["fine"]["substeps"] == 5
     out = capsys.readouterr().out
-    assert "Pusher-v5" in out and "the human model:" in out and "coworker:blind" in out
+    assert "Pusher-v5" in out and "the human model, with every tick" in out
+    assert "coworker:blind" in out
+    # the env as a user gets it against every tick in Python, both timed from the same seed
+    for x in (r, r["awake"], r["fine"]):
+        assert 0.5 < x["looped_frac"] < 1 and x["single_tick_s"] > 0
+        assert x["single_ratio"] == x["single_tick_s"] / x["raw_tick_s"]
+    assert r["blind"]["looped_frac"] == 0.0  # the open-loop co-worker ticks in Python
+    loops = r["loop_vs_single"]
+    assert len(loops["ratios"]) == 3 and loops["median"] == sorted(loops["ratios"])[1]
+    assert "runs of ordinary ticks in one compiled call against a call a tick" in out
     assert f"the default {SimConfig().substeps} substeps against 5, same run:" in out
     # the compiled tick against the cell's Python tick, in alternating pairs of rounds
     pairs = r["compiled_vs_python"]
