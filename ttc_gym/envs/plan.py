@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from ttc_gym.envs.metrics import StepTotals
 from ttc_gym.envs.task import Tray
-from ttc_gym.envs.tick_loop import AGAIN
+from ttc_gym.envs.tick_loop import AGAIN, SETTLED
 from ttc_gym.sim.cell import Cell, Tick
 
 __all__ = [
@@ -120,6 +120,7 @@ class PlanExecutor:
         self.max_episode_s, self.wait_s = max_episode_s, wait_s
         self.fetch_action = tray.n + 1 if fetch else None
         self.dt_s = cell.sim_cfg.dt_s
+        self.settled_s = 0.0
         self.run_ticks: Callable | None = None
         """Runs ordinary ticks in one compiled call, or None (the env's
         :class:`~ttc_gym.envs.tick_loop.TickLoop`: ``run``)."""
@@ -196,7 +197,8 @@ class PlanExecutor:
         end = float(data.time) + s.seconds if isinstance(s, Dwell) else None
         if isinstance(s, Until):
             end = s.time_s
-        is_move, settled_s = isinstance(s, Move), 0.0
+        is_move = isinstance(s, Move)
+        self.settled_s = 0.0  # at rest at the segment's end so far (a run of ticks adds to it)
         time_limit = self.max_episode_s - 1e-9
         watch = action if action < tray.n else -1  # the decision's compartment
         run_ticks, python_next = self.run_ticks, False
@@ -213,10 +215,12 @@ class PlanExecutor:
             if run_ticks is not None and not python_next:
                 # a run of ordinary ticks in one compiled call (each leaves every check here
                 # as it was), ended by one that needs Python: the checks first, then that tick
-                t = run_ticks(step, is_move, until, time_limit)
+                t = run_ticks(step, s.goal if is_move else None, until, time_limit)
                 if t is AGAIN:
                     python_next = True
                     continue
+                if t is SETTLED:
+                    return None
             python_next = False
             if t is None:
                 t = tick()
@@ -226,9 +230,12 @@ class PlanExecutor:
                 continue
             if is_move:
                 if controller.arrived:
-                    settled_s += self.dt_s
-                    err = t.tcp_m - s.goal
-                    if float(err @ err) < SETTLE_TOL_M**2 or settled_s > SETTLE_MAX_S:
+                    self.settled_s += self.dt_s
+                    # the squared distance summed in this order (a run of ticks sums it so)
+                    g, (ex, ey, ez) = s.goal, t.tcp_m.tolist()
+                    ex, ey, ez = ex - float(g[0]), ey - float(g[1]), ez - float(g[2])
+                    close = ex * ex + ey * ey + ez * ez < SETTLE_TOL_M**2
+                    if close or self.settled_s > SETTLE_MAX_S:
                         return None
             elif float(data.time) >= end - 1e-9:
                 return None

@@ -49,10 +49,10 @@ _PATH = CELL_ARRAYS.index("path")
 _SEPS = CELL_ARRAYS.index("seps")
 
 # why a run ended (run_ticks' second result)
-NOT_ORDINARY, AFTER_LAST, TIME_UP, FULL = 0, 1, 2, 3
+NOT_ORDINARY, AFTER_LAST, TIME_UP, FULL, MOVE_DONE = 0, 1, 2, 3, 4
 """The next tick needs Python; the last tick run needs Python after it (returned undone: the
 caller completes it); the time limit is reached (the caller's checks end the decision); the
-run reached its length."""
+run reached its length; the move settled at its goal (the plan's step is done)."""
 
 # cw: the co-worker's numbers
 _POS, _OFF, _FACTOR, _GOAL, _TAU, _LEN, _DUR, _DT = 0, 3, 6, 7, 8, 9, 10, 11
@@ -64,8 +64,17 @@ _CI = 8
 REACH, HOLD = 1, 2
 # acc: the env's numbers
 _TIME, _STEP, _LIMIT, _END, _MOVING, _TICK_S, _T_MOVING, _MIN_MOVING, _STEP_MIN = range(9)
-_PERSON, _FLU, _STEP_FLU, _ARM_REACH = 9, 10, 16, 22
-_ACC = 23
+_PERSON, _FLU, _STEP_FLU, _ARM_REACH, _SETTLED, _GOAL_P, _TOL2, _SETTLE_MAX = (
+    9,
+    10,
+    16,
+    22,
+    23,
+    24,
+    27,
+    28,
+)
+_ACC = 29
 # ai: its flags
 _IS_MOVE, _BUSY, _PENDING, _HAVE_PREV, _LAMP, _P_TICK, _N, _SAMPLE = range(8)
 _AI = 8
@@ -216,10 +225,14 @@ def _run(whole, tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, sa
             outcome == DONE and r[14] == EVENT_NONE and not r[12] and r[13] == (ai[_PENDING] != 0)
             and r[16] == ai[_LAMP] and sep > 0.0 and arm > 0.0
         )  # fmt: skip
+        settled = False
         if plain:
             if ai[_IS_MOVE]:
-                length_left = path[1] - path[0]
-                plain = not (length_left <= 1e-9 and path[2] == 0.0)  # not arrived
+                if path[1] - path[0] <= 1e-9 and path[2] == 0.0:  # arrived: the plan's check
+                    acc[_SETTLED] += dt
+                    ex, ey, ez = px - acc[_GOAL_P], py - acc[_GOAL_P + 1], pz - acc[_GOAL_P + 2]
+                    close = ex * ex + ey * ey + ez * ez < acc[_TOL2]
+                    settled = close or acc[_SETTLED] > acc[_SETTLE_MAX]
             else:
                 plain = not (after >= acc[_END] - 1e-9)
         if not plain:  # the caller completes this tick
@@ -262,6 +275,8 @@ def _run(whole, tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, sa
         last[_VALUE], last[_THRESHOLD], last[_SPEED], last[_T0] = r[8], r[9], r[15], t
         lasti[_RI], lasti[_HI] = r[10], r[11]
         body[:, :] = r[1]
+        if settled:
+            return n + 1, MOVE_DONE, n_samples
     return ai[_N], FULL, n_samples
 
 
@@ -341,6 +356,8 @@ _LAMP_CODES = {"clear": 0, "warning": 1, "stopped": 2}
 AGAIN = object()
 """What :meth:`TickLoop.run` returns when it ran ticks and ended before one that needs Python:
 the caller's checks come first, then a tick in Python."""
+SETTLED = object()
+"""What :meth:`TickLoop.run` returns when its last tick settled the move at its goal."""
 
 
 class TickLoop:
@@ -360,6 +377,9 @@ class TickLoop:
         self._no_noise = np.zeros((0, 3))
         self._one = np.zeros(1)
         self._no_path = np.zeros((2, 3))
+        from ttc_gym.envs import plan  # (which imports this module)
+
+        self._settle = (plan.SETTLE_TOL_M**2, plan.SETTLE_MAX_S)
         self.ticks = 0
         """The ticks run in compiled runs so far (for benchmarks and tests)."""
 
@@ -384,11 +404,14 @@ class TickLoop:
         whole = cell._whole_tick(cell.monitor)
         return whole if type(whole) is partial else None  # not a benchmark's timed stand-in
 
-    def run(self, step, is_move: bool, end: float, time_limit: float):
-        """Run ordinary ticks. Returns the last tick (:class:`~ttc_gym.sim.tick.Tick`) when
+    def run(self, step, goal, end: float, time_limit: float):
+        """Run ordinary ticks of a move to ``goal`` (m; None: a wait until ``end``, s) before
+        ``time_limit`` (s). Returns the last tick (:class:`~ttc_gym.sim.tick.Tick`) when
         the run ended on one whose aftermath needs Python (completed here, as the env's own
-        tick would); :data:`AGAIN` when it ran ticks and the next needs Python or the time is
-        up; None when it ran none (the caller ticks in Python)."""
+        tick would); :data:`SETTLED` when its last tick settled the move (the plan's
+        ``settled_s`` advanced as its own check does); :data:`AGAIN` when it ran ticks and the
+        next needs Python or the time is up; None when it ran none (the caller ticks in
+        Python)."""
         whole = self._eligible()
         if whole is None:
             return None
@@ -432,13 +455,16 @@ class TickLoop:
             met.episode_min_separation_person_m,
         )  # fmt: skip
         f, g = met.fluency, step.fluency
+        if goal is not None:
+            acc[_GOAL_P : _GOAL_P + 3] = (float(goal[0]), float(goal[1]), float(goal[2]))
+        acc[_SETTLED], acc[_TOL2], acc[_SETTLE_MAX] = env.plan.settled_s, *self._settle
         acc[_FLU : _ARM_REACH + 1] = (
             f.total_s, f.robot_idle_s, f.human_idle_s, f.concurrent_s, f.functional_delay_s,
             f.human_wait_s, g.total_s, g.robot_idle_s, g.human_idle_s, g.concurrent_s,
             g.functional_delay_s, g.human_wait_s, cell._arm_reach,
         )  # fmt: skip
         ai[:] = (
-            is_move, env.plan.busy, mon._resume_pending,
+            goal is not None, env.plan.busy, mon._resume_pending,
             cell._effector or cell.sensing._have_prev, _LAMP_CODES[cell.lamp], partner._tick,
             self.max_ticks, SAMPLE_TICKS,
         )  # fmt: skip
@@ -450,6 +476,8 @@ class TickLoop:
             return None
         self.ticks += ticks
         self._write_back(step, ticks, why, n_samples, item)
+        if why == MOVE_DONE:
+            return SETTLED
         if why != AFTER_LAST:
             return AGAIN
         return self._finish_last(step)
@@ -475,6 +503,7 @@ class TickLoop:
             hm._noise_k = int(ci[_NOISE_K])
         hm.lamp = False
         hm._resume.since = None
+        env.plan.settled_s = float(acc[_SETTLED])
         # the metrics
         met = env.metrics
         met.time_moving_s = float(acc[_T_MOVING])
