@@ -29,11 +29,10 @@ Python.
 from __future__ import annotations
 
 import math
-import warnings
+import types
 from functools import partial
 
 import numpy as np
-from numba.core.errors import NumbaExperimentalFeatureWarning
 
 from ttc_gym.envs.partner import SAMPLE_TICKS
 from ttc_gym.humans.reactive import RAMP_S, ReactiveCoWorker
@@ -171,6 +170,14 @@ def coworker_tick(cw, ci, pts, cum, noise, t):
 
 
 @_jit
+def _copy_rows(src, dst):
+    """``dst[:, :] = src`` for two (n, 3) arrays (written out: a slice assignment compiles its
+    shape checks and their error, about 0.7 s)."""
+    for i in range(dst.shape[0]):
+        dst[i, 0], dst[i, 1], dst[i, 2] = src[i, 0], src[i, 1], src[i, 2]
+
+
+@_jit
 def _fluency(acc, at, busy, active, waiting, dt):
     """:meth:`~ttc_gym.envs.metrics.Fluency.record` on acc[at:at + 6]: total, robot idle,
     human idle, concurrent, functional delay, human wait."""
@@ -189,8 +196,10 @@ def _fluency(acc, at, busy, active, waiting, dt):
         acc[at + 5] += dt
 
 
-@_jit
-def _run(whole, tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
+_WHOLE_TICK = None  # each entry's own (_entry)
+
+
+def _run(tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
     """Up to ``ai[_N]`` ordinary ticks (module docstring) through the cell's whole tick
     ``whole`` (an entry of :data:`~ttc_gym.sim.compiled_tick.WHOLE`, with its ``tab`` and
     ``iv``; :data:`RUN_TICKS` holds one kernel for each). Returns ``(ticks, why, n_samples)``:
@@ -208,7 +217,7 @@ def _run(whole, tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, sa
         ok, hx, hy, hz, hvx, hvy, hvz, active, waiting = coworker_tick(cw, ci, pts, cum, noise, t)
         if not ok:
             return n, NOT_ORDINARY, n_samples
-        r = whole(
+        r = _WHOLE_TICK(
             tab, iv, hx, hy, hz, True, hx, hy, hz, hvx, hvy, hvz, False, ai[_PENDING] != 0,
             ai[_HAVE_PREV] != 0, acc[_ARM_REACH],
         )  # fmt: skip
@@ -244,7 +253,7 @@ def _run(whole, tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, sa
             lasti[_OUTCOME], lasti[_RI], lasti[_HI] = outcome, r[10], r[11]
             lasti[_STOPPED], lasti[_PEND], lasti[_EVENT] = r[12], r[13], r[14]
             lasti[_LAMP_OUT], lasti[_ACTIVE], lasti[_WAITING] = r[16], active, waiting
-            body[:, :] = r[1]
+            _copy_rows(r[1], body)
             return n + 1, AFTER_LAST, n_samples
         # EpisodeMetrics.record: not stopped, no event, no contact
         moving = math.sqrt(vx * vx + vy * vy + vz * vz) > acc[_MOVING]
@@ -274,72 +283,27 @@ def _run(whole, tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, sa
         last[_TCP_V], last[_TCP_V + 1], last[_TCP_V + 2] = vx, vy, vz
         last[_VALUE], last[_THRESHOLD], last[_SPEED], last[_T0] = r[8], r[9], r[15], t
         lasti[_RI], lasti[_HI] = r[10], r[11]
-        body[:, :] = r[1]
+        _copy_rows(r[1], body)
         if settled:
             return n + 1, MOVE_DONE, n_samples
     return ai[_N], FULL, n_samples
 
 
-# one entry for each of the cell's whole ticks (compiled_tick.WHOLE), each with the arrays'
-# signature only: a kernel that takes a compiled function as an argument is not found in
-# Numba's cache by another process, and would compile again in each. Inside an entry, _run
-# takes its whole tick as an argument, which Numba calls an experimental feature (its
-# first-class functions) and warns of once as it compiles: the warning says nothing to a user
-warnings.filterwarnings(
-    "ignore", "First-class function type feature is experimental", NumbaExperimentalFeatureWarning
-)
-
-
-@_jit
-def ticks_ttc_pair(*a):
-    """:func:`run_ticks` with TTC on the effector pair."""
-    return _run(compiled_tick.whole_ttc_pair, *a)
-
-
-@_jit
-def ticks_iso_pair(*a):
-    """:func:`run_ticks` with ISO on the effector pair."""
-    return _run(compiled_tick.whole_iso_pair, *a)
-
-
-@_jit
-def ticks_fuzzy_iso_pair(*a):
-    """:func:`run_ticks` with Fuzzy ISO on the effector pair."""
-    return _run(compiled_tick.whole_fuzzy_iso_pair, *a)
-
-
-@_jit
-def ticks_none_pair(*a):
-    """:func:`run_ticks` with no shield on the effector pair."""
-    return _run(compiled_tick.whole_none_pair, *a)
-
-
-@_jit
-def ticks_ttc_sets(*a):
-    """:func:`run_ticks` with TTC on the whole-body sets."""
-    return _run(compiled_tick.whole_ttc_sets, *a)
-
-
-@_jit
-def ticks_iso_sets(*a):
-    """:func:`run_ticks` with ISO on the whole-body sets."""
-    return _run(compiled_tick.whole_iso_sets, *a)
-
-
-@_jit
-def ticks_fuzzy_iso_sets(*a):
-    """:func:`run_ticks` with Fuzzy ISO on the whole-body sets."""
-    return _run(compiled_tick.whole_fuzzy_iso_sets, *a)
+def _entry(name: str, whole):
+    """:func:`_run` compiled with ``whole`` as its whole tick: a copy of the function whose
+    global ``_WHOLE_TICK`` is ``whole``, named ``name`` (so that Numba caches each in files of
+    its own). One source for the seven entries; each calls its whole tick directly (a kernel
+    that took it as an argument would not be found in Numba's cache by another process, and
+    compiles for seconds more)."""
+    fn = types.FunctionType(_run.__code__, {**globals(), "_WHOLE_TICK": whole}, name)
+    fn.__qualname__, fn.__module__ = name, __name__
+    fn.__doc__ = f":func:`run_ticks` through :func:`~ttc_gym.sim.compiled_tick.{whole.__name__}`."
+    return _jit(fn)
 
 
 RUN_TICKS = {
-    compiled_tick.whole_ttc_pair: ticks_ttc_pair,
-    compiled_tick.whole_iso_pair: ticks_iso_pair,
-    compiled_tick.whole_fuzzy_iso_pair: ticks_fuzzy_iso_pair,
-    compiled_tick.whole_none_pair: ticks_none_pair,
-    compiled_tick.whole_ttc_sets: ticks_ttc_sets,
-    compiled_tick.whole_iso_sets: ticks_iso_sets,
-    compiled_tick.whole_fuzzy_iso_sets: ticks_fuzzy_iso_sets,
+    whole: _entry(f"ticks_{whole.__name__[len('whole_') :]}", whole)
+    for whole in compiled_tick.WHOLE.values()
 }
 """The run of ordinary ticks for each of the cell's whole ticks
 (:data:`~ttc_gym.sim.compiled_tick.WHOLE`)."""
