@@ -269,31 +269,37 @@ def env_vs_raw(
     }
 
 
-def compiled_against_python(
-    shield: str, decisions: int, pairs: int, seed: int | None = None
-) -> dict | None:
-    """The env's simulated seconds per wall second with the cell's compiled tick
-    (:mod:`ttc_gym.sim.compiled_tick`) against its Python tick: ``pairs`` pairs of rounds of
-    ``decisions`` decisions on one env, the two paths alternating (which goes first alternates
-    too), each round from the same seed (the two paths give the same states, bit for bit, so
-    both time the same stretch of episode). Returns each pair's ratio and their median, or None
-    where the compiled tick is not available."""
-    env = TrayCollabEnv(shield=shield, interaction="medium")
-    if not env.cell.compiled:
-        env.close()
-        return None
+def _alternating(env, switch, decisions: int, pairs: int, seed: int | None) -> dict:
+    """``pairs`` pairs of rounds of ``decisions`` decisions on ``env`` with ``switch(env,
+    True)`` and ``switch(env, False)`` alternating (which goes first alternates too), each
+    round from the same seed (both sides give the same states, bit for bit, so both time the
+    same stretch of episode): each pair's ratio of simulated seconds per wall second, True's
+    over False's, and their median."""
     seed = 7 if seed is None else seed
     timed_decisions(env, RandomPlanner(seed), 2, seed)  # warm: every kernel loaded
     ratios = []
     for k in range(pairs):
         rate = {}
-        for compiled in (True, False) if k % 2 else (False, True):
-            env.cell.compiled = compiled
+        for on in (True, False) if k % 2 else (False, True):
+            switch(env, on)
             wall, sim, _ = timed_decisions(env, RandomPlanner(seed), decisions, seed)
-            rate[compiled] = sim / wall
+            rate[on] = sim / wall
         ratios.append(rate[True] / rate[False])
     env.close()
     return {"ratios": ratios, "median": float(np.median(ratios))}
+
+
+def compiled_against_python(
+    shield: str, decisions: int, pairs: int, seed: int | None = None
+) -> dict | None:
+    """The env's simulated seconds per wall second with the cell's compiled tick
+    (:mod:`ttc_gym.sim.compiled_tick`) against its Python tick, in alternating pairs of rounds
+    on one env (:func:`_alternating`); None where the compiled tick is not available."""
+    env = TrayCollabEnv(shield=shield, interaction="medium")
+    if not env.cell.compiled:
+        env.close()
+        return None
+    return _alternating(env, _set_compiled, decisions, pairs, seed)
 
 
 def loop_against_single(
@@ -306,18 +312,15 @@ def loop_against_single(
     if not env.tick_loop:
         env.close()
         return None
-    seed = 7 if seed is None else seed
-    timed_decisions(env, RandomPlanner(seed), 2, seed)  # warm: every kernel loaded
-    ratios = []
-    for k in range(pairs):
-        rate = {}
-        for loop in (True, False) if k % 2 else (False, True):
-            env.tick_loop = loop
-            wall, sim, _ = timed_decisions(env, RandomPlanner(seed), decisions, seed)
-            rate[loop] = sim / wall
-        ratios.append(rate[True] / rate[False])
-    env.close()
-    return {"ratios": ratios, "median": float(np.median(ratios))}
+    return _alternating(env, _set_loop, decisions, pairs, seed)
+
+
+def _set_compiled(env, on: bool) -> None:
+    env.cell.compiled = on
+
+
+def _set_loop(env, on: bool) -> None:
+    env.tick_loop = on
 
 
 def pusher_overhead(steps: int, repeat: int) -> float:
