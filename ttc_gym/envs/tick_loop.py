@@ -35,6 +35,7 @@ from functools import partial
 import numpy as np
 
 from ttc_gym.envs.partner import SAMPLE_TICKS
+from ttc_gym.humans.base import HumanStep
 from ttc_gym.humans.reactive import RAMP_S, ReactiveCoWorker
 from ttc_gym.safety.monitor import MonitorEvent
 from ttc_gym.sim import compiled_tick
@@ -439,14 +440,14 @@ class TickLoop:
         if ticks == 0:
             return None
         self.ticks += ticks
-        self._write_back(step, ticks, why, n_samples, item)
+        self._write_back(step, ticks, why, n_samples)
         if why == MOVE_DONE:
             return SETTLED
         if why != AFTER_LAST:
             return AGAIN
         return self._finish_last(step)
 
-    def _write_back(self, step, ticks: int, why: int, n_samples: int, item) -> None:
+    def _write_back(self, step, ticks: int, why: int, n_samples: int) -> None:
         """The states after the run, into the env's objects."""
         env = self.env
         hm, cell, cw, ci, acc, ai = env.human_model, env.cell, self.cw, self.ci, self.acc, self.ai
@@ -511,8 +512,6 @@ class TickLoop:
     def _finish_last(self, step):
         """The run's last tick, done in the kernel up to the cell's result: the cell's, the
         tracker's and the env's bookkeeping of it, as the env's own tick does them."""
-        from ttc_gym.humans.base import HumanStep
-
         env = self.env
         hm, cell = env.human_model, env.cell
         last, lasti = self.last.tolist(), self.lasti.tolist()
