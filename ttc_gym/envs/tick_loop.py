@@ -29,7 +29,6 @@ Python.
 from __future__ import annotations
 
 import math
-import types
 from functools import partial
 
 import numpy as np
@@ -40,7 +39,7 @@ from ttc_gym.humans.reactive import RAMP_S, ReactiveCoWorker
 from ttc_gym.safety.monitor import MonitorEvent
 from ttc_gym.sim import compiled_tick
 from ttc_gym.sim.compiled_tick import CELL_ARRAYS, DONE, EVENT_NONE
-from ttc_gym.utils.jit import f8_1
+from ttc_gym.utils.jit import f8_1, specialize
 from ttc_gym.utils.jit import njit as _jit
 
 __all__ = ["TickLoop", "run_ticks"]
@@ -197,7 +196,7 @@ def _fluency(acc, at, busy, active, waiting, dt):
         acc[at + 5] += dt
 
 
-_WHOLE_TICK = None  # each entry's own (_entry)
+_WHOLE_TICK = None  # each entry's own (RUN_TICKS)
 
 
 def _run(tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
@@ -245,16 +244,18 @@ def _run(tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
                     settled = close or acc[_SETTLED] > acc[_SETTLE_MAX]
             else:
                 plain = not (after >= acc[_END] - 1e-9)
+        # the last tick run, for the env's record of it (or for the caller to complete)
+        last[_HAND], last[_HAND + 1], last[_HAND + 2] = hx, hy, hz
+        last[_HAND_V], last[_HAND_V + 1], last[_HAND_V + 2] = hvx, hvy, hvz
+        last[_TCP], last[_TCP + 1], last[_TCP + 2] = px, py, pz
+        last[_TCP_V], last[_TCP_V + 1], last[_TCP_V + 2] = vx, vy, vz
+        last[_VALUE], last[_THRESHOLD], last[_SPEED], last[_T0] = r[8], r[9], r[15], t
+        lasti[_RI], lasti[_HI] = r[10], r[11]
+        _copy_rows(r[1], body)
         if not plain:  # the caller completes this tick
-            last[_HAND], last[_HAND + 1], last[_HAND + 2] = hx, hy, hz
-            last[_HAND_V], last[_HAND_V + 1], last[_HAND_V + 2] = hvx, hvy, hvz
-            last[_TCP], last[_TCP + 1], last[_TCP + 2] = px, py, pz
-            last[_TCP_V], last[_TCP_V + 1], last[_TCP_V + 2] = vx, vy, vz
-            last[_VALUE], last[_THRESHOLD], last[_SPEED], last[_T0] = r[8], r[9], r[15], t
-            lasti[_OUTCOME], lasti[_RI], lasti[_HI] = outcome, r[10], r[11]
+            lasti[_OUTCOME] = outcome
             lasti[_STOPPED], lasti[_PEND], lasti[_EVENT] = r[12], r[13], r[14]
             lasti[_LAMP_OUT], lasti[_ACTIVE], lasti[_WAITING] = r[16], active, waiting
-            _copy_rows(r[1], body)
             return n + 1, AFTER_LAST, n_samples
         # EpisodeMetrics.record: not stopped, no event, no contact
         moving = math.sqrt(vx * vx + vy * vy + vz * vz) > acc[_MOVING]
@@ -277,37 +278,23 @@ def _run(tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
             ai[_P_TICK] = 0
             samples[n_samples, 0], samples[n_samples, 1], samples[n_samples, 2] = hx, hy, hz
             n_samples += 1
-        # the last tick run, for the env's record of it
-        last[_HAND], last[_HAND + 1], last[_HAND + 2] = hx, hy, hz
-        last[_HAND_V], last[_HAND_V + 1], last[_HAND_V + 2] = hvx, hvy, hvz
-        last[_TCP], last[_TCP + 1], last[_TCP + 2] = px, py, pz
-        last[_TCP_V], last[_TCP_V + 1], last[_TCP_V + 2] = vx, vy, vz
-        last[_VALUE], last[_THRESHOLD], last[_SPEED], last[_T0] = r[8], r[9], r[15], t
-        lasti[_RI], lasti[_HI] = r[10], r[11]
-        _copy_rows(r[1], body)
         if settled:
             return n + 1, MOVE_DONE, n_samples
     return ai[_N], FULL, n_samples
 
 
-def _entry(name: str, whole):
-    """:func:`_run` compiled with ``whole`` as its whole tick: a copy of the function whose
-    global ``_WHOLE_TICK`` is ``whole``, named ``name`` (so that Numba caches each in files of
-    its own). One source for the seven entries; each calls its whole tick directly (a kernel
-    that took it as an argument would not be found in Numba's cache by another process, and
-    compiles for seconds more)."""
-    fn = types.FunctionType(_run.__code__, {**globals(), "_WHOLE_TICK": whole}, name)
-    fn.__qualname__, fn.__module__ = name, __name__
-    fn.__doc__ = f":func:`run_ticks` through :func:`~ttc_gym.sim.compiled_tick.{whole.__name__}`."
-    return _jit(fn)
-
-
 RUN_TICKS = {
-    whole: _entry(f"ticks_{whole.__name__[len('whole_') :]}", whole)
+    whole: specialize(
+        _run,
+        f"ticks_{whole.__name__[len('whole_') :]}",
+        f":func:`run_ticks` through :func:`~ttc_gym.sim.compiled_tick.{whole.__name__}`.",
+        _WHOLE_TICK=whole,
+    )
     for whole in compiled_tick.WHOLE.values()
 }
 """The run of ordinary ticks for each of the cell's whole ticks
-(:data:`~ttc_gym.sim.compiled_tick.WHOLE`)."""
+(:data:`~ttc_gym.sim.compiled_tick.WHOLE`): :func:`_run` with its own whole tick
+(:func:`~ttc_gym.utils.jit.specialize`)."""
 
 
 def run_ticks(whole, tab, iv, *arrays):

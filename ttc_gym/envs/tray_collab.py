@@ -286,9 +286,9 @@ class TrayCollabEnv(gym.Env):
         )  # fmt: skip
         self._ready_q = _ready_pose(self.cell_cfg, self.cell.sim_cfg)
         self.partner = PartnerHistory(self.compartments, self.dt_s)
+        """The partner's last seconds as the robot senses them (the ``partner_*`` elements)."""
         self._loop = TickLoop(self, TrayCollabEnv._tick)
         self.plan.run_ticks = self._loop.run
-        """The partner's last seconds as the robot senses them (the ``partner_*`` elements)."""
 
     @property
     def tick_loop(self) -> bool:

@@ -55,7 +55,7 @@ from ttc_gym.sim.kernels import (
     whole_body_sets,
 )
 from ttc_gym.sim.mjc import AVAILABLE, mj_jacSite, mj_step, mj_step1, mj_step2
-from ttc_gym.utils.jit import f8_1, f8_2, f8_3, i8_1, i8_2
+from ttc_gym.utils.jit import f8_1, f8_2, f8_3, i8_1, i8_2, specialize
 from ttc_gym.utils.jit import njit as _jit
 
 __all__ = [
@@ -535,73 +535,42 @@ def _finished(
 _NOT_DECIDED = (-1, math.nan, math.nan)
 
 
-@_jit
-def whole_ttc_pair(tab, iv, *a):
-    """The whole tick in one call (:data:`WHOLE`): TTC, effector pair."""
-    b = _pair_begin(tab, iv, *a)
-    r = _decided(tab, iv, b, _ttc(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
+_BEGIN = _CRITERION = _DISABLED = None  # each entry's own (WHOLE)
+
+
+def _whole(tab, iv, *a):
+    """The whole tick in one call: the first half (``_BEGIN``: the effector pair's or the
+    sets'), the criterion ``_CRITERION``, Algorithm 1 (never stopping where ``_DISABLED``),
+    the second half; one copy for each entry of :data:`WHOLE`."""
+    b = _BEGIN(tab, iv, *a)
+    decision = _CRITERION(*_criterion(tab, b)) if b[0] else _NOT_DECIDED
+    r = _decided(tab, iv, b, decision, _DISABLED, *a)
     return _finished(tab, iv, r, *a)
 
 
-@_jit
-def whole_iso_pair(tab, iv, *a):
-    """:data:`WHOLE`: ISO, effector pair."""
-    b = _pair_begin(tab, iv, *a)
-    r = _decided(tab, iv, b, _iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
-    return _finished(tab, iv, r, *a)
+_NAMES = {KIND_TTC: "ttc", KIND_ISO: "iso", KIND_FUZZY_ISO: "fuzzy_iso", KIND_NONE: "none"}
+_LABELS = {KIND_TTC: "TTC", KIND_ISO: "ISO", KIND_FUZZY_ISO: "Fuzzy ISO", KIND_NONE: "no shield"}
 
 
-@_jit
-def whole_fuzzy_iso_pair(tab, iv, *a):
-    """:data:`WHOLE`: Fuzzy ISO, effector pair."""
-    b = _pair_begin(tab, iv, *a)
-    decision = _fuzzy_iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED
-    r = _decided(tab, iv, b, decision, False, *a)
-    return _finished(tab, iv, r, *a)
-
-
-@_jit
-def whole_none_pair(tab, iv, *a):
-    """:data:`WHOLE`: no shield (it never stops), effector pair."""
-    b = _pair_begin(tab, iv, *a)
-    r = _decided(tab, iv, b, _none(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, True, *a)
-    return _finished(tab, iv, r, *a)
-
-
-@_jit
-def whole_ttc_sets(tab, iv, *a):
-    """:data:`WHOLE`: TTC, whole-body sets."""
-    b = _sets_begin(tab, iv, *a)
-    r = _decided(tab, iv, b, _ttc(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
-    return _finished(tab, iv, r, *a)
-
-
-@_jit
-def whole_iso_sets(tab, iv, *a):
-    """:data:`WHOLE`: ISO, whole-body sets."""
-    b = _sets_begin(tab, iv, *a)
-    r = _decided(tab, iv, b, _iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED, False, *a)
-    return _finished(tab, iv, r, *a)
-
-
-@_jit
-def whole_fuzzy_iso_sets(tab, iv, *a):
-    """:data:`WHOLE`: Fuzzy ISO, whole-body sets."""
-    b = _sets_begin(tab, iv, *a)
-    decision = _fuzzy_iso(*_criterion(tab, b)) if b[0] else _NOT_DECIDED
-    r = _decided(tab, iv, b, decision, False, *a)
-    return _finished(tab, iv, r, *a)
+def _entry(kind: int, sets: bool):
+    where = "sets" if sets else "pair"
+    return specialize(
+        _whole,
+        f"whole_{_NAMES[kind]}_{where}",
+        f":data:`WHOLE`: {_LABELS[kind]}, {'whole-body sets' if sets else 'effector pair'}.",
+        _BEGIN=_sets_begin if sets else _pair_begin,
+        _CRITERION=CRITERIA[kind],
+        _DISABLED=kind == KIND_NONE,
+    )
 
 
 WHOLE = {
-    (KIND_TTC, False): whole_ttc_pair,
-    (KIND_ISO, False): whole_iso_pair,
-    (KIND_FUZZY_ISO, False): whole_fuzzy_iso_pair,
-    (KIND_NONE, False): whole_none_pair,
-    (KIND_TTC, True): whole_ttc_sets,
-    (KIND_ISO, True): whole_iso_sets,
-    (KIND_FUZZY_ISO, True): whole_fuzzy_iso_sets,
-}
+    (kind, sets): _entry(kind, sets)
+    for kind, sets in (
+        (KIND_TTC, False), (KIND_ISO, False), (KIND_FUZZY_ISO, False), (KIND_NONE, False),
+        (KIND_TTC, True), (KIND_ISO, True), (KIND_FUZZY_ISO, True),
+    )
+}  # fmt: skip
 """The whole tick in one call, for each kind of shield on the effector pair or (True) the
 whole-body sets: :func:`begin`; the shield's decision (:data:`CRITERIA`) on the TCP (the
 effector pair) or on the robot's spheres and the person's arm (the whole body:

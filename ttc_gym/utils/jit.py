@@ -23,6 +23,7 @@ import functools
 import hashlib
 import os
 from pathlib import Path
+from types import FunctionType
 
 import numba
 import numpy as np
@@ -30,7 +31,9 @@ from numba import types
 from numba.core import caching
 from numba.extending import intrinsic
 
-__all__ = ["KERNEL_FILES", "array_table", "f8_1", "f8_2", "f8_3", "i8_1", "i8_2", "njit"]
+__all__ = [
+    "KERNEL_FILES", "array_table", "f8_1", "f8_2", "f8_3", "i8_1", "i8_2", "njit", "specialize",
+]  # fmt: skip
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 KERNEL_FILES: tuple[Path, ...] = tuple(
@@ -109,6 +112,18 @@ def njit(fn):
     with contextlib.suppress(RuntimeError):
         dispatcher._cache = _KernelCache(fn)
     return dispatcher
+
+
+def specialize(fn, name: str, doc: str, **constants):
+    """:func:`njit` of a copy of the plain function ``fn`` in which the module globals named
+    in ``constants`` are those values (Numba takes globals as compile-time constants, so each
+    copy calls its own kernels directly), named ``name`` so that Numba caches each copy in
+    files of its own. One source for entries that differ only in what they call (a kernel
+    that took the callee as an argument would not be found in Numba's cache by another
+    process). Call it once the module's globals that ``fn`` uses are all defined."""
+    copy = FunctionType(fn.__code__, {**fn.__globals__, **constants}, name, fn.__defaults__)
+    copy.__qualname__, copy.__module__, copy.__doc__ = name, fn.__module__, doc
+    return njit(copy)
 
 
 def array_table(*arrays: np.ndarray) -> np.ndarray:
