@@ -4,7 +4,7 @@ their shapes, and writes through to them; anything else is refused by name."""
 import numpy as np
 import pytest
 
-from ttc_gym.utils.jit import array_table, f8_1, f8_2, f8_3, i8_1, i8_2, njit
+from ttc_gym.utils.jit import array_table, f8_1, f8_2, f8_3, i8_1, i8_2, njit, specialize
 
 
 @njit
@@ -16,6 +16,37 @@ def _touch(table):
     b[1, 2] = -b[1, 2]
     c[1, 0, 3] = 7.5
     return a.shape[0], b.shape[0] * 10 + b.shape[1], c.shape[2], i.sum(), j[1, 0]
+
+
+_GIVEN = None  # each specialized copy's own
+
+
+def _twice_the_callee(x):
+    return 2.0 * _GIVEN(x)
+
+
+@njit
+def _plus_one(x):
+    return x + 1.0
+
+
+@njit
+def _squared(x):
+    return x * x
+
+
+def test_specialized_copies_call_their_own_kernels_and_are_named_so():
+    """One source, two entries: each calls the kernel it was given (not the module's global),
+    and carries its own name (its own cache files) and docstring; the source is untouched."""
+    up = specialize(_twice_the_callee, "twice_plus_one", "2 (x + 1).", _GIVEN=_plus_one)
+    sq = specialize(_twice_the_callee, "twice_squared", "2 x^2.", _GIVEN=_squared)
+    assert up(3.0) == 8.0 and sq(3.0) == 18.0
+    assert (up.py_func.__name__, up.py_func.__qualname__, up.__doc__) == (
+        "twice_plus_one",
+        "twice_plus_one",
+        "2 (x + 1).",
+    )
+    assert sq.py_func.__qualname__ == "twice_squared" and _GIVEN is None
 
 
 def test_a_kernel_views_and_writes_the_arrays_the_table_names():
