@@ -71,6 +71,7 @@ def test_safety_and_utils_import_numpy_and_the_standard_library_only():
     assert roots(imports_of("ttc_gym/safety")) <= STDLIB_AND_NUMPY | {"ttc_gym"}
     allowed = STDLIB_AND_NUMPY | {"ttc_gym", "argparse", "os", "sys", "tempfile", "pathlib", "json"}
     allowed |= {"contextlib", "hashlib"}  # the kernels' cache stamp (utils/jit.py)
+    allowed |= {"types"}  # utils.jit.specialize copies a function (types.FunctionType)
     # the compiled kernels' njit (utils/jit.py, for humans/ and sim/) imports Numba, and the
     # safety core never imports it
     assert roots(imports_of("ttc_gym/utils")) - allowed <= {"importlib", "scipy", "numba"}
