@@ -143,9 +143,8 @@ def _cw(mode, **values):
     cw[tl._RAMP] = 0.1
     ci[tl._MODE] = mode
     for name, v in values.items():
-        (ci if name in ("_BLOCKED", "_LAPSE", "_WITHDRAW", "_SLOWED", "_NOISE_K") else cw)[
-            getattr(tl, name)
-        ] = v
+        flag = name in ("_BLOCKED", "_LAPSE", "_WITHDRAW", "_SLOWED", "_NOISE_K", "_COMPARTMENT")
+        (ci if flag else cw)[getattr(tl, name)] = v
     return cw, ci
 
 
@@ -177,9 +176,21 @@ def test_a_reach_tick_by_hand():
         (tl.REACH, dict(_TAU=0.3, _LEN=0.5, _DUR=1.0, _FACTOR=1.0, _STARTLE=0.0)),  # a startle
         (tl.REACH, dict(_TAU=0.3, _LEN=0.5, _DUR=1.0, _STD=0.1, _NOISE_K=0)),  # new noise
         (tl.HOLD, dict(_HOLD_T=0.29, _HOLD_S=0.3)),  # the hold ends
+        (tl.WAIT, dict(_WAITED=1.995, _COMPARTMENT=1)),  # out of patience: another compartment
+        (tl.WAIT, dict(_WAITED=0.5, _LOOK=0.0)),  # a look: the reach tries to start again
         (0, dict()),  # a reach that has not started
     ],
-    ids=["reach ends", "given up", "look", "startle", "noise block", "hold ends", "no path"],
+    ids=[
+        "reach ends",
+        "given up",
+        "look",
+        "startle",
+        "noise block",
+        "hold ends",
+        "patience",
+        "wait look",
+        "no path",
+    ],
 )
 def test_a_tick_that_needs_python_changes_nothing(mode, values):
     cw, ci = _cw(mode, **values)
@@ -203,3 +214,48 @@ def test_a_hold_tick_with_noise_by_hand():
     assert (hx, hy, hz) == (0.5 + o[0], 0.2 + o[1], 0.1 + o[2])
     assert (vx, vy, vz) == (0.2, -0.1, 0.05)
     assert ci[tl._NOISE_K] == 2 and cw[tl._HOLD_T] == 0.1 + 0.01
+
+
+def test_a_wait_tick_by_hand():
+    """Waiting for a free path (a reach with no path between two looks): the hand stays where
+    it is, the person waits and is not at work, and the wait adds a tick; for the feeder (not
+    a compartment) the wait goes on past the patience of PATIENCE_S."""
+    from ttc_gym.humans.reactive import PATIENCE_S
+
+    for waited, compartment in ((0.5, 1), (PATIENCE_S + 1.0, 0)):
+        cw, ci = _cw(tl.WAIT, _WAITED=waited, _COMPARTMENT=compartment)
+        cw[0:6] = (0.5, 0.2, 0.1, 0.0, 0.0, 0.0)
+        ok, hx, hy, hz, vx, vy, vz, active, waiting = tl.coworker_tick(
+            cw, ci, PTS, CUM, NO_NOISE, 0.0
+        )
+        assert ok and waiting and not active
+        assert (hx, hy, hz, vx, vy, vz) == (0.5, 0.2, 0.1, 0.0, 0.0, 0.0)
+        assert cw[tl._WAITED] == waited + 0.01
+
+
+def test_the_persons_looks_and_waits_are_in_runs():
+    """The person's look (Python's) begins a run instead of ending it, and the ticks of a wait
+    for a free path are run: only a few of an episode's ticks remain Python's (the stops, a
+    reach's start and end, a new block of noise), and a look was taken before a run."""
+    env = TrayCollabEnv(shield="ttc", interaction="high")
+    looks_in_runs = 0
+    run = env._loop.run
+
+    def counting(*args):
+        nonlocal looks_in_runs
+        before = env.human_model.looks
+        t = run(*args)
+        looks_in_runs += t is not None and env.human_model.looks > before
+        return t
+
+    env.plan.run_ticks = counting
+    pl = make_planner("nearest", env=env, seed=1)
+    obs, _ = env.reset(seed=1)
+    pl.reset(1)
+    done = False
+    while not done:
+        obs, _, term, trunc, _ = env.step(pl.act(obs, env.action_masks()))
+        done = term or trunc
+    ticks = round(env.data.time / env.dt_s)
+    assert looks_in_runs > 0.5 * env.human_model.looks
+    assert env._loop.ticks / ticks > 0.85

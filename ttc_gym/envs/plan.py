@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from ttc_gym.envs.metrics import StepTotals
 from ttc_gym.envs.task import Tray
-from ttc_gym.envs.tick_loop import AGAIN, SETTLED
+from ttc_gym.envs.tick_loop import AGAIN, LOOK, SETTLED
 from ttc_gym.sim.cell import Cell, Tick
 
 __all__ = [
@@ -218,6 +218,8 @@ class PlanExecutor:
                 t = run_ticks(step, s.goal if is_move else None, until, time_limit)
                 if t is AGAIN:
                     python_next = True
+                    continue
+                if t is LOOK:  # the next run begins with the person's look
                     continue
                 if t is SETTLED:
                     return None

@@ -8,7 +8,11 @@ runs of 9.5-10 ticks on average; the rest are the person's looks at the robot (e
 s), a reach that starts or ends, a stop and the ticks while stopped, the lamp changing, and the
 ticks after the TCP arrives. :func:`run_ticks` runs such a run in one call; the env's Python
 takes every other tick, and the last tick of a run wherever what follows it needs Python (an
-event of the monitor, the lamp, a contact, an arrival, the end of a wait).
+event of the monitor, the lamp, a contact, an arrival, the end of a wait). A run also takes a
+tick that begins with the person's look: the look is Python's
+(:meth:`~ttc_gym.humans.reactive.ReactiveCoWorker.perceive`, done before the run), the rest of
+the tick the run's where the look left the person on a path, holding, or waiting for a free
+path between two looks.
 
 Each step of a tick is the Python path's operation for operation, in its order (the
 co-worker's :meth:`~ttc_gym.humans.reactive.ReactiveCoWorker.step` on its path or holding, its
@@ -35,7 +39,7 @@ import numpy as np
 
 from ttc_gym.envs.partner import SAMPLE_TICKS
 from ttc_gym.humans.base import HumanStep
-from ttc_gym.humans.reactive import RAMP_S, ReactiveCoWorker
+from ttc_gym.humans.reactive import PATIENCE_S, RAMP_S, ReactiveCoWorker
 from ttc_gym.safety.monitor import MonitorEvent
 from ttc_gym.sim import compiled_tick
 from ttc_gym.sim.compiled_tick import CELL_ARRAYS, DONE, EVENT_NONE
@@ -48,19 +52,23 @@ _PATH = CELL_ARRAYS.index("path")
 _SEPS = CELL_ARRAYS.index("seps")
 
 # why a run ended (run_ticks' second result)
-NOT_ORDINARY, AFTER_LAST, TIME_UP, FULL, MOVE_DONE = 0, 1, 2, 3, 4
+NOT_ORDINARY, AFTER_LAST, TIME_UP, FULL, MOVE_DONE, LOOK_DUE = 0, 1, 2, 3, 4, 5
 """The next tick needs Python; the last tick run needs Python after it (returned undone: the
 caller completes it); the time limit is reached (the caller's checks end the decision); the
-run reached its length; the move settled at its goal (the plan's step is done)."""
+run reached its length; the move settled at its goal (the plan's step is done); the next tick
+begins with the person's look (Python's, then another run may take the tick)."""
 
 # cw: the co-worker's numbers
 _POS, _OFF, _FACTOR, _GOAL, _TAU, _LEN, _DUR, _DT = 0, 3, 6, 7, 8, 9, 10, 11
 _LOOK, _STARTLE, _HOLD_T, _HOLD_S, _STD, _LEAK, _FDT, _RAMP = 12, 13, 14, 15, 16, 17, 18, 19
-_CW = 20
+_WAITED = 20
+_CW = 21
 # ci: its flags
-_MODE, _BLOCKED, _LAPSE, _WITHDRAW, _SLOWED, _HOLD_ACTIVE, _NOISE_K, _TARGET = range(8)
+_MODE, _BLOCKED, _LAPSE, _WITHDRAW, _SLOWED, _HOLD_ACTIVE, _NOISE_K, _COMPARTMENT = range(8)
 _CI = 8
-REACH, HOLD = 1, 2
+REACH, HOLD, WAIT = 1, 2, 3
+"""The co-worker's modes a run takes: on its path, holding, and waiting for a free path (a reach
+with no path, between two looks)."""
 # acc: the env's numbers
 _TIME, _STEP, _LIMIT, _END, _MOVING, _TICK_S, _T_MOVING, _MIN_MOVING, _STEP_MIN = range(9)
 _PERSON, _FLU, _STEP_FLU, _ARM_REACH, _SETTLED, _GOAL_P, _TOL2, _SETTLE_MAX = (
@@ -90,7 +98,7 @@ def coworker_tick(cw, ci, pts, cum, noise, t):
     """The reactive co-worker's tick on its path or holding, where it is ordinary: ``(True,
     hand (3), velocity (3), active, waiting)`` with its state advanced, or ``(False, ...)`` with
     nothing changed where the tick needs its Python (a look, a startle, a reach that ends or is
-    given up, a hold that ends, a new block of noise)."""
+    given up, a hold that ends, a wait that runs out of patience, a new block of noise)."""
     z = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False)
     if t >= cw[_LOOK] - 1e-9 or t >= cw[_STARTLE]:
         return z
@@ -147,13 +155,22 @@ def coworker_tick(cw, ci, pts, cum, noise, t):
         px, py, pz = cw[_POS], cw[_POS + 1], cw[_POS + 2]
         vx, vy, vz = 0.0, 0.0, 0.0
         active, waiting = ci[_HOLD_ACTIVE] != 0, False
+    elif mode == WAIT:  # no free path: waiting in place until the next look tries again
+        waited = cw[_WAITED] + dt
+        if waited > PATIENCE_S and ci[_COMPARTMENT]:
+            return z
+        px, py, pz = cw[_POS], cw[_POS + 1], cw[_POS + 2]
+        vx, vy, vz = 0.0, 0.0, 0.0
+        active, waiting = False, True
     else:
         return z
     # committed: the tick is ordinary
     if mode == REACH:
         cw[_FACTOR], cw[_TAU] = factor, tau
-    else:
+    elif mode == HOLD:
         cw[_HOLD_T] = hold_t
+    else:
+        cw[_WAITED] = waited
     cw[_POS], cw[_POS + 1], cw[_POS + 2] = px, py, pz
     nx = ny = nz = 0.0
     if cw[_STD] > 0:
@@ -214,6 +231,8 @@ def _run(tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
         t = acc[_TIME]
         if t >= acc[_LIMIT]:
             return n, TIME_UP, n_samples
+        if n > 0 and t >= cw[_LOOK] - 1e-9 and t < cw[_STARTLE]:
+            return n, LOOK_DUE, n_samples
         ok, hx, hy, hz, hvx, hvy, hvz, active, waiting = coworker_tick(cw, ci, pts, cum, noise, t)
         if not ok:
             return n, NOT_ORDINARY, n_samples
@@ -310,6 +329,9 @@ AGAIN = object()
 the caller's checks come first, then a tick in Python."""
 SETTLED = object()
 """What :meth:`TickLoop.run` returns when its last tick settled the move at its goal."""
+LOOK = object()
+"""What :meth:`TickLoop.run` returns when it ran ticks and the next begins with the person's
+look: the caller's checks come first, then another run (which looks first)."""
 
 
 class TickLoop:
@@ -358,23 +380,33 @@ class TickLoop:
 
     def run(self, step, goal, end: float, time_limit: float):
         """Run ordinary ticks of a move to ``goal`` (m; None: a wait until ``end``, s) before
-        ``time_limit`` (s). Returns the last tick (:class:`~ttc_gym.sim.tick.Tick`) when
-        the run ended on one whose aftermath needs Python (completed here, as the env's own
-        tick would); :data:`SETTLED` when its last tick settled the move (the plan's
-        ``settled_s`` advanced as its own check does); :data:`AGAIN` when it ran ticks and the
-        next needs Python or the time is up; None when it ran none (the caller ticks in
-        Python)."""
+        ``time_limit`` (s). A look of the person's due now is taken first (Python's, as the
+        co-worker's step begins with it). Returns the last tick
+        (:class:`~ttc_gym.sim.tick.Tick`) when the run ended on one whose aftermath needs
+        Python (completed here, as the env's own tick would); :data:`SETTLED` when its last
+        tick settled the move (the plan's ``settled_s`` advanced as its own check does);
+        :data:`LOOK` when it ran ticks and the next begins with a look; :data:`AGAIN` when it
+        ran ticks and the next needs Python or the time is up; None when it ran none (the
+        caller ticks in Python)."""
         whole = self._eligible()
         if whole is None:
             return None
         env = self.env
         hm, cell = env.human_model, env.cell
+        if env.data.time >= hm.next_look - 1e-9:
+            # the tick's look, as the co-worker's step begins with it (Python's: it may
+            # replan, yield, withdraw or startle); the rest of the tick may be a run's
+            hm.perceive(env._world())
         item = hm.plan[0]
         follower = hm.follower
         cw, ci = self.cw, self.ci
-        if item[0] == "reach":
-            if follower is None:
+        if item[0] == "reach" and follower is None:
+            if hm.looks != hm.failed_look:  # a new look: the reach tries to start (Python)
                 return None
+            ci[_MODE] = WAIT
+            cw[_WAITED], ci[_COMPARTMENT] = hm.waited_s, item[2] == "compartment"
+            pts, cum = self._no_path, self._one
+        elif item[0] == "reach":
             ci[_MODE] = REACH
             pts, cum = follower._array, follower._cum
             cw[_TAU], cw[_LEN], cw[_DUR], cw[_FDT] = (
@@ -430,6 +462,8 @@ class TickLoop:
         self._write_back(step, ticks, why, n_samples)
         if why == MOVE_DONE:
             return SETTLED
+        if why == LOOK_DUE:
+            return LOOK
         if why != AFTER_LAST:
             return AGAIN
         return self._finish_last(step)
@@ -449,8 +483,11 @@ class TickLoop:
         if ci[_MODE] == REACH:
             hm.factor = float(cw[_FACTOR])
             hm.follower.tau = float(cw[_TAU])
-        else:
+        elif ci[_MODE] == HOLD:
             hm.hold_t = float(cw[_HOLD_T])
+        else:
+            hm.waited_s = float(cw[_WAITED])
+            hm._event = ""
         if hm.noise_std_mps > 0:
             hm._noise_k = int(ci[_NOISE_K])
         hm.lamp = False

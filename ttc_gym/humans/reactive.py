@@ -491,15 +491,22 @@ class ReactiveCoWorker(HumanModel):
         gap = point_clearance(point, *self.bodies) - self.layout.hand_radius_m
         return GOAL_GAP_M <= gap < self.stop_gap
 
-    def step(self, world: WorldView) -> HumanStep:
-        dt, t = self.dt_s, world.time_s
-        event, filled, waiting = "", -1, False
+    def perceive(self, world: WorldView) -> None:
+        """The start of a tick: the lamp seen, and a look at the robot when one is due (every
+        ``correction_latency_s``). Done twice in a tick, the second does nothing: a run of
+        compiled ticks (:mod:`~ttc_gym.envs.tick_loop`) calls it before the tick it runs."""
         if world.robot_stopped and not self.lamp:
             self.stop_gap = world.separation_m
         self.lamp = world.robot_stopped
+        t = world.time_s
         if t >= self.next_look - 1e-9:
             self._look(world)
             self.next_look = t + self.person.correction_latency_s
+
+    def step(self, world: WorldView) -> HumanStep:
+        dt, t = self.dt_s, world.time_s
+        event, filled, waiting = "", -1, False
+        self.perceive(world)
         vel = [0.0, 0.0, 0.0]
         item = self.plan[0]
         if self.startle is not None or t >= self.startle_at:
