@@ -143,7 +143,7 @@ def _cw(mode, **values):
     cw[tl._RAMP] = 0.1
     ci[tl._MODE] = mode
     for name, v in values.items():
-        flag = name in ("_BLOCKED", "_LAPSE", "_WITHDRAW", "_SLOWED", "_NOISE_K", "_COMPARTMENT")
+        flag = name in ("_BLOCKED", "_LAPSE", "_WITHDRAW", "_SLOWED", "_NOISE_K", "_KIND")
         (ci if flag else cw)[getattr(tl, name)] = v
     return cw, ci
 
@@ -176,7 +176,7 @@ def test_a_reach_tick_by_hand():
         (tl.REACH, dict(_TAU=0.3, _LEN=0.5, _DUR=1.0, _FACTOR=1.0, _STARTLE=0.0)),  # a startle
         (tl.REACH, dict(_TAU=0.3, _LEN=0.5, _DUR=1.0, _STD=0.1, _NOISE_K=0)),  # new noise
         (tl.HOLD, dict(_HOLD_T=0.29, _HOLD_S=0.3)),  # the hold ends
-        (tl.WAIT, dict(_WAITED=1.995, _COMPARTMENT=1)),  # out of patience: another compartment
+        (tl.WAIT, dict(_WAITED=1.995, _KIND=tl.KIND_COMPARTMENT)),  # out of patience: another compartment
         (tl.WAIT, dict(_WAITED=0.5, _LOOK=0.0)),  # a look: the reach tries to start again
         (0, dict()),  # a reach that has not started
     ],
@@ -223,7 +223,7 @@ def test_a_wait_tick_by_hand():
     from ttc_gym.humans.reactive import PATIENCE_S
 
     for waited, compartment in ((0.5, 1), (PATIENCE_S + 1.0, 0)):
-        cw, ci = _cw(tl.WAIT, _WAITED=waited, _COMPARTMENT=compartment)
+        cw, ci = _cw(tl.WAIT, _WAITED=waited, _KIND=compartment)
         cw[0:6] = (0.5, 0.2, 0.1, 0.0, 0.0, 0.0)
         ok, hx, hy, hz, vx, vy, vz, active, waiting = tl.coworker_tick(
             cw, ci, PTS, CUM, NO_NOISE, 0.0
@@ -234,9 +234,10 @@ def test_a_wait_tick_by_hand():
 
 
 def test_the_persons_looks_and_waits_are_in_runs():
-    """The person's look (Python's) begins a run instead of ending it, and the ticks of a wait
-    for a free path are run: only a few of an episode's ticks remain Python's (the stops, a
-    reach's start and end, a new block of noise), and a look was taken before a run."""
+    """The person's looks are taken in runs (in the kernel where they change only numbers,
+    else Python's before the run goes on), and the ticks of a wait for a free path are run:
+    only a few of an episode's ticks remain Python's (the stops, a reach's start and end, a
+    new block of noise)."""
     env = TrayCollabEnv(shield="ttc", interaction="high")
     looks_in_runs = 0
     run = env._loop.run
@@ -245,7 +246,8 @@ def test_the_persons_looks_and_waits_are_in_runs():
         nonlocal looks_in_runs
         before = env.human_model.looks
         t = run(*args)
-        looks_in_runs += t is not None and env.human_model.looks > before
+        if t is not None:
+            looks_in_runs += env.human_model.looks - before
         return t
 
     env.plan.run_ticks = counting
@@ -257,5 +259,5 @@ def test_the_persons_looks_and_waits_are_in_runs():
         obs, _, term, trunc, _ = env.step(pl.act(obs, env.action_masks()))
         done = term or trunc
     ticks = round(env.data.time / env.dt_s)
-    assert looks_in_runs > 0.5 * env.human_model.looks
+    assert looks_in_runs > 0.8 * env.human_model.looks
     assert env._loop.ticks / ticks > 0.85

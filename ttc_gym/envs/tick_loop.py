@@ -39,7 +39,16 @@ import numpy as np
 
 from ttc_gym.envs.partner import SAMPLE_TICKS
 from ttc_gym.humans.base import HumanStep
-from ttc_gym.humans.reactive import PATIENCE_S, RAMP_S, ReactiveCoWorker
+from ttc_gym.humans.kernels import look_at_spheres, polyline_clearance, robot_heading
+from ttc_gym.humans.reactive import (
+    LOOKAHEAD_S,
+    MOVING_MPS,
+    PATIENCE_S,
+    PAUSE_FRACTION,
+    RAMP_S,
+    STARTLE_RANGE_M,
+    ReactiveCoWorker,
+)
 from ttc_gym.safety.monitor import MonitorEvent
 from ttc_gym.sim import compiled_tick
 from ttc_gym.sim.compiled_tick import CELL_ARRAYS, DONE, EVENT_NONE
@@ -61,11 +70,17 @@ begins with the person's look (Python's, then another run may take the tick)."""
 # cw: the co-worker's numbers
 _POS, _OFF, _FACTOR, _GOAL, _TAU, _LEN, _DUR, _DT = 0, 3, 6, 7, 8, 9, 10, 11
 _LOOK, _STARTLE, _HOLD_T, _HOLD_S, _STD, _LEAK, _FDT, _RAMP = 12, 13, 14, 15, 16, 17, 18, 19
-_WAITED = 20
-_CW = 21
+_WAITED, _SEEN_T, _CAUTION, _COMFORT, _COMFORT_V, _GAIN, _LATENCY, _HAND_R = range(20, 28)
+_MARGIN, _PATH_CLEAR, _UX, _UY, _SEG_LEN, _ROBOT_V = range(28, 34)
+_CW = 34
 # ci: its flags
-_MODE, _BLOCKED, _LAPSE, _WITHDRAW, _SLOWED, _HOLD_ACTIVE, _NOISE_K, _COMPARTMENT = range(8)
-_CI = 8
+_MODE, _BLOCKED, _LAPSE, _WITHDRAW, _SLOWED, _HOLD_ACTIVE, _NOISE_K, _KIND = range(8)
+_LOOKS, _HAS_SEEN, _ENCOUNTER, _TARGET, _FILLED, _CONTENDED, _LOOKED = range(8, 15)
+_CI = 15
+KIND_NONE, KIND_COMPARTMENT, KIND_WITHDRAW, KIND_OTHER = 0, 1, 2, 3
+"""The kind of the plan's head as a look reads it: a hold, a reach for a compartment, a
+withdrawal, another reach (the feeder, the rest)."""
+NO_CONTENTION = -2  # ci[_CONTENDED] with no compartment contended (a target is >= -1)
 REACH, HOLD, WAIT = 1, 2, 3
 """The co-worker's modes a run takes: on its path, holding, and waiting for a free path (a reach
 with no path, between two looks)."""
@@ -91,6 +106,110 @@ _LAST = 16
 # lasti: its integers
 _OUTCOME, _RI, _HI, _STOPPED, _PEND, _EVENT, _LAMP_OUT, _ACTIVE, _WAITING = range(9)
 _LASTI = 9
+
+
+@_jit
+def _remaining(pts, cum, length, tau):
+    """:attr:`~ttc_gym.humans.paths.PathFollower.remaining`: the path ahead from the point at
+    phase ``tau`` (its ``at``), (j, 3)."""
+    u = tau if not (tau < 0.0) else 0.0
+    u = 1.0 if u > 1.0 else u
+    s = length * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+    k = cum.shape[0]
+    right = 0  # bisect_right(cum, s)
+    while right < k and not (s < cum[right]):
+        right += 1
+    i = right - 1
+    i = 0 if i < 0 else i
+    i = k - 2 if k - 2 < i else i
+    seg = cum[i + 1] - cum[i]
+    f = (s - cum[i]) / seg if seg > 1e-12 else 0.0
+    first = right if right < k - 1 else k - 1
+    rem = np.empty((k - first + 1, 3))
+    for j in range(3):
+        rem[0, j] = pts[i, j] + (pts[i + 1, j] - pts[i, j]) * f
+    for r in range(first, k):
+        for j in range(3):
+            rem[r - first + 1, j] = pts[r, j]
+    return rem
+
+
+@_jit
+def look_in_run(cw, ci, c, last, radii, comps, seen, both_out, bubble_out, bare_out, pts, cum, t):
+    """The person's look at the robot (:meth:`~ttc_gym.humans.reactive.ReactiveCoWorker._look`,
+    the robot not stopped, no startle under way) where it changes only numbers: its state
+    advanced and True, or False with nothing changed where the look needs Python (a
+    compartment filled meanwhile, a chance of a startle, giving way, the robot heading for
+    the person's compartment, no robot spheres, a wait's look). ``c``: the robot's spheres at
+    the last tick (its ``Tick.robot_spheres_m``), ``last``: that tick's numbers (its TCP)."""
+    mode, kind = ci[_MODE], ci[_KIND]
+    m = radii.shape[0]
+    if mode == WAIT or m == 0 or c.shape[0] != m:
+        return False
+    if kind == KIND_COMPARTMENT and ci[_FILLED]:
+        return False
+    fresh = ci[_HAS_SEEN] != 0 and t > cw[_SEEN_T]
+    o = _OFF
+    hand = np.empty(3)
+    hand[0], hand[1], hand[2] = cw[0] + cw[o], cw[1] + cw[o + 1], cw[2] + cw[o + 2]
+    gain = cw[_GAIN] if t < cw[_CAUTION] else 1.0
+    both, bubble, bare, robot_v, comfort, i, gap, _, _, _, closing = look_at_spheres(
+        c, seen if fresh else c, t - cw[_SEEN_T] if fresh else 0.0, radii, hand, cw[_HAND_R],
+        cw[_COMFORT], cw[_COMFORT_V], gain, MOVING_MPS, PAUSE_FRACTION, LOOKAHEAD_S,
+    )  # fmt: skip
+    encounter = ci[_ENCOUNTER] != 0
+    if gap > 1.5 * STARTLE_RANGE_M:
+        encounter = False
+    elif gap < STARTLE_RANGE_M and closing > MOVING_MPS and not encounter:
+        return False  # a chance of a startle: the person's generator draws
+    blocked, factor_goal = ci[_BLOCKED] != 0, cw[_GOAL]
+    slowed = ci[_SLOWED] != 0
+    if ci[_LAPSE] or kind == KIND_WITHDRAW:
+        slowed = False
+    elif closing > MOVING_MPS and gap < 0.6 * comfort:
+        return False  # giving way: a withdrawal
+    elif kind == KIND_NONE:
+        slowed = False
+    else:
+        if kind == KIND_COMPARTMENT and ci[_CONTENDED] != ci[_TARGET]:
+            heading = robot_heading(
+                cw[_UX], cw[_UY], last[_TCP], last[_TCP + 1], comps, cw[_SEG_LEN]
+            )
+            if heading == ci[_TARGET]:
+                return False  # contention: to insist or to yield, drawn
+        # a reach (a hold's kind is none, a wait's look is Python's): its path ahead
+        rem = _remaining(pts, cum, cw[_LEN], cw[_TAU])
+        if not blocked:
+            a, b = cw[_HAND_R] + 0.5 * cw[_MARGIN], cw[_PATH_CLEAR] - 0.005
+            need = b if b < a else a  # Python's min(a, b)
+            if polyline_clearance(rem, both, bubble) < need:
+                blocked = True
+        near = robot_v > MOVING_MPS and gap < comfort
+        heading_to = False
+        if near and rem.shape[0] >= 2:
+            dx, dy, dz = rem[1, 0] - rem[0, 0], rem[1, 1] - rem[0, 1], rem[1, 2] - rem[0, 2]
+            ex, ey, ez = c[i, 0] - rem[0, 0], c[i, 1] - rem[0, 1], c[i, 2] - rem[0, 2]
+            heading_to = (dx * ex + dy * ey) + dz * ez > 0.0
+        if heading_to:
+            pause = PAUSE_FRACTION * comfort
+            g = (gap - pause) / (comfort - pause)
+            g = 0.0 if g < 0.0 else g  # Python's max(g, 0.0)
+            factor_goal = 1.0 if g > 1.0 else g  # Python's min(g, 1.0)
+        else:
+            factor_goal = 1.0
+        slowed = factor_goal < 1.0
+    # committed
+    ci[_LOOKS] += 1
+    ci[_LOOKED] += 1
+    cw[_LOOK] = t + cw[_LATENCY]
+    _copy_rows(c, seen)
+    ci[_HAS_SEEN], cw[_SEEN_T] = 1, t
+    _copy_rows(both, both_out)
+    for j in range(both.shape[0]):
+        bubble_out[j], bare_out[j] = bubble[j], bare[j]
+    cw[_ROBOT_V], ci[_ENCOUNTER] = robot_v, encounter
+    ci[_BLOCKED], ci[_SLOWED], cw[_GOAL] = blocked, slowed, factor_goal
+    return True
 
 
 @_jit
@@ -157,7 +276,7 @@ def coworker_tick(cw, ci, pts, cum, noise, t):
         active, waiting = ci[_HOLD_ACTIVE] != 0, False
     elif mode == WAIT:  # no free path: waiting in place until the next look tries again
         waited = cw[_WAITED] + dt
-        if waited > PATIENCE_S and ci[_COMPARTMENT]:
+        if waited > PATIENCE_S and ci[_KIND] == KIND_COMPARTMENT:
             return z
         px, py, pz = cw[_POS], cw[_POS + 1], cw[_POS + 2]
         vx, vy, vz = 0.0, 0.0, 0.0
@@ -216,7 +335,10 @@ def _fluency(acc, at, busy, active, waiting, dt):
 _WHOLE_TICK = None  # each entry's own (RUN_TICKS)
 
 
-def _run(tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
+def _run(
+    tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples, radii, comps, seen,
+    both, bubble, bare,
+):  # fmt: skip
     """Up to ``ai[_N]`` ordinary ticks (module docstring) through the cell's whole tick
     ``whole`` (an entry of :data:`~ttc_gym.sim.compiled_tick.WHOLE`, with its ``tab`` and
     ``iv``; :data:`RUN_TICKS` holds one kernel for each). Returns ``(ticks, why, n_samples)``:
@@ -231,7 +353,10 @@ def _run(tab, iv, cw, ci, pts, cum, noise, acc, ai, last, lasti, body, samples):
         t = acc[_TIME]
         if t >= acc[_LIMIT]:
             return n, TIME_UP, n_samples
-        if n > 0 and t >= cw[_LOOK] - 1e-9 and t < cw[_STARTLE]:
+        look = n > 0 and t >= cw[_LOOK] - 1e-9 and t < cw[_STARTLE]  # (at 0: Python's)
+        if look and not look_in_run(
+            cw, ci, body, last, radii, comps, seen, both, bubble, bare, pts, cum, t
+        ):  # a look that needs Python
             return n, LOOK_DUE, n_samples
         ok, hx, hy, hz, hvx, hvy, hvz, active, waiting = coworker_tick(cw, ci, pts, cum, noise, t)
         if not ok:
@@ -324,6 +449,7 @@ def run_ticks(whole, tab, iv, *arrays):
 
 
 _LAMP_CODES = {"clear": 0, "warning": 1, "stopped": 2}
+_KINDS = {"compartment": KIND_COMPARTMENT, "withdraw": KIND_WITHDRAW}
 AGAIN = object()
 """What :meth:`TickLoop.run` returns when it ran ticks and ended before one that needs Python:
 the caller's checks come first, then a tick in Python."""
@@ -351,11 +477,27 @@ class TickLoop:
         self._no_noise = np.zeros((0, 3))
         self._one = np.zeros(1)
         self._no_path = np.zeros((2, 3))
+        self._radii_of = None  # the layout's robot radii the look's buffers are for
+        self.seen = np.zeros((0, 3))  # the look's buffers: the spheres seen, the obstacles
+        self.both, self.bubble, self.bare = np.zeros((0, 3)), np.zeros(0), np.zeros(0)
         from ttc_gym.envs import plan  # (which imports this module)
 
         self._settle = (plan.SETTLE_TOL_M**2, plan.SETTLE_MAX_S)
         self.ticks = 0
         """The ticks run in compiled runs so far (for benchmarks and tests)."""
+
+    def _radii(self, hm) -> np.ndarray:
+        """The robot's sphere radii the person sees (its layout's), the look's buffers sized
+        for them."""
+        radii = hm.layout.robot_radii_m
+        if radii is not self._radii_of:
+            self._radii_of = radii
+            self._radii_f64 = np.ascontiguousarray(radii, dtype=np.float64)
+            m = len(radii)
+            self.seen = np.zeros((m, 3))
+            self.both, self.bubble = np.zeros((2 * m, 3)), np.zeros(2 * m)
+            self.bare = np.zeros(2 * m)
+        return self._radii_f64
 
     def _eligible(self):
         """The cell's whole-tick call where a run may start now, else None."""
@@ -400,11 +542,15 @@ class TickLoop:
         item = hm.plan[0]
         follower = hm.follower
         cw, ci = self.cw, self.ci
+        if item[0] == "reach":
+            ci[_KIND] = _KINDS.get(item[2], KIND_OTHER)
+        else:
+            ci[_KIND] = KIND_NONE
         if item[0] == "reach" and follower is None:
             if hm.looks != hm.failed_look:  # a new look: the reach tries to start (Python)
                 return None
             ci[_MODE] = WAIT
-            cw[_WAITED], ci[_COMPARTMENT] = hm.waited_s, item[2] == "compartment"
+            cw[_WAITED] = hm.waited_s
             pts, cum = self._no_path, self._one
         elif item[0] == "reach":
             ci[_MODE] = REACH
@@ -415,14 +561,33 @@ class TickLoop:
                 follower.duration_s,
                 follower.dt_s,
             )
-            ci[_BLOCKED], ci[_LAPSE] = hm.blocked, hm.lapse
-            ci[_WITHDRAW], ci[_SLOWED] = item[2] == "withdraw", hm.slowed
-            cw[_GOAL], cw[_FACTOR] = hm.factor_goal, hm.factor
+            ci[_WITHDRAW] = item[2] == "withdraw"
+            cw[_FACTOR] = hm.factor
         else:
             ci[_MODE] = HOLD
             pts, cum = self._no_path, self._one
             cw[_HOLD_T], cw[_HOLD_S] = hm.hold_t, item[1]
             ci[_HOLD_ACTIVE] = item[2] != "choose"
+        ci[_BLOCKED], ci[_LAPSE], ci[_SLOWED] = hm.blocked, hm.lapse, hm.slowed
+        cw[_GOAL] = hm.factor_goal
+        # what a look reads (look_in_run)
+        radii = self._radii(hm)
+        p, ctl = hm.person, cell.controller
+        target = hm.target
+        ci[_LOOKS], ci[_LOOKED], ci[_ENCOUNTER] = hm.looks, 0, hm.encounter
+        ci[_TARGET], ci[_FILLED] = target, target >= 0 and bool(env.tray.occupancy[target])
+        ci[_CONTENDED] = NO_CONTENTION if hm.contended is None else hm.contended[0]
+        if hm.seen is not None and len(hm.seen) == len(self.seen):
+            ci[_HAS_SEEN] = 1
+            self.seen[:] = hm.seen
+        else:
+            ci[_HAS_SEEN] = 0
+        u = ctl.direction
+        cw[_SEEN_T:_CW] = (
+            hm.seen_t, hm.caution_until, p.comfort_m, p.comfort_speed_s, p.caution_gain,
+            p.correction_latency_s, hm.layout.hand_radius_m, p.margin_m, hm.path_clear,
+            float(u[0]), float(u[1]), float(ctl.length), hm.robot_speed,
+        )  # fmt: skip
         pos, off = hm.pos, hm.offset
         cw[0:6] = (pos[0], pos[1], pos[2], off[0], off[1], off[2])
         cw[_DT], cw[_LOOK], cw[_STARTLE] = hm.dt_s, hm.next_look, hm.startle_at
@@ -454,9 +619,10 @@ class TickLoop:
         )  # fmt: skip
         ticks, why, n_samples = RUN_TICKS[whole.func](
             *whole.args, cw, ci, pts, cum, noise, acc, ai, self.last, self.lasti,
-            self.body, self.samples,
+            self.body, self.samples, radii, hm._compartments_xy, self.seen, self.both,
+            self.bubble, self.bare,
         )  # fmt: skip
-        if ticks == 0:
+        if ticks == 0:  # (a run looks from its second tick on: none here)
             return None
         self.ticks += ticks
         self._write_back(step, ticks, why, n_samples)
@@ -488,6 +654,15 @@ class TickLoop:
         else:
             hm.waited_s = float(cw[_WAITED])
             hm._event = ""
+        if ci[_LOOKED]:  # the looks the run took (look_in_run)
+            hm.looks, hm.next_look = int(ci[_LOOKS]), float(cw[_LOOK])
+            hm.seen, hm.seen_t = self.seen.copy(), float(cw[_SEEN_T])
+            both = self.both.copy()
+            hm.obstacles, hm.bodies = (both, self.bubble.copy()), (both, self.bare.copy())
+            hm.robot_speed, hm.encounter = float(cw[_ROBOT_V]), bool(ci[_ENCOUNTER])
+            hm.was_stopped = False
+            hm.blocked, hm.slowed = bool(ci[_BLOCKED]), bool(ci[_SLOWED])
+            hm.factor_goal = float(cw[_GOAL])
         if hm.noise_std_mps > 0:
             hm._noise_k = int(ci[_NOISE_K])
         hm.lamp = False

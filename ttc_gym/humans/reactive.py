@@ -317,7 +317,10 @@ class ReactiveCoWorker(HumanModel):
         """Whether the hand's path ahead (``rem``, from the hand on) closes in on ``centre``."""
         if len(rem) < 2:
             return False
-        return float((rem[1] - rem[0]) @ (centre - rem[0])) > 0.0
+        (ax, ay, az), (bx, by, bz) = rem[0].tolist(), rem[1].tolist()
+        cx, cy, cz = centre.tolist()
+        dx, dy, dz, ex, ey, ez = bx - ax, by - ay, bz - az, cx - ax, cy - ay, cz - az
+        return (dx * ex + dy * ey) + dz * ez > 0.0  # added as the env's compiled look adds it
 
     def _interrupt(self) -> None:
         """The hand is about to be moved off its course (a withdrawal, a startle): a reach will
