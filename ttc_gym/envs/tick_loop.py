@@ -12,7 +12,9 @@ event of the monitor, the lamp, a contact, an arrival, the end of a wait). A run
 tick that begins with the person's look: the look is Python's
 (:meth:`~ttc_gym.humans.reactive.ReactiveCoWorker.perceive`, done before the run), the rest of
 the tick the run's where the look left the person on a path, holding, or waiting for a free
-path between two looks.
+path between two looks; a look that changes only numbers is the kernel's
+(:func:`look_in_run`). With both, about 95 % of the ticks of ``perf_env``'s episodes are in
+runs.
 
 Each step of a tick is the Python path's operation for operation, in its order (the
 co-worker's :meth:`~ttc_gym.humans.reactive.ReactiveCoWorker.step` on its path or holding, its
