@@ -176,7 +176,7 @@ def test_a_reach_tick_by_hand():
         (tl.REACH, dict(_TAU=0.3, _LEN=0.5, _DUR=1.0, _FACTOR=1.0, _STARTLE=0.0)),  # a startle
         (tl.REACH, dict(_TAU=0.3, _LEN=0.5, _DUR=1.0, _STD=0.1, _NOISE_K=0)),  # new noise
         (tl.HOLD, dict(_HOLD_T=0.29, _HOLD_S=0.3)),  # the hold ends
-        (tl.WAIT, dict(_WAITED=1.995, _KIND=tl.KIND_COMPARTMENT)),  # out of patience: another compartment
+        (tl.WAIT, dict(_WAITED=1.995, _KIND=tl.KIND_COMPARTMENT)),  # out of patience
         (tl.WAIT, dict(_WAITED=0.5, _LOOK=0.0)),  # a look: the reach tries to start again
         (0, dict()),  # a reach that has not started
     ],
