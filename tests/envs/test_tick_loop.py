@@ -261,3 +261,29 @@ def test_the_persons_looks_and_waits_are_in_runs():
     ticks = round(env.data.time / env.dt_s)
     assert looks_in_runs > 0.8 * env.human_model.looks
     assert env._loop.ticks / ticks > 0.85
+
+
+def test_the_ticks_of_a_stop_are_in_runs():
+    """While the robot is stopped the person goes on (its resume command held back while its
+    work lies beside the robot, or its hand is too near): those ticks are run, Python taking
+    only the ones with an event (the lamp seen, a look, the command given, the resume)."""
+    env = TrayCollabEnv(shield="iso", interaction="high")
+    in_python = 0
+    tick = env._tick
+
+    def counting(step):
+        nonlocal in_python
+        in_python += env.cell.monitor.stopped
+        return tick(step)
+
+    env._tick = counting
+    pl = make_planner("nearest", env=env, seed=2)
+    obs, _ = env.reset(seed=2)
+    pl.reset(2)
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(pl.act(obs, env.action_masks()))
+        done = term or trunc
+    stopped = round(info["time_stopped_s"] / env.dt_s)
+    assert info["n_stops"] > 0 and stopped > 50
+    assert in_python < 0.3 * stopped, (in_python, stopped)

@@ -13,8 +13,10 @@ tick that begins with the person's look: the look is Python's
 (:meth:`~ttc_gym.humans.reactive.ReactiveCoWorker.perceive`, done before the run), the rest of
 the tick the run's where the look left the person on a path, holding, or waiting for a free
 path between two looks; a look that changes only numbers is the kernel's
-(:func:`look_in_run`). With both, about 95 % of the ticks of ``perf_env``'s episodes are in
-runs.
+(:func:`look_in_run`). The ticks of a safety stop are run too (the monitor's state handed to
+the whole tick, the person's resume command held back as its ``wants_resume`` holds it; the
+command itself, the lamp seen and the resume are Python's). With these, about 95 % of the
+ticks of ``perf_env``'s episodes are in runs.
 
 Each step of a tick is the Python path's operation for operation, in its order (the
 co-worker's :meth:`~ttc_gym.humans.reactive.ReactiveCoWorker.step` on its path or holding, its
@@ -74,11 +76,13 @@ _POS, _OFF, _FACTOR, _GOAL, _TAU, _LEN, _DUR, _DT = 0, 3, 6, 7, 8, 9, 10, 11
 _LOOK, _STARTLE, _HOLD_T, _HOLD_S, _STD, _LEAK, _FDT, _RAMP = 12, 13, 14, 15, 16, 17, 18, 19
 _WAITED, _SEEN_T, _CAUTION, _COMFORT, _COMFORT_V, _GAIN, _LATENCY, _HAND_R = range(20, 28)
 _MARGIN, _PATH_CLEAR, _UX, _UY, _SEG_LEN, _ROBOT_V = range(28, 34)
-_CW = 34
+_SINCE, _LAST_SEP, _REACTION, _WITHDRAW_M = range(34, 38)
+_CW = 38
 # ci: its flags
 _MODE, _BLOCKED, _LAPSE, _WITHDRAW, _SLOWED, _HOLD_ACTIVE, _NOISE_K, _KIND = range(8)
 _LOOKS, _HAS_SEEN, _ENCOUNTER, _TARGET, _FILLED, _CONTENDED, _LOOKED = range(8, 15)
-_CI = 15
+_IN_STOP, _BESIDE, _HAS_SINCE = range(15, 18)
+_CI = 18
 KIND_NONE, KIND_COMPARTMENT, KIND_WITHDRAW, KIND_OTHER = 0, 1, 2, 3
 """The kind of the plan's head as a look reads it: a hold, a reach for a compartment, a
 withdrawal, another reach (the feeder, the rest)."""
@@ -98,7 +102,8 @@ _PERSON, _FLU, _STEP_FLU, _ARM_REACH, _SETTLED, _GOAL_P, _TOL2, _SETTLE_MAX = (
     27,
     28,
 )
-_ACC = 29
+_T_STOPPED = 29
+_ACC = 30
 # ai: its flags
 _IS_MOVE, _BUSY, _PENDING, _HAVE_PREV, _LAMP, _P_TICK, _N, _SAMPLE = range(8)
 _AI = 8
@@ -146,7 +151,7 @@ def look_in_run(cw, ci, c, last, radii, comps, seen, both_out, bubble_out, bare_
     the last tick (its ``Tick.robot_spheres_m``), ``last``: that tick's numbers (its TCP)."""
     mode, kind = ci[_MODE], ci[_KIND]
     m = radii.shape[0]
-    if mode == WAIT or m == 0 or c.shape[0] != m:
+    if mode == WAIT or m == 0 or c.shape[0] != m or ci[_IN_STOP]:
         return False
     if kind == KIND_COMPARTMENT and ci[_FILLED]:
         return False
@@ -216,7 +221,8 @@ def look_in_run(cw, ci, c, last, radii, comps, seen, both_out, bubble_out, bare_
 
 @_jit
 def coworker_tick(cw, ci, pts, cum, noise, t):
-    """The reactive co-worker's tick on its path or holding, where it is ordinary: ``(True,
+    """The reactive co-worker's tick on its path, holding or waiting (and, in a stop, its
+    resume command held back), where it is ordinary: ``(True,
     hand (3), velocity (3), active, waiting)`` with its state advanced, or ``(False, ...)`` with
     nothing changed where the tick needs its Python (a look, a startle, a reach that ends or is
     given up, a hold that ends, a wait that runs out of patience, a new block of noise)."""
@@ -285,7 +291,17 @@ def coworker_tick(cw, ci, pts, cum, noise, t):
         active, waiting = False, True
     else:
         return z
+    has_since, since = ci[_HAS_SINCE], cw[_SINCE]
+    if ci[_IN_STOP]:  # wants_resume: the resume command (ResumePolicy), which needs Python
+        if ci[_BESIDE] or cw[_LAST_SEP] < cw[_WITHDRAW_M]:  # work beside it, or too near
+            has_since = 0
+        else:
+            since = since if has_since else t
+            if t - since >= cw[_REACTION] - 1e-9:
+                return z  # the command given
+            has_since = 1
     # committed: the tick is ordinary
+    ci[_HAS_SINCE], cw[_SINCE] = has_since, since
     if mode == REACH:
         cw[_FACTOR], cw[_TAU] = factor, tau
     elif mode == HOLD:
@@ -363,8 +379,9 @@ def _run(
         ok, hx, hy, hz, hvx, hvy, hvz, active, waiting = coworker_tick(cw, ci, pts, cum, noise, t)
         if not ok:
             return n, NOT_ORDINARY, n_samples
+        stopped = ci[_IN_STOP] != 0  # the run's ticks are all in a stop, or none is
         r = _WHOLE_TICK(
-            tab, iv, hx, hy, hz, True, hx, hy, hz, hvx, hvy, hvz, False, ai[_PENDING] != 0,
+            tab, iv, hx, hy, hz, True, hx, hy, hz, hvx, hvy, hvz, stopped, ai[_PENDING] != 0,
             ai[_HAVE_PREV] != 0, acc[_ARM_REACH],
         )  # fmt: skip
         outcome = r[0]
@@ -376,12 +393,13 @@ def _run(
         acc[_TIME] = after
         px, py, pz, vx, vy, vz = r[2], r[3], r[4], r[5], r[6], r[7]
         sep, arm = seps[0], seps[1]
+        cw[_LAST_SEP] = sep  # what the person sees of this tick at the next
         plain = (
-            outcome == DONE and r[14] == EVENT_NONE and not r[12] and r[13] == (ai[_PENDING] != 0)
-            and r[16] == ai[_LAMP] and sep > 0.0 and arm > 0.0
+            outcome == DONE and r[14] == EVENT_NONE and r[12] == stopped
+            and r[13] == (ai[_PENDING] != 0) and r[16] == ai[_LAMP] and sep > 0.0 and arm > 0.0
         )  # fmt: skip
         settled = False
-        if plain:
+        if plain and not stopped:  # the plan's checks (skipped in a stop, as the plan does)
             if ai[_IS_MOVE]:
                 if path[1] - path[0] <= 1e-9 and path[2] == 0.0:  # arrived: the plan's check
                     acc[_SETTLED] += dt
@@ -403,7 +421,9 @@ def _run(
             lasti[_STOPPED], lasti[_PEND], lasti[_EVENT] = r[12], r[13], r[14]
             lasti[_LAMP_OUT], lasti[_ACTIVE], lasti[_WAITING] = r[16], active, waiting
             return n + 1, AFTER_LAST, n_samples
-        # EpisodeMetrics.record: not stopped, no event, no contact
+        # EpisodeMetrics.record: no event, no contact
+        if stopped:
+            acc[_T_STOPPED] += dt
         moving = math.sqrt(vx * vx + vy * vy + vz * vz) > acc[_MOVING]
         if moving:
             acc[_T_MOVING] += dt
@@ -415,7 +435,7 @@ def _run(
         if person < acc[_PERSON]:
             acc[_PERSON] = person
         # record_team: the episode's fluency, then the step's
-        busy = ai[_BUSY] != 0
+        busy = ai[_BUSY] != 0 and not stopped
         _fluency(acc, _FLU, busy, active, waiting, dt)
         _fluency(acc, _STEP_FLU, busy, active, waiting, dt)
         # PartnerHistory.update (the sensed hand: the tracker passes it through)
@@ -513,7 +533,6 @@ class TickLoop:
             and env.tracker.latency_ticks == 0
             and type(env)._tick is self._base_tick  # the env's own tick, not a stand-in
             and type(cell).tick is _CELL_TICK
-            and not cell.monitor.stopped
             and not env.metrics.in_contact
             and not env.metrics.arm_in_contact
             and hm.startle is None
@@ -537,9 +556,11 @@ class TickLoop:
             return None
         env = self.env
         hm, cell = env.human_model, env.cell
-        if env.data.time >= hm.next_look - 1e-9:
-            # the tick's look, as the co-worker's step begins with it (Python's: it may
-            # replan, yield, withdraw or startle); the rest of the tick may be a run's
+        stopped = cell.monitor.stopped
+        if env.data.time >= hm.next_look - 1e-9 or hm.lamp != stopped:
+            # the tick's look (and the lamp seen), as the co-worker's step begins with them
+            # (Python's: the look may replan, yield, withdraw or startle); the rest of the tick
+            # may be a run's
             hm.perceive(env._world())
         item = hm.plan[0]
         follower = hm.follower
@@ -572,6 +593,15 @@ class TickLoop:
             ci[_HOLD_ACTIVE] = item[2] != "choose"
         ci[_BLOCKED], ci[_LAPSE], ci[_SLOWED] = hm.blocked, hm.lapse, hm.slowed
         cw[_GOAL] = hm.factor_goal
+        # in a stop: what the resume command waits for (wants_resume)
+        ci[_IN_STOP] = stopped
+        if stopped:
+            clock, last_tick = hm._resume, env._last_tick
+            ci[_BESIDE] = hm._work_beside_robot()  # (constant while the plan's head is)
+            ci[_HAS_SINCE] = clock.since is not None
+            cw[_SINCE] = 0.0 if clock.since is None else clock.since
+            cw[_LAST_SEP] = math.inf if last_tick is None else last_tick.separation_m
+            cw[_REACTION], cw[_WITHDRAW_M] = clock.policy.reaction_time_s, clock.policy.withdraw_m
         # what a look reads (look_in_run)
         radii = self._radii(hm)
         p, ctl = hm.person, cell.controller
@@ -585,7 +615,7 @@ class TickLoop:
         else:
             ci[_HAS_SEEN] = 0
         u = ctl.direction
-        cw[_SEEN_T:_CW] = (
+        cw[_SEEN_T : _ROBOT_V + 1] = (
             hm.seen_t, hm.caution_until, p.comfort_m, p.comfort_speed_s, p.caution_gain,
             p.correction_latency_s, hm.layout.hand_radius_m, p.margin_m, hm.path_clear,
             float(u[0]), float(u[1]), float(ctl.length), hm.robot_speed,
@@ -609,6 +639,7 @@ class TickLoop:
         if goal is not None:
             acc[_GOAL_P : _GOAL_P + 3] = (float(goal[0]), float(goal[1]), float(goal[2]))
         acc[_SETTLED], acc[_TOL2], acc[_SETTLE_MAX] = env.plan.settled_s, *self._settle
+        acc[_T_STOPPED] = met.time_stopped_s
         acc[_FLU : _ARM_REACH + 1] = (
             f.total_s, f.robot_idle_s, f.human_idle_s, f.concurrent_s, f.functional_delay_s,
             f.human_wait_s, g.total_s, g.robot_idle_s, g.human_idle_s, g.concurrent_s,
@@ -667,12 +698,14 @@ class TickLoop:
             hm.factor_goal = float(cw[_GOAL])
         if hm.noise_std_mps > 0:
             hm._noise_k = int(ci[_NOISE_K])
-        hm.lamp = False
-        hm._resume.since = None
+        stopped = bool(ci[_IN_STOP])
+        hm.lamp = stopped
+        hm._resume.since = float(cw[_SINCE]) if stopped and ci[_HAS_SINCE] else None
         env.plan.settled_s = float(acc[_SETTLED])
         # the metrics
         met = env.metrics
         met.time_moving_s = float(acc[_T_MOVING])
+        met.time_stopped_s = float(acc[_T_STOPPED])
         met.min_separation_moving_m = float(acc[_MIN_MOVING])
         met.episode_min_separation_person_m = float(acc[_PERSON])
         step.min_separation_m = float(acc[_STEP_MIN])
@@ -685,7 +718,7 @@ class TickLoop:
         # the partner history
         partner = env.partner
         partner._tick = int(ai[_P_TICK])
-        partner._was_stopped = False
+        partner._was_stopped = stopped
         for k in range(n_samples):
             partner._last = self.samples[k].tolist()
             partner._ring.append(partner._last)
@@ -706,7 +739,7 @@ class TickLoop:
                     last[_VALUE], last[_THRESHOLD], int(self.lasti[_RI]), int(self.lasti[_HI])
                 )
                 env._last_tick = cell._ticked(
-                    last[_T0], last[_SPEED], False, MonitorEvent.NONE, decision,
+                    last[_T0], last[_SPEED], stopped, MonitorEvent.NONE, decision,
                     last[_TCP : _TCP + 3], last[_TCP_V : _TCP_V + 3], hand, self.body.copy(),
                 )  # fmt: skip
 
