@@ -15,7 +15,7 @@ the tick the run's where the look left the person on a path, holding, or waiting
 path between two looks; a look that changes only numbers is the kernel's
 (:func:`look_in_run`). The ticks of a safety stop are run too (the monitor's state handed to
 the whole tick, the person's resume command held back as its ``wants_resume`` holds it; the
-command itself, the lamp seen and the resume are Python's). With these, about 95 % of the
+command itself, the lamp seen and the resume are Python's). With these, about 97 % of the
 ticks of ``perf_env``'s episodes are in runs.
 
 Each step of a tick is the Python path's operation for operation, in its order (the

@@ -188,7 +188,7 @@ class TrayCollabEnv(gym.Env):
     records its frames so); ``self.data``'s kinematics are of the current state then, and after
     every ``step`` (a tick leaves them one step old, as ``mj_step`` does; code reading ``data``
     at other times calls ``cell.sync_kinematics()``). Runs of ordinary ticks go in one
-    compiled call (:mod:`~ttc_gym.envs.tick_loop`, the same states to the bit; about 95 % of
+    compiled call (:mod:`~ttc_gym.envs.tick_loop`, the same states to the bit; about 97 % of
     the ticks with the defaults); ``on_tick``, a tracker with noise or latency, another human
     model or a subclass overriding ``_tick`` keep every tick in Python, and so does the
     attribute ``tick_loop = False``.
