@@ -233,6 +233,18 @@ def test_a_wait_tick_by_hand():
         assert cw[tl._WAITED] == waited + 0.01
 
 
+def _play(env, seed: int) -> dict:
+    """A whole ``nearest`` episode from ``seed``; its last info."""
+    pl = make_planner("nearest", env=env, seed=seed)
+    obs, _ = env.reset(seed=seed)
+    pl.reset(seed)
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(pl.act(obs, env.action_masks()))
+        done = term or trunc
+    return info
+
+
 def test_the_persons_looks_and_waits_are_in_runs():
     """The person's looks are taken in runs (in the kernel where they change only numbers,
     else Python's before the run goes on), and the ticks of a wait for a free path are run:
@@ -251,13 +263,7 @@ def test_the_persons_looks_and_waits_are_in_runs():
         return t
 
     env.plan.run_ticks = counting
-    pl = make_planner("nearest", env=env, seed=1)
-    obs, _ = env.reset(seed=1)
-    pl.reset(1)
-    done = False
-    while not done:
-        obs, _, term, trunc, _ = env.step(pl.act(obs, env.action_masks()))
-        done = term or trunc
+    _play(env, seed=1)
     ticks = round(env.data.time / env.dt_s)
     assert looks_in_runs > 0.8 * env.human_model.looks
     assert env._loop.ticks / ticks > 0.85
@@ -277,13 +283,7 @@ def test_the_ticks_of_a_stop_are_in_runs():
         return tick(step)
 
     env._tick = counting
-    pl = make_planner("nearest", env=env, seed=2)
-    obs, _ = env.reset(seed=2)
-    pl.reset(2)
-    done = False
-    while not done:
-        obs, _, term, trunc, info = env.step(pl.act(obs, env.action_masks()))
-        done = term or trunc
+    info = _play(env, seed=2)
     stopped = round(info["time_stopped_s"] / env.dt_s)
     assert info["n_stops"] > 0 and stopped > 50
     assert in_python < 0.3 * stopped, (in_python, stopped)

@@ -80,9 +80,9 @@ _SINCE, _LAST_SEP, _REACTION, _WITHDRAW_M = range(34, 38)
 _CW = 38
 # ci: its flags
 _MODE, _BLOCKED, _LAPSE, _WITHDRAW, _SLOWED, _HOLD_ACTIVE, _NOISE_K, _KIND = range(8)
-_LOOKS, _HAS_SEEN, _ENCOUNTER, _TARGET, _FILLED, _CONTENDED, _LOOKED = range(8, 15)
-_IN_STOP, _BESIDE, _HAS_SINCE = range(15, 18)
-_CI = 18
+_HAS_SEEN, _ENCOUNTER, _TARGET, _FILLED, _CONTENDED, _LOOKED = range(8, 14)
+_IN_STOP, _BESIDE, _HAS_SINCE = range(14, 17)
+_CI = 17
 KIND_NONE, KIND_COMPARTMENT, KIND_WITHDRAW, KIND_OTHER = 0, 1, 2, 3
 """The kind of the plan's head as a look reads it: a hold, a reach for a compartment, a
 withdrawal, another reach (the feeder, the rest)."""
@@ -116,9 +116,11 @@ _LASTI = 9
 
 
 @_jit
-def _remaining(pts, cum, length, tau):
-    """:attr:`~ttc_gym.humans.paths.PathFollower.remaining`: the path ahead from the point at
-    phase ``tau`` (its ``at``), (j, 3)."""
+def _on_path(cum, length, tau):
+    """Where :class:`~ttc_gym.humans.paths.PathFollower`'s ``at`` finds phase ``tau`` on its
+    path of ``length`` (m, cumulative lengths ``cum``): ``(i, right, f)``, the point
+    ``pts[i] + (pts[i + 1] - pts[i]) * f``, ``right`` the ``bisect_right`` of its arc length
+    in ``cum`` (its minimum-jerk timing, as the follower computes it)."""
     u = tau if not (tau < 0.0) else 0.0
     u = 1.0 if u > 1.0 else u
     s = length * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
@@ -131,6 +133,15 @@ def _remaining(pts, cum, length, tau):
     i = k - 2 if k - 2 < i else i
     seg = cum[i + 1] - cum[i]
     f = (s - cum[i]) / seg if seg > 1e-12 else 0.0
+    return i, right, f
+
+
+@_jit
+def _remaining(pts, cum, length, tau):
+    """:attr:`~ttc_gym.humans.paths.PathFollower.remaining`: the path ahead from the point at
+    phase ``tau`` (its ``at``), (j, 3)."""
+    i, right, f = _on_path(cum, length, tau)
+    k = cum.shape[0]
     first = right if right < k - 1 else k - 1
     rem = np.empty((k - first + 1, 3))
     for j in range(3):
@@ -206,7 +217,6 @@ def look_in_run(cw, ci, c, last, radii, comps, seen, both_out, bubble_out, bare_
             factor_goal = 1.0
         slowed = factor_goal < 1.0
     # committed
-    ci[_LOOKS] += 1
     ci[_LOOKED] += 1
     cw[_LOOK] = t + cw[_LATENCY]
     _copy_rows(c, seen)
@@ -254,19 +264,8 @@ def coworker_tick(cw, ci, pts, cum, noise, t):
         if tau >= 1.0 - 1e-12:
             return z
         # PathFollower.at(tau), then advance's velocity
-        u = tau if not (tau < 0.0) else 0.0
-        u = 1.0 if u > 1.0 else u
         length = cw[_LEN]
-        s = length * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
-        k = cum.shape[0]
-        right = 0  # bisect_right(cum, s)
-        while right < k and not (s < cum[right]):
-            right += 1
-        i = right - 1
-        i = 0 if i < 0 else i
-        i = k - 2 if k - 2 < i else i
-        seg = cum[i + 1] - cum[i]
-        f = (s - cum[i]) / seg if seg > 1e-12 else 0.0
+        i, _, f = _on_path(cum, length, tau)
         ax, ay, az = pts[i, 0], pts[i, 1], pts[i, 2]
         dx, dy, dz = pts[i + 1, 0] - ax, pts[i + 1, 1] - ay, pts[i + 1, 2] - az
         n = math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -500,6 +499,7 @@ class TickLoop:
         self._one = np.zeros(1)
         self._no_path = np.zeros((2, 3))
         self._radii_of = None  # the layout's robot radii the look's buffers are for
+        self._radii_f64 = np.zeros(0)  # (they, as the kernel reads them)
         self.seen = np.zeros((0, 3))  # the look's buffers: the spheres seen, the obstacles
         self.both, self.bubble, self.bare = np.zeros((0, 3)), np.zeros(0), np.zeros(0)
         from ttc_gym.envs import plan  # (which imports this module)
@@ -606,7 +606,7 @@ class TickLoop:
         radii = self._radii(hm)
         p, ctl = hm.person, cell.controller
         target = hm.target
-        ci[_LOOKS], ci[_LOOKED], ci[_ENCOUNTER] = hm.looks, 0, hm.encounter
+        ci[_LOOKED], ci[_ENCOUNTER] = 0, hm.encounter
         ci[_TARGET], ci[_FILLED] = target, target >= 0 and bool(env.tray.occupancy[target])
         ci[_CONTENDED] = NO_CONTENTION if hm.contended is None else hm.contended[0]
         if hm.seen is not None and len(hm.seen) == len(self.seen):
@@ -688,7 +688,8 @@ class TickLoop:
             hm.waited_s = float(cw[_WAITED])
             hm._event = ""
         if ci[_LOOKED]:  # the looks the run took (look_in_run)
-            hm.looks, hm.next_look = int(ci[_LOOKS]), float(cw[_LOOK])
+            hm.looks += int(ci[_LOOKED])
+            hm.next_look = float(cw[_LOOK])
             hm.seen, hm.seen_t = self.seen.copy(), float(cw[_SEEN_T])
             both = self.both.copy()
             hm.obstacles, hm.bodies = (both, self.bubble.copy()), (both, self.bare.copy())
