@@ -67,11 +67,13 @@ POPULATION_NAMES = tuple(POPULATIONS)
 
 
 class ModelPlanner:
-    """A saved MaskablePPO policy as a planner (deterministic, masked)."""
+    """A saved MaskablePPO policy as a planner (deterministic, masked), or a RecurrentPPO one
+    (the run's ``config.yml`` says ``algo: RecurrentPPO``; its LSTM state carried from one
+    decision to the next, a zero state at each episode's start)."""
 
     def __init__(self, path: str | Path):
         import torch
-        from sb3_contrib import MaskablePPO
+        from sb3_contrib import MaskablePPO, RecurrentPPO
 
         # One thread: the policy is a small MLP (more threads only cost), and a process that
         # forks a pool after a forward pass must hold no OpenMP worker threads (the children
@@ -81,19 +83,28 @@ class ModelPlanner:
         self.path = Path(path)
         if not self.path.is_file():
             raise ValueError(f"planner model {self.path} does not exist")
+        config = _run_config(self.path)
+        algo = config.get("algo", "MaskablePPO")
+        classes = {"MaskablePPO": MaskablePPO, "RecurrentPPO": RecurrentPPO}
+        if algo not in classes:
+            raise ValueError(
+                f"planner model {self.path}: config.yml's algo must be one of "
+                f"{sorted(classes)}, got {algo!r}"
+            )
+        self.recurrent = algo == "RecurrentPPO"
         try:
-            self.model = MaskablePPO.load(self.path, device="cpu")
+            self.model = classes[algo].load(self.path, device="cpu")
         except Exception as exc:  # a corrupt zip, a CSV, a model of another library
             first = (str(exc).strip().splitlines() or [""])[0]
             raise ValueError(
-                f"planner model {self.path} cannot be loaded as a MaskablePPO model "
+                f"planner model {self.path} cannot be loaded as a {algo} model "
                 f"({type(exc).__name__}: {first})"
             ) from None
 
         self.obs_size = int(self.model.observation_space.shape[0])
         # a policy trained on stacked observations (config.yml's frame_stack) sees the last k,
         # oldest first, an episode's first repeated until there are k (FrameStackObservation)
-        self.frame_stack = _frame_stack(self.path)
+        self.frame_stack = _frame_stack(self.path, config)
         if self.obs_size % self.frame_stack:
             raise ValueError(
                 f"planner model {self.path} takes {self.obs_size} elements, which is not "
@@ -101,10 +112,12 @@ class ModelPlanner:
             )
         self.obs_size //= self.frame_stack
         self._frames: collections.deque = collections.deque(maxlen=self.frame_stack)
+        self._state = None  # the LSTM's (recurrent models), None: a new episode's zero state
 
     def reset(self, seed=None) -> None:
-        """A new episode: forget the stacked observations."""
+        """A new episode: forget the stacked observations (or the LSTM's state)."""
         self._frames.clear()
+        self._state = None
 
     def act(self, obs, mask) -> int:
         obs = np.asarray(obs)
@@ -115,6 +128,17 @@ class ModelPlanner:
                 self._frames.extend([obs] * (self.frame_stack - 1))
             self._frames.append(obs)
             obs = np.concatenate(self._frames)
+        if self.recurrent:  # masked by the observation itself (policies.MaskedLstmPolicy)
+            start = np.array([self._state is None])
+            action, self._state = self.model.predict(
+                obs, state=self._state, episode_start=start, deterministic=True
+            )
+            if not mask[int(action)]:
+                raise ValueError(
+                    f"planner model {self.path} chose action {int(action)}, which the env's "
+                    "mask forbids: its policy does not mask by the observation"
+                )
+            return int(action)
         action, _ = self.model.predict(obs, action_masks=mask, deterministic=True)
         return int(action)
 
@@ -123,8 +147,8 @@ class ModelPlanner:
         first ``18 + 4 n`` elements (``ObsLayout.base_size``), which are unchanged."""
         from ttc_gym.envs.layout import ObsLayout
 
-        n = (len(obs) - 24) // 5
-        if len(obs) == ObsLayout(n).size and ObsLayout(n).base_size == self.obs_size:
+        layout = ObsLayout.of_size(len(obs))
+        if layout is not None and layout.base_size == self.obs_size:
             return obs[: self.obs_size]
         raise ValueError(
             f"planner model {self.path} takes observations of {self.obs_size} elements, the env "
@@ -132,22 +156,35 @@ class ModelPlanner:
         )
 
 
-def _frame_stack(model: Path) -> int:
-    """The ``frame_stack`` that the ``config.yml`` of a model's run records (beside the model,
-    or one folder up for ``best/`` and ``checkpoints/``; 1 without one, or before it was
-    recorded)."""
+def _config_path(model: Path) -> Path | None:
+    """The ``config.yml`` of a model's run: beside the model, or one folder up for ``best/``
+    and ``checkpoints/`` (None without one)."""
     configs = [d / "config.yml" for d in (model.parent, model.parent.parent)]
-    config = next((c for c in configs if c.is_file()), None)
-    if config is None:
-        return 1
+    return next((c for c in configs if c.is_file()), None)
+
+
+def _run_config(model: Path) -> dict:
+    """What the ``config.yml`` of a model's run records (empty without one)."""
+    path = _config_path(model)
+    if path is None:
+        return {}
     import yaml
 
     try:
-        k = (yaml.safe_load(config.read_text()) or {}).get("frame_stack", 1)
-    except (OSError, yaml.YAMLError, AttributeError) as exc:
-        raise ValueError(f"cannot read {config}: {exc}") from None
+        config = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read {path}: {exc}") from None
+    if not isinstance(config, dict):
+        raise ValueError(f"cannot read {path}: not a mapping of settings")
+    return config
+
+
+def _frame_stack(model: Path, config: dict | None = None) -> int:
+    """The ``frame_stack`` that the ``config.yml`` of a model's run records (1 without one, or
+    before it was recorded)."""
+    k = (_run_config(model) if config is None else config).get("frame_stack", 1)
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
-        raise ValueError(f"{config}: frame_stack must be an integer >= 1, got {k!r}")
+        raise ValueError(f"{_config_path(model)}: frame_stack must be an integer >= 1, got {k!r}")
     return k
 
 

@@ -9,6 +9,10 @@ of the planner's own policy). PPO then starts from the scripted planner's behavi
 critic that knows it, instead of from a uniform policy and a critic that knows nothing. This is
 the warm start of demonstration-augmented policy gradients (Rajeswaran et al., RSS 2018, "DAPG":
 behaviour cloning, then the policy gradient), without the demonstrations' term during RL.
+
+A recurrent policy (``--policy lstm``) is fitted on whole episodes: each one a sequence that
+its LSTM reads from a zero state, as it does when it acts, the loss taken on the episode's own
+decisions only (episodes are padded to the longest of their minibatch).
 """
 
 from __future__ import annotations
@@ -64,7 +68,8 @@ def demonstrations(
     planner: str, env_kwargs: dict, episodes: int, seed: int, gamma: float, workers: int = 2
 ) -> dict[str, np.ndarray]:
     """``episodes`` episodes of the scripted ``planner`` from seed ``seed``, stacked per
-    decision: ``obs``, ``mask``, ``action`` and ``return`` (discounted by ``gamma``)."""
+    decision: ``obs``, ``mask``, ``action`` and ``return`` (discounted by ``gamma``), and
+    ``start`` (True at each episode's first decision)."""
     from ttc_gym.agents.evaluate import map_seeds
 
     eps = map_seeds(
@@ -73,7 +78,10 @@ def demonstrations(
         list(range(seed, seed + episodes)),
         workers,
     )
-    return {k: np.concatenate([e[k] for e in eps]) for k in ("obs", "mask", "action", "return")}
+    for e in eps:
+        e["start"] = np.arange(len(e["action"])) == 0
+    keys = ("obs", "mask", "action", "return", "start")
+    return {k: np.concatenate([e[k] for e in eps]) for k in keys}
 
 
 def clone(
@@ -85,38 +93,129 @@ def clone(
     value_coef: float = 0.5,
     seed: int = 0,
 ) -> dict[str, float]:
-    """Fit a MaskablePPO ``policy`` to ``demos`` (:func:`demonstrations`) in place; returns
-    the share of the demonstrations' actions the fitted policy takes deterministically
-    (``accuracy``) and the critic's root-mean-square error on their returns (``value_rmse``)."""
+    """Fit a MaskablePPO ``policy``, or a recurrent one (module docstring), to ``demos``
+    (:func:`demonstrations`) in place; returns the share of the demonstrations' actions the
+    fitted policy takes deterministically (``accuracy``) and the critic's root-mean-square
+    error on their returns (``value_rmse``). ``batch_size`` counts decisions (a recurrent
+    policy's minibatch: whole episodes up to about that many)."""
     import torch
+    from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
-    obs = torch.as_tensor(demos["obs"], dtype=torch.float32)
-    masks = torch.as_tensor(demos["mask"], dtype=torch.bool)
-    actions = torch.as_tensor(demos["action"], dtype=torch.int64)
-    returns = torch.as_tensor(demos["return"], dtype=torch.float32)
-    n = len(actions)
+    fit = _Sequences if isinstance(policy, RecurrentActorCriticPolicy) else _Decisions
+    data = fit(policy, demos)
     gen = torch.Generator().manual_seed(seed)
     opt = torch.optim.Adam(policy.parameters(), lr=learning_rate)
     policy.set_training_mode(True)
     for _ in range(epochs):
-        perm = torch.randperm(n, generator=gen)
-        for i in range(0, n, batch_size):
-            idx = perm[i : i + batch_size]
-            values, log_prob, _ = policy.evaluate_actions(
-                obs[idx], actions[idx], action_masks=masks[idx]
-            )
-            value_loss = torch.mean((values.flatten() - returns[idx]) ** 2)
+        for idx in data.minibatches(batch_size, gen):
+            values, log_prob, actions, returns = data.evaluate(idx)
+            value_loss = torch.mean((values - returns) ** 2)
             loss = -log_prob.mean() + value_coef * value_loss
             opt.zero_grad()
             loss.backward()
             opt.step()
     policy.set_training_mode(False)
     with torch.no_grad():
-        dist = policy.get_distribution(obs, action_masks=masks.numpy())
-        taken = dist.get_actions(deterministic=True)
-        values = policy.predict_values(obs).flatten()
+        taken, values = data.predict()
+    actions = torch.as_tensor(demos["action"], dtype=torch.int64)
+    returns = torch.as_tensor(demos["return"], dtype=torch.float32)
     return {
         "accuracy": float((taken == actions).float().mean()),
         "value_rmse": float(torch.sqrt(torch.mean((values - returns) ** 2))),
-        "decisions": int(n),
+        "decisions": len(actions),
     }
+
+
+class _Decisions:
+    """A MaskablePPO policy's demonstrations: one decision per sample, masked as the env."""
+
+    def __init__(self, policy, demos):
+        import torch
+
+        self.policy = policy
+        self.obs = torch.as_tensor(demos["obs"], dtype=torch.float32)
+        self.masks = torch.as_tensor(demos["mask"], dtype=torch.bool)
+        self.actions = torch.as_tensor(demos["action"], dtype=torch.int64)
+        self.returns = torch.as_tensor(demos["return"], dtype=torch.float32)
+
+    def minibatches(self, batch_size, gen):
+        import torch
+
+        perm = torch.randperm(len(self.actions), generator=gen)
+        return [perm[i : i + batch_size] for i in range(0, len(perm), batch_size)]
+
+    def evaluate(self, idx):
+        values, log_prob, _ = self.policy.evaluate_actions(
+            self.obs[idx], self.actions[idx], action_masks=self.masks[idx]
+        )
+        return values.flatten(), log_prob, self.actions[idx], self.returns[idx]
+
+    def predict(self):
+        dist = self.policy.get_distribution(self.obs, action_masks=self.masks.numpy())
+        return dist.get_actions(deterministic=True), self.policy.predict_values(self.obs).flatten()
+
+
+class _Sequences:
+    """A recurrent policy's demonstrations: whole episodes, padded to the longest of a
+    minibatch, each read from a zero LSTM state (the policy masks itself from the observation,
+    :class:`~ttc_gym.agents.policies.MaskedLstmPolicy`)."""
+
+    def __init__(self, policy, demos):
+        import torch
+
+        starts = np.flatnonzero(np.asarray(demos["start"], dtype=bool))
+        if len(starts) == 0 or starts[0] != 0:
+            raise ValueError("demos['start'] must mark each episode's first decision")
+        self.policy = policy
+        self.bounds = list(zip(starts, [*starts[1:], len(demos["action"])], strict=True))
+        self.obs = torch.as_tensor(demos["obs"], dtype=torch.float32)
+        self.actions = torch.as_tensor(demos["action"], dtype=torch.int64)
+        self.returns = torch.as_tensor(demos["return"], dtype=torch.float32)
+
+    def minibatches(self, batch_size, gen):
+        import torch
+
+        perm = torch.randperm(len(self.bounds), generator=gen).tolist()
+        per = max(1, batch_size // max(1, len(self.actions) // len(self.bounds)))
+        return [perm[i : i + per] for i in range(0, len(perm), per)]
+
+    def _padded(self, episodes):
+        """The episodes' observations, actions and returns as (B * T) rows, sequence by
+        sequence, and which rows are decisions (not padding)."""
+        import torch
+
+        T = max(b - a for a, b in (self.bounds[e] for e in episodes))
+        obs = torch.zeros(len(episodes), T, self.obs.shape[1])
+        actions = torch.zeros(len(episodes), T, dtype=torch.int64)
+        returns = torch.zeros(len(episodes), T)
+        real = torch.zeros(len(episodes), T, dtype=torch.bool)
+        for i, e in enumerate(episodes):
+            a, b = self.bounds[e]
+            obs[i, : b - a], actions[i, : b - a] = self.obs[a:b], self.actions[a:b]
+            returns[i, : b - a], real[i, : b - a] = self.returns[a:b], True
+        return obs.flatten(0, 1), actions.flatten(), returns.flatten(), real.flatten()
+
+    def _states(self, n):
+        import torch
+        from sb3_contrib.common.recurrent.type_aliases import RNNStates
+
+        lstm = self.policy.lstm_actor
+        zero = torch.zeros(lstm.num_layers, n, lstm.hidden_size)
+        return RNNStates((zero, zero), (zero, zero))
+
+    def evaluate(self, episodes):
+        obs, actions, returns, real = self._padded(episodes)
+        starts = obs.new_zeros(len(obs))  # a zero state at each sequence's start already
+        values, log_prob, _ = self.policy.evaluate_actions(
+            obs, actions, self._states(len(episodes)), starts
+        )
+        return values.flatten()[real], log_prob[real], actions[real], returns[real]
+
+    def predict(self):
+        episodes = list(range(len(self.bounds)))
+        obs, _, _, real = self._padded(episodes)
+        states = self._states(len(episodes))
+        starts = obs.new_zeros(len(obs))
+        dist, _ = self.policy.get_distribution(obs, states.pi, starts)
+        values = self.policy.predict_values(obs, states.vf, starts).flatten()
+        return dist.get_actions(deterministic=True)[real], values[real]

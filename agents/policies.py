@@ -1,4 +1,5 @@
-"""A MaskablePPO policy that scores each compartment with one shared network.
+"""Policies beyond SB3's flat MLP: one that scores each compartment with one shared network
+(MaskablePPO), and an LSTM policy masked by the observation itself (RecurrentPPO).
 
 The default ``MlpPolicy`` maps the whole observation to one logit per action through a flat
 MLP, so what it learns about compartment 3 tells it nothing about compartment 7: each rule must
@@ -20,6 +21,15 @@ function is the default's MLP (``net_arch``) on the whole observation.
 The compartments' places come from the env (``TrayCollabEnv.compartments``) as the policy's
 ``compartments`` argument, saved with the model. Measured against the flat MLP with the fetch
 decision, it ties it (``docs/results/ppo_ttc_fetch_cp/``).
+
+:class:`MaskedLstmPolicy` is sb3-contrib's ``RecurrentPPO`` policy (an LSTM over the episode's
+observations, Hochreiter and Schmidhuber 1997, as in recurrent PPO for partially observed tasks)
+with the env's action mask applied to its logits. ``RecurrentPPO`` takes no action masks, but
+every bit of ``TrayCollabEnv.action_masks`` is in the observation (:func:`observed_mask`), so
+the policy masks itself, the same way when it collects a rollout, when PPO re-evaluates the
+rollout and when it acts: a masked action has probability 0 and never enters the update.
+
+    python -m ttc_gym.agents.train --policy lstm ...
 """
 
 from __future__ import annotations
@@ -27,11 +37,15 @@ from __future__ import annotations
 import numpy as np
 import torch as th
 from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
+from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 from torch import nn
 
 from ttc_gym.envs.layout import ObsLayout
 
-__all__ = ["COMPARTMENT_FEATURES", "POLICIES", "CompartmentPolicy"]
+__all__ = [
+    "COMPARTMENT_FEATURES", "POLICIES", "RECURRENT", "CompartmentPolicy", "MaskedLstmPolicy",
+    "observed_mask",
+]  # fmt: skip
 
 COMPARTMENT_FEATURES = (
     "dx_tcp", "dy_tcp", "dz_tcp", "dist_tcp", "dx_hand", "dy_hand", "dz_hand", "dist_hand",
@@ -166,5 +180,64 @@ class CompartmentPolicy(MaskableActorCriticPolicy):
         return data
 
 
-POLICIES = {"mlp": "MlpPolicy", "compartment": CompartmentPolicy}
-"""``--policy`` names: SB3's flat MLP (the shipped planners') and the shared scorer."""
+MASKED_LOGIT = -1e8
+"""A masked action's logit (sb3-contrib's masked categorical uses the same): its probability
+is 0 in float32, and its log-probability stays finite."""
+
+
+def observed_mask(obs: th.Tensor, n_actions: int) -> th.Tensor:
+    """The env's action mask (``TrayCollabEnv.action_masks``) read from a batch of observations
+    (batch, ``ObsLayout(n).size``): compartment ``k`` is allowed when it is not filled and the
+    robot may fill it, the wait always, and the fetch (action ``n + 1``, with ``n_actions`` =
+    ``n + 2``) while the gripper is empty and a compartment is allowed."""
+    L = ObsLayout.of_size(obs.shape[-1]) if obs.ndim == 2 else None
+    if L is None:
+        raise ValueError(f"obs must be (batch, ObsLayout(n).size), got shape {tuple(obs.shape)}")
+    n = L.n
+    if n_actions not in (n + 1, n + 2):
+        allowed = f"{n + 1} or {n + 2} for {n} compartments"
+        raise ValueError(f"n_actions must be {allowed}, got {n_actions}")
+    fill = (obs[:, L.filled] < 0.5) & (obs[:, L.robot_may_fill] > 0.5)
+    parts = [fill, th.ones_like(fill[:, :1])]
+    if n_actions == n + 2:
+        parts.append(((obs[:, L.holding] < 0.5) & fill.any(dim=1))[:, None])
+    return th.cat(parts, dim=1)
+
+
+class MaskedLstmPolicy(RecurrentActorCriticPolicy):
+    """``RecurrentPPO``'s LSTM policy whose logits are masked by :func:`observed_mask` of the
+    observations it is given (module docstring). Arguments: as ``RecurrentActorCriticPolicy``
+    (``lstm_hidden_size``, ``enable_critic_lstm``, ``net_arch`` after the LSTM, ...)."""
+
+    _obs: th.Tensor | None = None
+
+    def _masked(self, method, obs, *args):
+        self._obs = obs
+        try:
+            return method(obs, *args)
+        finally:
+            self._obs = None
+
+    def forward(self, obs, lstm_states, episode_starts, deterministic=False):
+        return self._masked(super().forward, obs, lstm_states, episode_starts, deterministic)
+
+    def get_distribution(self, obs, lstm_states, episode_starts):
+        return self._masked(super().get_distribution, obs, lstm_states, episode_starts)
+
+    def evaluate_actions(self, obs, actions, lstm_states, episode_starts):
+        return self._masked(super().evaluate_actions, obs, actions, lstm_states, episode_starts)
+
+    def _get_action_dist_from_latent(self, latent_pi):
+        logits = self.action_net(latent_pi)
+        if self._obs is None:
+            raise RuntimeError("MaskedLstmPolicy needs the observation to mask its logits")
+        mask = observed_mask(self._obs.reshape(len(logits), -1), logits.shape[-1])
+        return self.action_dist.proba_distribution(logits.masked_fill(~mask, MASKED_LOGIT))
+
+
+POLICIES = {"mlp": "MlpPolicy", "compartment": CompartmentPolicy, "lstm": MaskedLstmPolicy}
+"""``--policy`` names: SB3's flat MLP (the shipped planners'), the shared scorer, and the
+masked LSTM (trained by ``RecurrentPPO``)."""
+
+RECURRENT = frozenset({"lstm"})
+"""The ``--policy`` names that ``RecurrentPPO`` trains (the others: ``MaskablePPO``)."""

@@ -4,7 +4,7 @@
                            [--seed 0] [--out runs/ppo_ttc_high] [--hyperparams FILE]
                            [--eval-freq 1000] [--eval-episodes 5] [--no-progress]
                            [--imitate nearest [--imitate-episodes 200]] [--fetch-action]
-                           [--policy mlp|compartment]
+                           [--policy mlp|compartment|lstm]
 
 Hyperparameters come from ``agents/hyperparams/maskable_ppo.yml``, keyed by env id (RL Zoo
 style); command-line values override them. Several envs run in a ``SubprocVecEnv`` (seeded
@@ -16,7 +16,9 @@ needed to rebuild the env and retrain), ``OUT/learning_curve.png`` and the evalu
 that scripted planner's episodes on the training population (:mod:`~ttc_gym.agents.imitation`),
 a warm start saved as ``OUT/imitation.zip``. ``--policy compartment`` trains the policy that
 scores every compartment with one shared network (:mod:`~ttc_gym.agents.policies`) instead of
-SB3's flat MLP.
+SB3's flat MLP; ``--policy lstm`` trains an LSTM policy with sb3-contrib's ``RecurrentPPO``
+(masked by the observation, :class:`~ttc_gym.agents.policies.MaskedLstmPolicy`; SB3's lockstep
+sampler and ``EvalCallback``), the warm start fitted on whole episodes.
 """
 
 from __future__ import annotations
@@ -65,8 +67,14 @@ def make_env(env_kwargs: dict, frame_stack: int = 1):
 
 SAMPLERS = ("free", "lockstep")
 """How the training envs run: ``free``, each env's process runs its own copy of the policy for
-its share of a rollout (:mod:`ttc_gym.agents.sampler`); ``lockstep``, SB3's loop, every
-decision of every env waiting for the slowest."""
+its share of a rollout (:mod:`ttc_gym.agents.sampler`; MaskablePPO's policies); ``lockstep``,
+SB3's loop, every decision of every env waiting for the slowest."""
+
+LSTM_DEFAULTS = {"lstm_hidden_size": 64, "enable_critic_lstm": False}
+"""``--policy lstm``'s policy arguments unless the hyperparameters' ``policy_kwargs`` set them:
+an LSTM of the flat MLP's width for the actor; the critic an MLP on the observation (the value
+of the team's remaining time depends on the tray and the clock, which the observation holds),
+so that the model stays under 1 MB."""
 
 
 def make_vec(
@@ -130,7 +138,7 @@ def train(
     tensorboard: bool = True,
     verbose: int = 1,
     substeps: int | None = None,
-    sampler: str = "free",
+    sampler: str | None = None,
     frame_stack: int | None = None,
     joint_friction: bool = False,
     imitate: str | None = None,
@@ -141,7 +149,8 @@ def train(
     """Train and save; returns the path of ``model.zip`` (``verbose=0``: no line per
     evaluation; ``substeps``: the env's physics substeps per tick, None for its default; the
     shipped models were trained with 5, the 2 ms physics that was the default then;
-    ``sampler``: one of :data:`SAMPLERS`; ``frame_stack``: observations the policy sees at
+    ``sampler``: one of :data:`SAMPLERS`, None for ``free`` (``lockstep`` for a recurrent
+    policy, which runs only in SB3's loop); ``frame_stack``: observations the policy sees at
     once, :func:`make_env`, None for the hyperparameters' ``frame_stack`` or 1;
     ``joint_friction``: the Gen3's joint friction the shipped models were trained with,
     :attr:`~ttc_gym.sim.tick.SimConfig.joint_friction`; ``imitate``: a scripted planner whose
@@ -149,15 +158,18 @@ def train(
     saved as ``OUT/imitation.zip`` before PPO starts; ``fetch_action``: the env's fetch decision,
     for a policy that may commit late, :class:`~ttc_gym.envs.TrayCollabEnv`; ``policy``: a name
     of :data:`~ttc_gym.agents.policies.POLICIES`, None for the hyperparameters' policy)."""
-    from sb3_contrib import MaskablePPO
+    from sb3_contrib import MaskablePPO, RecurrentPPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
-    from stable_baselines3.common.callbacks import CheckpointCallback
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from ttc_gym.agents.policies import POLICIES, RECURRENT
     from ttc_gym.agents.sampler import FreeRunningMaskablePPO
 
     from ttc_gym.utils.cli import atomic_write_bytes, atomic_write_text
 
-    if sampler not in SAMPLERS:
+    if sampler is not None and sampler not in SAMPLERS:
         raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+    if policy is not None and policy not in POLICIES:
+        raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {policy!r}")
     if imitate is not None:
         from ttc_gym.agents.scripted import PLANNERS
 
@@ -187,15 +199,20 @@ def train(
         env_kwargs["joint_friction"] = True
     if fetch_action:
         env_kwargs["fetch_action"] = True
-    from ttc_gym.agents.policies import POLICIES
-
-    if policy is not None and policy not in POLICIES:
-        raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {policy!r}")
     name = hp.pop("policy", "MlpPolicy")
     name = name if policy is None else policy
     policy_cls = POLICIES.get(name, name)  # a name of POLICIES, or SB3's own ("MlpPolicy")
+    recurrent = name in RECURRENT
+    if recurrent:
+        if sampler == "free":
+            raise ValueError(f"policy {name!r} trains only with sampler 'lockstep', got 'free'")
+        if frame_stack != 1:
+            raise ValueError(f"policy {name!r} needs frame_stack 1, got {frame_stack!r}")
+    sampler = sampler or ("lockstep" if recurrent else "free")
     model_hp = hp
-    if not isinstance(policy_cls, str):  # the shared scorer: the tray's compartments too
+    if recurrent:  # the LSTM's defaults under the hyperparameters' own policy arguments
+        model_hp = {**hp, "policy_kwargs": {**LSTM_DEFAULTS, **hp.get("policy_kwargs", {})}}
+    elif not isinstance(policy_cls, str):  # the shared scorer: the tray's compartments too
         if frame_stack != 1:
             raise ValueError(f"policy {name!r} needs frame_stack 1, got {frame_stack!r}")
         probe = make_env(env_kwargs)
@@ -207,9 +224,9 @@ def train(
     config = {
         "env_id": ENV_ID,
         "env_kwargs": env_kwargs,
-        "algo": "MaskablePPO",
+        "algo": "RecurrentPPO" if recurrent else "MaskablePPO",
         "policy": policy_cls if isinstance(policy_cls, str) else policy_cls.__name__,
-        "hyperparams": hp,
+        "hyperparams": model_hp if recurrent else hp,
         "n_envs": n_envs,
         "frame_stack": frame_stack,
         "n_timesteps": timesteps,
@@ -225,7 +242,8 @@ def train(
     eval_env = make_vec(
         env_kwargs, 1, seed + EVAL_SEED_OFFSET, subproc=False, frame_stack=frame_stack
     )
-    model = (FreeRunningMaskablePPO if free else MaskablePPO)(
+    algo = RecurrentPPO if recurrent else FreeRunningMaskablePPO if free else MaskablePPO
+    model = algo(
         policy_cls,
         venv,
         seed=seed,
@@ -254,7 +272,7 @@ def train(
             print(f"imitated {imitate}: {fit}", flush=True)
         model.save(out / "imitation.zip")
     callbacks = [
-        MaskableEvalCallback(
+        (EvalCallback if recurrent else MaskableEvalCallback)(
             eval_env,
             n_eval_episodes=eval_episodes,
             eval_freq=max(1, eval_freq // n_envs),
@@ -272,10 +290,8 @@ def train(
     atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
     npz = out / "eval" / "evaluations.npz"
     if npz.exists():
-        atomic_write_bytes(
-            out / "learning_curve.png",
-            learning_curve_png(npz, f"MaskablePPO, {shield} shield, {interaction} interaction"),
-        )
+        title = f"{config['algo']}, {shield} shield, {interaction} interaction"
+        atomic_write_bytes(out / "learning_curve.png", learning_curve_png(npz, title))
     venv.close()
     eval_env.close()
     return out / "model.zip"
@@ -312,9 +328,8 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument(
         "--sampler",
         choices=SAMPLERS,
-        default="free",
         help="free: each env runs its own copy of the policy for its share of a rollout; "
-        "lockstep: SB3's loop (default: free)",
+        "lockstep: SB3's loop (default: free; lockstep for --policy lstm)",
     )
     parser.add_argument(
         "--frame-stack",
@@ -337,9 +352,9 @@ def main(argv: list[str] | None = None) -> Path:
     )
     parser.add_argument(
         "--policy",
-        choices=("mlp", "compartment"),
-        help="mlp: SB3's flat MLP; compartment: one network scores every compartment "
-        "(default: the hyperparameters', mlp)",
+        choices=("mlp", "compartment", "lstm"),
+        help="mlp: SB3's flat MLP; compartment: one network scores every compartment; lstm: "
+        "an LSTM policy trained by RecurrentPPO (default: the hyperparameters', mlp)",
     )
     args = parser.parse_args(argv)
     if args.imitate_episodes < 1:

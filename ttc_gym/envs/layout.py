@@ -3,6 +3,7 @@ and bounds for the env, the planners and the tests (``obs[layout.hand]``, not ``
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -85,3 +86,11 @@ class ObsLayout:
         object.__setattr__(self, "names", tuple(names))
         object.__setattr__(self, "low", np.array(low, dtype=np.float32))
         object.__setattr__(self, "high", np.array(high, dtype=np.float32))
+
+    @staticmethod
+    @functools.cache
+    def of_size(size: int) -> ObsLayout | None:
+        """The layout whose observation has ``size`` elements (``24 + 5 n``), or None when no
+        tray gives that many (one object per size: a policy may ask at every forward pass)."""
+        n, rest = divmod(int(size) - 24, 5)
+        return ObsLayout(n) if n >= 1 and rest == 0 else None
