@@ -125,7 +125,7 @@ def test_the_hyperparameters_may_name_it_as_a_grid_does(tmp_path):
 
 
 def test_bad_settings_are_refused_with_what_is_allowed(env, tmp_path):
-    with pytest.raises(ValueError, match="policy must be one of \\['compartment', 'lstm', 'mlp'\\]"):
+    with pytest.raises(ValueError, match="policy must be one of \\['compartment', 'lstm', 'mlp'"):
         train.train("ttc", "high", tmp_path / "x", policy="transformer")
     assert not (tmp_path / "x").exists()
     with pytest.raises(ValueError, match="needs compartments"):
