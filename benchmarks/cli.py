@@ -13,7 +13,7 @@
     ttc-gym perf timestep         fidelity and speed per timestep (ttc_gym.benchmarks.perf_timestep)
     ttc-gym perf eval1            Evaluation I vs bare NumPy      (ttc_gym.benchmarks.perf_eval1)
     ttc-gym perf against REV      the env vs an earlier revision  (ttc_gym.benchmarks.perf_against)
-    ttc-gym train [...]           train MaskablePPO planners      (ttc_gym.benchmarks.train_grid)
+    ttc-gym train [...]           train learned planners          (ttc_gym.benchmarks.train_grid)
     ttc-gym evaluate [...]        evaluate a planner              (ttc_gym.agents.evaluate)
 
 Each subcommand takes the options of the module it runs (``ttc-gym paper eval2 --help``).

@@ -1,4 +1,4 @@
-"""``ttc-gym train``: one MaskablePPO training run, or a set of them on a pool or a Ray cluster.
+"""``ttc-gym train``: one training run, or a set of them on a pool or a Ray cluster.
 
     ttc-gym train [the options of python -m ttc_gym.agents.train]       one run
     ttc-gym train --shields ttc,iso --seeds 0,1 [--grid NAME=V1,V2 ...]
@@ -7,7 +7,9 @@
 
 With ``--shields``, ``--seeds``, ``--grid``, ``--workers`` or ``--ray`` it runs every combination
 of shields x seeds x the grid's hyperparameter values (``--grid learning_rate=3e-4,1e-3``: a
-field of ``agents/hyperparams/maskable_ppo.yml``, values read as YAML) as independent trials:
+field of ``agents/hyperparams/maskable_ppo.yml``, values read as YAML; ``--grid
+policy=MlpPolicy,lstm`` sets MaskablePPO's flat MLP beside RecurrentPPO's masked LSTM,
+:mod:`~ttc_gym.agents.policies`) as independent trials:
 locally on ``--workers`` processes (default 1), or as Ray tasks on the cluster at ``--ray``
 (``auto`` or ``HOST:PORT``), one CPU each. A trial is one call of
 :func:`ttc_gym.agents.train.train` with its envs in its own process (``DummyVecEnv``) and one

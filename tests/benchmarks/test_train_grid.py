@@ -185,3 +185,23 @@ def test_a_trial_with_the_fetch_decision_is_named_so_and_trains_on_it(hp):
     assert cfg["env_kwargs"]["fetch_action"] is True
     test = json.loads(result["files"]["test_evaluation.json"])
     assert test["fetch_action"]  # scored on the env it trained on
+
+
+def test_an_lstm_trial_is_the_very_run_made_locally(hp, tmp_path):
+    """``--grid policy=lstm``: the trial trains RecurrentPPO's masked LSTM, and its model is the
+    single run's for the same seed to the bit (the weights' bytes)."""
+    from ttc_gym.agents import train
+
+    trial = train_grid.Trial("ttc", 0, (("policy", '"lstm"'),), "high", 32, hp.read_text(), 16,
+                             1, fetch_action=True)  # fmt: skip
+    assert trial.name == "ttc_seed0_policy=lstm_fetch"
+    result = train_grid.run_trial(trial)  # one torch thread here from now on, as in a trial
+    cfg = yaml.safe_load(result["files"]["config.yml"])
+    assert (cfg["algo"], cfg["sampler"]) == ("RecurrentPPO", "lockstep")
+    path = train.train(
+        "ttc", "high", tmp_path / "run", 32, None, 0, hp, 16, 1, progress=False, subproc=False,
+        tensorboard=False, verbose=0, fetch_action=True, policy="lstm",
+    )  # fmt: skip
+    (tmp_path / "trial").mkdir()
+    (tmp_path / "trial" / "model.zip").write_bytes(result["files"]["model.zip"])
+    assert weights(tmp_path / "trial") == weights(path.parent)
