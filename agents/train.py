@@ -27,6 +27,7 @@ import copy
 import io
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -284,7 +285,11 @@ def train(
         CheckpointCallback(save_freq=max(1, 5000 // n_envs), save_path=str(out / "checkpoints")),
     ]
     t0 = time.perf_counter()  # the PPO phase's wall time (the imitation's is its own)
-    model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress)
+    with warnings.catch_warnings():
+        # the evaluation env is a DummyVecEnv beside SubprocVecEnv workers on purpose (one
+        # process, its own seeds); SB3 warns about it at every run
+        warnings.filterwarnings("ignore", "Training and eval env are not of the same type")
+        model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress)
     config["wall_s"] = time.perf_counter() - t0
     model.save(out / "model.zip")
     atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
