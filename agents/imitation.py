@@ -23,9 +23,36 @@ IMITATION_SEED_OFFSET = 30_000
 """Demonstration episodes use seeds from the run's seed plus this."""
 
 
+def record(env, planner, seed: int, gamma: float) -> dict:
+    """One episode of ``planner`` on ``env`` from ``seed``: per decision its observation, mask,
+    action and discounted return, and ``info``, the last step's."""
+    u = env.unwrapped
+    obs, _ = env.reset(seed=seed)
+    planner.reset(seed)
+    rows, rewards, done, info = [], [], False, {}
+    while not done:
+        mask = u.action_masks().copy()
+        action = int(planner.act(obs, mask))
+        rows.append((np.asarray(obs, dtype=np.float32), mask, action))
+        obs, reward, terminated, truncated, info = env.step(action)
+        rewards.append(float(reward))
+        done = terminated or truncated
+    g, returns = 0.0, []
+    for r in reversed(rewards):
+        g = r + gamma * g
+        returns.append(g)
+    returns.reverse()
+    return {
+        "obs": np.stack([r[0] for r in rows]),
+        "mask": np.stack([r[1] for r in rows]),
+        "action": np.array([r[2] for r in rows], dtype=np.int64),
+        "return": np.array(returns, dtype=np.float32),
+        "info": info,
+    }
+
+
 def _demonstrate(job: tuple) -> list[dict]:
-    """One chunk of demonstration episodes: per decision its observation, mask, action and
-    discounted return."""
+    """One chunk of demonstration episodes (:func:`record`)."""
     import gymnasium as gym
     from ttc_gym.agents.scripted import make_planner
 
@@ -34,34 +61,21 @@ def _demonstrate(job: tuple) -> list[dict]:
     planner_name, env_kwargs, seeds, gamma = job
     env = gym.make("TrayCollab-v0", **env_kwargs)  # the training env (no frame stack)
     planner = make_planner(planner_name, env, None)
-    u = env.unwrapped
     out = []
     for seed in seeds:
-        obs, _ = env.reset(seed=seed)
-        planner.reset(seed)
-        rows, rewards, done = [], [], False
-        while not done:
-            mask = u.action_masks().copy()
-            action = int(planner.act(obs, mask))
-            rows.append((np.asarray(obs, dtype=np.float32), mask, action))
-            obs, reward, terminated, truncated, _ = env.step(action)
-            rewards.append(float(reward))
-            done = terminated or truncated
-        g, returns = 0.0, []
-        for r in reversed(rewards):
-            g = r + gamma * g
-            returns.append(g)
-        returns.reverse()
-        out.append(
-            {
-                "obs": np.stack([r[0] for r in rows]),
-                "mask": np.stack([r[1] for r in rows]),
-                "action": np.array([r[2] for r in rows], dtype=np.int64),
-                "return": np.array(returns, dtype=np.float32),
-            }
-        )
+        episode = record(env, planner, seed, gamma)
+        del episode["info"]
+        out.append(episode)
     env.close()
     return out
+
+
+def stack(episodes: list[dict]) -> dict[str, np.ndarray]:
+    """Episodes of :func:`record` as one set of decisions (``start``: each one's first)."""
+    for e in episodes:
+        e["start"] = np.arange(len(e["action"])) == 0
+    keys = ("obs", "mask", "action", "return", "start")
+    return {k: np.concatenate([e[k] for e in episodes]) for k in keys}
 
 
 def demonstrations(
@@ -78,10 +92,7 @@ def demonstrations(
         list(range(seed, seed + episodes)),
         workers,
     )
-    for e in eps:
-        e["start"] = np.arange(len(e["action"])) == 0
-    keys = ("obs", "mask", "action", "return", "start")
-    return {k: np.concatenate([e[k] for e in eps]) for k in keys}
+    return stack(eps)
 
 
 def clone(
