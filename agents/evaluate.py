@@ -348,9 +348,13 @@ def evaluation_doc(
     rows: list[dict],
     metrics: tuple[str, ...] = METRICS,
 ) -> dict:
-    """The document of an evaluation (``evaluation.json``): its settings, each of ``metrics``
-    as the mean and 95 % CI over ``rows`` (one per episode), and the rows."""
+    """The document of an evaluation (``evaluation.json``): its settings (``max_episode_s`` when
+    it is not the env's default), each of ``metrics`` as the mean and 95 % CI over ``rows`` (one
+    per episode), and the rows."""
+    from ttc_gym.envs.tray_collab import DEFAULT_EPISODE_S
+
     kw = env_kwargs or {}
+    length = float(kw.get("max_episode_s", DEFAULT_EPISODE_S))
     return {
         "planner": planner,
         "shield": shield,
@@ -360,6 +364,7 @@ def evaluation_doc(
         "joint_friction": bool(kw.get("joint_friction", False)),
         "fetch_action": bool(kw.get("fetch_action", False)),
         **({"person": person} if (person := kw.get("human_params")) else {}),
+        **({"max_episode_s": length} if length != DEFAULT_EPISODE_S else {}),  # when not 180 s
         "episodes": episodes,
         "seed": seed,
         "metrics": {k: mean_ci95([r[k] for r in rows]) for k in metrics},

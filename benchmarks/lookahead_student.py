@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ttc_gym.envs.tray_collab import DEFAULT_EPISODE_S
 from ttc_gym.utils.cli import Parser, atomic_write_text, fail
 
 ENV_FIELDS = ("shield", "interaction", "population", "fetch_action", "substeps", "joint_friction")
@@ -67,14 +68,17 @@ class Replay:
 
 
 def teacher_env_kwargs(doc: dict, reward_weights: dict | None = None) -> dict:
-    """The env settings of the teacher's evaluation (and the training reward, which changes
-    no episode, only the returns the critic is fitted to)."""
+    """The env settings of the teacher's evaluation (its ``max_episode_s`` and ``person`` when
+    it records them; and the training reward, which changes no episode, only the returns the
+    critic is fitted to)."""
     missing = [k for k in ("shield", "interaction", "per_episode") if k not in doc]
     if missing:
         raise ValueError(f"not an evaluation of planner_lookahead: no {', '.join(missing)}")
     kw = {k: doc[k] for k in ENV_FIELDS if doc.get(k) is not None}
     kw["fetch_action"] = bool(kw.get("fetch_action", False))
-    kw["max_episode_s"] = float(doc.get("max_episode_s", 180.0))
+    kw["max_episode_s"] = float(doc.get("max_episode_s", DEFAULT_EPISODE_S))
+    if doc.get("person"):  # the fixed parameters of every drawn person
+        kw["human_params"] = dict(doc["person"])
     if reward_weights:
         kw["reward_weights"] = dict(reward_weights)
     return kw

@@ -19,12 +19,16 @@ ROOT = Path(__file__).parents[2]
 SEEDS = (100_003, 100_004)
 
 
+KW = {"population": "test", "fetch_action": True, "max_episode_s": 20.0,
+      "human_params": {"effort_per_m": 5.0}}  # fmt: skip
+
+
 @pytest.fixture(scope="module")
 def teacher():
     """A file of the lookahead's schema whose 'teacher' is ``late`` (its actions and scores
-    recorded by hand), on 20 s episodes of test people with the fetch decision."""
-    env = make_env("ttc", "high", {"population": "test", "fetch_action": True,
-                                   "max_episode_s": 20.0})  # fmt: skip
+    recorded by hand), on 20 s episodes of test people who prefer the shorter reach, with the
+    fetch decision: the document ``evaluation_doc`` writes, which names both."""
+    env = make_env("ttc", "high", KW)
     planner = make_planner("late", env)
     rows = []
     for seed in SEEDS:
@@ -32,17 +36,18 @@ def teacher():
         row = evaluation_metrics(episode["info"], float(env.unwrapped.data.time))
         rows.append({"seed": seed, **row, "actions": episode["action"].tolist()})
     env.close()
-    return {"planner": "lookahead12", "shield": "ttc", "interaction": "high",
-            "population": "test", "substeps": 1, "joint_friction": False, "fetch_action": True,
-            "max_episode_s": 20.0, "per_episode": rows}  # fmt: skip
+    doc = evaluate.evaluation_doc("lookahead12", "ttc", "high", 2, SEEDS[0], KW, rows)
+    assert doc["max_episode_s"] == 20.0 and doc["person"] == {"effort_per_m": 5.0}
+    default = evaluate.evaluation_doc("x", "ttc", "high", 2, 0, {"max_episode_s": 180.0}, rows)
+    assert "max_episode_s" not in default  # the env's default is not written
+    return json.loads(json.dumps(doc))
 
 
 def test_the_replays_are_the_teachers_episodes(teacher):
     """The replayed decisions are those of late's own demonstrations on the same env and seeds
     (observations, masks, actions and returns)."""
     replayed = imitation.stack(ls.replay_episodes(teacher, 0.9))
-    env_kwargs = {"shield": "ttc", "interaction": "high", "population": "test",
-                  "fetch_action": True, "max_episode_s": 20.0}  # fmt: skip
+    env_kwargs = {"shield": "ttc", "interaction": "high", **KW}
     oracle = imitation.stack([imitation._demonstrate(("late", env_kwargs, [s], 0.9))[0]
                               for s in SEEDS])  # fmt: skip
     for key in ("obs", "mask", "action", "return", "start"):
@@ -86,8 +91,7 @@ def test_a_student_is_fitted_saved_and_plans(teacher, tmp_path):
     assert t["agreement"] == 1.0  # two short episodes: it learns every one of the decisions
     assert cfg["env_kwargs"]["fetch_action"] is True and cfg["algo"] == "MaskablePPO"
     planner = evaluate.ModelPlanner(model)
-    env = make_env("ttc", "high", {"population": "test", "fetch_action": True,
-                                   "max_episode_s": 20.0})  # fmt: skip
+    env = make_env("ttc", "high", KW)
     episode = imitation.record(env, planner, SEEDS[0], 0.9)
     assert episode["action"].tolist() == teacher["per_episode"][0]["actions"]
 

@@ -58,6 +58,10 @@ def _ready_pose(cell_cfg: CellConfig, sim: SimConfig) -> NDArray[np.float64]:
     return _READY_Q[key]
 
 
+DEFAULT_EPISODE_S = 180.0
+"""An episode's default length in simulated seconds (``max_episode_s``)."""
+
+
 class TrayCollabEnv(gym.Env):
     """A Kinova Gen3 and a simulated human fill the compartments of a tray together; the robot's
     safety stop (TTC, ISO/TS 15066 or Fuzzy ISO) is part of the environment.
@@ -214,7 +218,7 @@ class TrayCollabEnv(gym.Env):
         sensor_noise_std_m: float = 0.0,
         sensor_latency_s: float = 0.0,
         reward_weights: Any = None,
-        max_episode_s: float = 180.0,
+        max_episode_s: float = DEFAULT_EPISODE_S,
         wait_s: float = 1.0,
         moving_threshold_mps: float = 0.01,
         render_mode: str | None = None,
