@@ -72,27 +72,33 @@ def _demonstrate(job: tuple) -> list[dict]:
 
 def stack(episodes: list[dict]) -> dict[str, np.ndarray]:
     """Episodes of :func:`record` as one set of decisions (``start``: each one's first)."""
-    for e in episodes:
-        e["start"] = np.arange(len(e["action"])) == 0
-    keys = ("obs", "mask", "action", "return", "start")
-    return {k: np.concatenate([e[k] for e in episodes]) for k in keys}
+    out = {k: np.concatenate([e[k] for e in episodes]) for k in ("obs", "mask", "action", "return")}
+    out["start"] = np.concatenate([np.arange(len(e["action"])) == 0 for e in episodes])
+    return out
+
+
+def run_episodes(
+    planner: str, env_kwargs: dict, n: int, seed: int, gamma: float, workers: int = 2
+) -> list[dict]:
+    """``n`` episodes of the scripted ``planner`` from seed ``seed`` (:func:`record`, without
+    ``info``), in seed order."""
+    from ttc_gym.agents.evaluate import map_seeds
+
+    return map_seeds(
+        _demonstrate,
+        lambda chunk: (planner, env_kwargs, chunk, gamma),
+        list(range(seed, seed + n)),
+        workers,
+    )
 
 
 def demonstrations(
     planner: str, env_kwargs: dict, episodes: int, seed: int, gamma: float, workers: int = 2
 ) -> dict[str, np.ndarray]:
     """``episodes`` episodes of the scripted ``planner`` from seed ``seed``, stacked per
-    decision: ``obs``, ``mask``, ``action`` and ``return`` (discounted by ``gamma``), and
-    ``start`` (True at each episode's first decision)."""
-    from ttc_gym.agents.evaluate import map_seeds
-
-    eps = map_seeds(
-        _demonstrate,
-        lambda chunk: (planner, env_kwargs, chunk, gamma),
-        list(range(seed, seed + episodes)),
-        workers,
-    )
-    return stack(eps)
+    decision (:func:`stack`): ``obs``, ``mask``, ``action`` and ``return`` (discounted by
+    ``gamma``), and ``start`` (True at each episode's first decision)."""
+    return stack(run_episodes(planner, env_kwargs, episodes, seed, gamma, workers))
 
 
 def clone(
@@ -110,30 +116,45 @@ def clone(
     error on their returns (``value_rmse``). ``batch_size`` counts decisions (a recurrent
     policy's minibatch: whole episodes up to about that many)."""
     import torch
-    from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
-    fit = _Sequences if isinstance(policy, RecurrentActorCriticPolicy) else _Decisions
-    data = fit(policy, demos)
+    data = _data(policy, demos)
     gen = torch.Generator().manual_seed(seed)
     opt = torch.optim.Adam(policy.parameters(), lr=learning_rate)
     policy.set_training_mode(True)
     for _ in range(epochs):
         for idx in data.minibatches(batch_size, gen):
-            values, log_prob, actions, returns = data.evaluate(idx)
+            values, log_prob, returns = data.evaluate(idx)
             value_loss = torch.mean((values - returns) ** 2)
             loss = -log_prob.mean() + value_coef * value_loss
             opt.zero_grad()
             loss.backward()
             opt.step()
     policy.set_training_mode(False)
+    return _scores(data)
+
+
+def scores(policy, demos: dict[str, np.ndarray]) -> dict[str, float]:
+    """How ``policy`` fits ``demos`` as :func:`clone` reports it (``accuracy``, ``value_rmse``,
+    ``decisions``), without fitting."""
+    return _scores(_data(policy, demos))
+
+
+def _data(policy, demos):
+    from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+
+    fit = _Sequences if isinstance(policy, RecurrentActorCriticPolicy) else _Decisions
+    return fit(policy, demos)
+
+
+def _scores(data) -> dict[str, float]:
+    import torch
+
     with torch.no_grad():
         taken, values = data.predict()
-    actions = torch.as_tensor(demos["action"], dtype=torch.int64)
-    returns = torch.as_tensor(demos["return"], dtype=torch.float32)
     return {
-        "accuracy": float((taken == actions).float().mean()),
-        "value_rmse": float(torch.sqrt(torch.mean((values - returns) ** 2))),
-        "decisions": len(actions),
+        "accuracy": float((taken == data.actions).float().mean()),
+        "value_rmse": float(torch.sqrt(torch.mean((values - data.returns) ** 2))),
+        "decisions": len(data.actions),
     }
 
 
@@ -159,7 +180,7 @@ class _Decisions:
         values, log_prob, _ = self.policy.evaluate_actions(
             self.obs[idx], self.actions[idx], action_masks=self.masks[idx]
         )
-        return values.flatten(), log_prob, self.actions[idx], self.returns[idx]
+        return values.flatten(), log_prob, self.returns[idx]
 
     def predict(self):
         dist = self.policy.get_distribution(self.obs, action_masks=self.masks.numpy())
@@ -220,7 +241,7 @@ class _Sequences:
         values, log_prob, _ = self.policy.evaluate_actions(
             obs, actions, self._states(len(episodes)), starts
         )
-        return values.flatten()[real], log_prob[real], actions[real], returns[real]
+        return values.flatten()[real], log_prob[real], returns[real]
 
     def predict(self):
         episodes = list(range(len(self.bounds)))

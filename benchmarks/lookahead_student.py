@@ -31,13 +31,11 @@ usually of the test population: evaluate the student on seeds the teacher did no
 
 from __future__ import annotations
 
-import itertools
 import json
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 from ttc_gym.envs.tray_collab import DEFAULT_EPISODE_S
@@ -84,13 +82,14 @@ def teacher_env_kwargs(doc: dict, reward_weights: dict | None = None) -> dict:
     return kw
 
 
-def replay_episodes(doc: dict, gamma: float, reward_weights: dict | None = None) -> list[dict]:
-    """The teacher's episodes replayed (:func:`ttc_gym.agents.imitation.record`); each checked
-    against the file's targets per minute."""
+def replay_episodes(doc: dict, gamma: float, env_kwargs: dict | None = None) -> list[dict]:
+    """The teacher's episodes replayed (:func:`ttc_gym.agents.imitation.record`) on
+    ``env_kwargs`` (None: :func:`teacher_env_kwargs` of ``doc``); each checked against the
+    file's targets per minute."""
     from ttc_gym.agents.evaluate import evaluation_metrics, make_env
     from ttc_gym.agents.imitation import record
 
-    kw = teacher_env_kwargs(doc, reward_weights)
+    kw = dict(teacher_env_kwargs(doc) if env_kwargs is None else env_kwargs)
     shield, interaction = kw.pop("shield"), kw.pop("interaction")
     env = make_env(shield, interaction, kw)
     out = []
@@ -142,25 +141,19 @@ def student(
     env_hp = hp.pop("env_kwargs", {})
     gamma = float(hp.get("gamma", 0.99))
     t0 = time.perf_counter()
-    teacher = replay_episodes(doc, gamma, env_hp.get("reward_weights"))
     kw = teacher_env_kwargs(doc, env_hp.get("reward_weights"))
+    teacher = replay_episodes(doc, gamma, kw)
     episodes = teacher * teacher_weight
     if warm is not None:
         warm_kw = {**env_hp, **{k: kw[k] for k in ("shield", "interaction", "fetch_action")}}
-        demos = imitation.demonstrations(
+        episodes += imitation.run_episodes(
             warm, warm_kw, warm_episodes, seed + imitation.IMITATION_SEED_OFFSET, gamma
         )
-        starts = [*np.flatnonzero(demos["start"]), len(demos["action"])]
-        episodes += [
-            {k: demos[k][a:b] for k in ("obs", "mask", "action", "return")}
-            for a, b in itertools.pairwise(starts)
-        ]
     demos = imitation.stack(episodes)
     venv = train.make_vec({**kw, "population": "train"}, 1, seed, subproc=False)
     model = MaskablePPO("MlpPolicy", venv, seed=seed, device="cpu", verbose=0, **hp)
     fit = imitation.clone(model.policy, demos, epochs=epochs, seed=seed)
-    alone = imitation.stack([dict(e) for e in teacher])
-    with_teacher = _agreement(model.policy, alone)
+    with_teacher = imitation.scores(model.policy, imitation.stack(teacher))
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip")
     venv.close()
@@ -177,9 +170,9 @@ def student(
             "planner": doc.get("planner"),
             "population": doc.get("population"),
             "seeds": [int(r["seed"]) for r in doc["per_episode"]],
-            "decisions": len(alone["action"]),
+            "decisions": with_teacher["decisions"],
             "weight": teacher_weight,
-            "agreement": with_teacher,
+            "agreement": with_teacher["accuracy"],
         },
         "warm": None if warm is None else {"planner": warm, "episodes": warm_episodes},
         "fit": {**fit, "epochs": epochs, "wall_s": time.perf_counter() - t0},
@@ -189,18 +182,6 @@ def student(
     }
     atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
     return out / "model.zip"
-
-
-def _agreement(policy, demos) -> float:
-    """The share of ``demos``' decisions the policy takes as they were taken."""
-    import torch
-
-    with torch.no_grad():
-        dist = policy.get_distribution(
-            torch.as_tensor(demos["obs"]), action_masks=np.asarray(demos["mask"])
-        )
-        taken = dist.get_actions(deterministic=True).numpy()
-    return float(np.mean(taken == demos["action"]))
 
 
 def main(argv: list[str] | None = None) -> Path:
