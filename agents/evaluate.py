@@ -179,10 +179,10 @@ def _run_config(model: Path) -> dict:
     return config
 
 
-def _frame_stack(model: Path, config: dict | None = None) -> int:
-    """The ``frame_stack`` that the ``config.yml`` of a model's run records (1 without one, or
-    before it was recorded)."""
-    k = (_run_config(model) if config is None else config).get("frame_stack", 1)
+def _frame_stack(model: Path, config: dict) -> int:
+    """The ``frame_stack`` that ``config``, the model's :func:`_run_config`, records (1 without
+    one, or before it was recorded)."""
+    k = config.get("frame_stack", 1)
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise ValueError(f"{_config_path(model)}: frame_stack must be an integer >= 1, got {k!r}")
     return k

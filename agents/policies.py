@@ -43,7 +43,7 @@ from torch import nn
 from ttc_gym.envs.layout import ObsLayout
 
 __all__ = [
-    "COMPARTMENT_FEATURES", "POLICIES", "RECURRENT", "CompartmentPolicy", "MaskedLstmPolicy",
+    "COMPARTMENT_FEATURES", "POLICIES", "CompartmentPolicy", "MaskedLstmPolicy",
     "observed_mask",
 ]  # fmt: skip
 
@@ -237,7 +237,4 @@ class MaskedLstmPolicy(RecurrentActorCriticPolicy):
 
 POLICIES = {"mlp": "MlpPolicy", "compartment": CompartmentPolicy, "lstm": MaskedLstmPolicy}
 """``--policy`` names: SB3's flat MLP (the shipped planners'), the shared scorer, and the
-masked LSTM (trained by ``RecurrentPPO``)."""
-
-RECURRENT = frozenset({"lstm"})
-"""The ``--policy`` names that ``RecurrentPPO`` trains (the others: ``MaskablePPO``)."""
+masked LSTM (``RecurrentPPO`` trains the recurrent ones, ``MaskablePPO`` the others)."""

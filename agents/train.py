@@ -161,8 +161,9 @@ def train(
     of :data:`~ttc_gym.agents.policies.POLICIES`, None for the hyperparameters' policy)."""
     from sb3_contrib import MaskablePPO, RecurrentPPO
     from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
+    from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-    from ttc_gym.agents.policies import POLICIES, RECURRENT
+    from ttc_gym.agents.policies import POLICIES
     from ttc_gym.agents.sampler import FreeRunningMaskablePPO
 
     from ttc_gym.utils.cli import atomic_write_bytes, atomic_write_text
@@ -203,19 +204,17 @@ def train(
     name = hp.pop("policy", "MlpPolicy")
     name = name if policy is None else policy
     policy_cls = POLICIES.get(name, name)  # a name of POLICIES, or SB3's own ("MlpPolicy")
-    recurrent = name in RECURRENT
-    if recurrent:
-        if sampler == "free":
-            raise ValueError(f"policy {name!r} trains only with sampler 'lockstep', got 'free'")
-        if frame_stack != 1:
-            raise ValueError(f"policy {name!r} needs frame_stack 1, got {frame_stack!r}")
+    own = not isinstance(policy_cls, str)  # one of ours, not SB3's by name
+    recurrent = own and issubclass(policy_cls, RecurrentActorCriticPolicy)
+    if recurrent and sampler == "free":
+        raise ValueError(f"policy {name!r} trains only with sampler 'lockstep', got 'free'")
+    if own and frame_stack != 1:
+        raise ValueError(f"policy {name!r} needs frame_stack 1, got {frame_stack!r}")
     sampler = sampler or ("lockstep" if recurrent else "free")
     model_hp = hp
     if recurrent:  # the LSTM's defaults under the hyperparameters' own policy arguments
         model_hp = {**hp, "policy_kwargs": {**LSTM_DEFAULTS, **hp.get("policy_kwargs", {})}}
-    elif not isinstance(policy_cls, str):  # the shared scorer: the tray's compartments too
-        if frame_stack != 1:
-            raise ValueError(f"policy {name!r} needs frame_stack 1, got {frame_stack!r}")
+    elif own:  # the shared scorer: the tray's compartments too
         probe = make_env(env_kwargs)
         centres = probe.unwrapped.compartments.tolist()
         probe.close()

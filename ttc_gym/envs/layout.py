@@ -93,4 +93,5 @@ class ObsLayout:
         """The layout whose observation has ``size`` elements (``24 + 5 n``), or None when no
         tray gives that many (one object per size: a policy may ask at every forward pass)."""
         n, rest = divmod(int(size) - 24, 5)
-        return ObsLayout(n) if n >= 1 and rest == 0 else None
+        layout = ObsLayout(n) if n >= 1 and rest == 0 else None
+        return layout if layout is not None and layout.size == size else None
